@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.25)
+project(kairos VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(KAIROS_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(KAIROS_WERROR "Treat warnings in Kairos code as errors" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+# Warnings for our own code only (generated code gets its own flags later).
+add_library(kairos_warnings INTERFACE)
+target_compile_options(kairos_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+if(KAIROS_WERROR)
+  target_compile_options(kairos_warnings INTERFACE -Werror)
+endif()
+
+# Where the plotting script and scenarios live, baked into the tools so that
+# an installed-in-place build finds them without flags.
+set(KAIROS_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+
+add_subdirectory(common)
+add_subdirectory(plant)
+add_subdirectory(leader)
+add_subdirectory(attacker)
+add_subdirectory(agent)
+add_subdirectory(sim)
+
+if(KAIROS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,13 @@
+# kairos_agent_core: the follower's controller, equation by equation.
+add_library(kairos_agent_core
+  src/critic.cpp
+  src/policy.cpp
+  src/cost.cpp
+  src/bellman.cpp
+  src/replay_stack.cpp
+  src/critic_update.cpp
+  src/deadline.cpp
+  src/follower.cpp
+)
+target_include_directories(kairos_agent_core PUBLIC include)
+target_link_libraries(kairos_agent_core PUBLIC kairos_common PRIVATE kairos_warnings)

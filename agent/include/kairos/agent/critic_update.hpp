@@ -1,0 +1,55 @@
+#pragma once
+// The two-power critic update with experience replay (eq. irl_update_new):
+//
+//   W' = -alpha_c { psi [k1 |delta|^g1 sgn delta + k2 |delta|^g2 sgn delta]
+//                 + sum_k psi_k [k1r |delta_k|^g1 sgn delta_k + k2r |delta_k|^g2 sgn delta_k] }
+//
+// which is the gradient flow W' = -alpha_c grad E(W) of the convex residual
+// objective
+//
+//   E(W) = sum_terms k1 |delta|^(g1+1) / ((g1+1) mu) + k2 |delta|^(g2+1) / ((g2+1) mu),
+//   delta = W^T Delta phi + rho,  mu = 1 + Delta phi^T Delta phi.
+//
+// Integration over one step h = alpha_c Ts (scenario learning.integrator.scheme):
+//   euler     W+ = W - h grad E(W)                       (literal; overflows for large alpha_c)
+//   proximal  W+ = argmin_V E(V) + ||V - W||^2 / (2 h)   (implicit Euler; unconditionally stable:
+//             E(W+) <= E(W) for every h), solved by damped Newton iterations.
+#include <vector>
+
+#include "kairos/linalg.hpp"
+#include "kairos/two_power.hpp"
+
+namespace kairos::agent {
+
+class ResidualObjective {
+ public:
+  explicit ResidualObjective(const TwoPowerExponents& exponents) : e_(exponents) {}
+
+  void clear() { terms_.clear(); }
+  /// Adds one residual delta = W^T delta_phi + rho with gains (k1, k2).
+  void add(const Vec& delta_phi, double rho, double k1, double k2);
+  int terms() const { return static_cast<int>(terms_.size()); }
+
+  double value(const Vec& w) const;
+  /// grad E (eq. irl_objective_gradient_basic with the gains).
+  Vec gradient(const Vec& w) const;
+  /// Hessian with |delta|^(g1-1) evaluated at max(|delta|, floor): an
+  /// over-estimate near delta = 0, where the true one is unbounded.
+  Mat hessian(const Vec& w, double floor = 1e-9) const;
+
+ private:
+  struct Term {
+    Vec delta_phi;
+    double rho, mu, k1, k2;
+  };
+  TwoPowerExponents e_;
+  std::vector<Term> terms_;
+};
+
+Vec euler_update(const ResidualObjective& objective, const Vec& w, double step);
+
+/// Returns argmin_V E(V) + ||V - W||^2 / (2 step), to within `iterations`
+/// damped Newton steps; every iterate lowers the proximal objective.
+Vec proximal_update(const ResidualObjective& objective, const Vec& w, double step, int iterations);
+
+}  // namespace kairos::agent

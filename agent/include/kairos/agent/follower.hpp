@@ -1,0 +1,111 @@
+#pragma once
+// One follower's controller, the agent of DESIGN.md §4, with no transport in
+// it: the kairos-agent process and kairos-sim both drive this class.
+//
+// At step k (time t_k) the agent
+//   1. computes chi_i(k) from its own state, its neighbours' status and, if
+//      pinned, the leader's state;
+//   2. evaluates the policy u_hat(k) with its current weights W_k and the
+//      running cost r_hat(k) (two-power Q_ii, saturated utilities of its own
+//      and its neighbours' last commands, adversarial terms);
+//   3. appends (phi(chi(k)), r_hat(k)) to its Bellman window and, once T_i of
+//      history is held, forms delta(k) and offers the window to the replay
+//      stack on the replay schedule;
+//   4. if learning is on, integrates the two-power critic update over one step
+//      (W_k -> W_{k+1}); the critic-health monitor rejects a non-finite or
+//      exploding result and falls back (scenario learning.health);
+//   5. returns u_hat(k), which the plant holds over [t_k, t_{k+1}).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "kairos/agent/bellman.hpp"
+#include "kairos/agent/cost.hpp"
+#include "kairos/agent/critic.hpp"
+#include "kairos/agent/critic_update.hpp"
+#include "kairos/agent/deadline.hpp"
+#include "kairos/agent/replay_stack.hpp"
+#include "kairos/linalg.hpp"
+#include "kairos/scenario.hpp"
+
+namespace kairos::agent {
+
+/// What follower j publishes for its neighbours (the status topic), before it
+/// needs any neighbour data: x_j - h_j, diag g_j(x_j), diag d_j(x_j), and its
+/// command of the previous step.
+struct NeighbourStatus {
+  int id = 0;  ///< 1-based
+  Vec shifted_state;
+  Vec input_diagonal;
+  Vec disturbance_diagonal;
+  Vec last_command;
+};
+
+struct CriticHealth {
+  bool healthy = true;
+  double diverged_at = -1.0;  ///< time of the first rejected update, < 0 if none
+  std::string reason;
+  int rejected_updates = 0;
+};
+
+struct FollowerOutput {
+  Vec command;   ///< u_ci(k)
+  Vec chi;       ///< chi_i(k)
+  Vec weights;   ///< W_k, the weights u_ci(k) came from
+  double residual = 0.0;   ///< delta_i(k); NaN until the window is full
+  double sigma_min = 0.0;  ///< varsigma_i after this step's replay offer
+  double alpha_c = 0.0;    ///< the gain this step's update used (0 when not learning)
+};
+
+class FollowerController {
+ public:
+  /// `index` is 0-based (follower id = index + 1).
+  FollowerController(const Scenario& scenario, int index, const DeadlineDesign& design);
+
+  int index() const { return index_; }
+  /// The status this follower publishes at the current step.
+  NeighbourStatus status(const Vec& own_state) const;
+
+  /// One control step. `neighbours` are the statuses of graph.neighbours(i),
+  /// in that order; `leader_state` is read only when b_i0 > 0.
+  FollowerOutput step(long k, double t, const Vec& own_state, const std::vector<NeighbourStatus>& neighbours,
+                      const Vec& leader_state);
+
+  const Vec& weights() const { return weights_; }
+  const Vec& initial_weights() const { return initial_weights_; }
+  const ReplayStack& replay_stack() const { return replay_; }
+  const CriticHealth& health() const { return health_; }
+  /// T_E,i: the first time varsigma_i exceeded the threshold, or nullopt.
+  std::optional<double> informativity_time() const { return informativity_time_; }
+  double sigma_min() const { return sigma_min_; }
+  double alpha_c() const { return alpha_c_; }
+  const CriticGain& last_gain() const { return gain_; }
+  bool learning() const { return learning_; }
+
+ private:
+  double alpha_for_current_stack();
+  void offer_replay(double t);
+  void update_critic(double t, const Vec& delta_phi, double rho, bool window_full);
+
+  const Scenario& scenario_;
+  int index_;
+  DeadlineDesign design_;
+  CriticBasis basis_;
+  StatePenalty penalty_;
+  BellmanWindow window_;
+  ReplayStack replay_;
+  ResidualObjective objective_;
+  Vec weights_, initial_weights_;
+  Vec last_command_;
+  Vec phi_;
+  Mat jac_;
+  bool learning_;
+  long replay_period_steps_;
+  CriticHealth health_;
+  std::optional<double> informativity_time_;
+  double sigma_min_ = 0.0;
+  double alpha_c_ = 0.0;
+  CriticGain gain_;
+};
+
+}  // namespace kairos::agent

@@ -1,0 +1,34 @@
+#include "kairos/agent/cost.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace kairos::agent {
+
+double saturated_utility(const Vec& u, const Vec& u_bar, const Vec& r) {
+  double total = 0.0;
+  for (Eigen::Index l = 0; l < u.size(); ++l) {
+    const double x = u(l) / u_bar(l);
+    const double ax = std::abs(x);
+    if (ax > 1.0) return std::numeric_limits<double>::infinity();
+    const double bracket = ax == 1.0 ? 2.0 * std::log(2.0)
+                                     : (1.0 + x) * std::log1p(x) + (1.0 - x) * std::log1p(-x);
+    total += u_bar(l) * u_bar(l) * r(l) * bracket;
+  }
+  return total;
+}
+
+Vec saturated_utility_gradient(const Vec& u, const Vec& u_bar, const Vec& r) {
+  Vec g(u.size());
+  for (Eigen::Index l = 0; l < u.size(); ++l) g(l) = 2.0 * u_bar(l) * r(l) * std::atanh(u(l) / u_bar(l));
+  return g;
+}
+
+double StatePenalty::operator()(const Vec& chi) const {
+  const double n2 = chi.squaredNorm();
+  double v = chi.cwiseAbs2().dot(q);
+  if (lambda_x > 0.0 && n2 > 0.0) v += lambda_x * (kappa1 * std::pow(n2, gamma1) + kappa2 * std::pow(n2, nu));
+  return v;
+}
+
+}  // namespace kairos::agent

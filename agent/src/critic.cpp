@@ -1,0 +1,71 @@
+#include "kairos/agent/critic.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace kairos::agent {
+
+CriticBasis::CriticBasis(const CriticSpec& spec)
+    : basis_(spec.basis), scale_(spec.normalisation), centres_(spec.centres), widths_(spec.widths) {
+  const auto n = scale_.size();
+  size_ = basis_ == CriticSpec::Basis::Quadratic ? static_cast<int>(n * (n + 1) / 2)
+                                                  : static_cast<int>(centres_.rows());
+}
+
+void CriticBasis::evaluate(const Vec& chi, Vec& phi, Mat& jac) const {
+  const auto n = scale_.size();
+  if (chi.size() != n) throw std::invalid_argument("critic: chi has the wrong dimension");
+  const Vec x = chi.cwiseQuotient(scale_);
+  phi.resize(size_);
+  jac.resize(size_, n);
+  if (basis_ == CriticSpec::Basis::Quadratic) {
+    jac.setZero();
+    int k = 0;
+    for (Eigen::Index a = 0; a < n; ++a)
+      for (Eigen::Index b = a; b < n; ++b, ++k) {
+        phi(k) = x(a) * x(b);
+        jac(k, a) += x(b) / scale_(a);
+        jac(k, b) += x(a) / scale_(b);
+      }
+    return;
+  }
+  const double sign = basis_ == CriticSpec::Basis::Gaussian ? 1.0 : -1.0;
+  for (int k = 0; k < size_; ++k) {
+    const Vec d = x - centres_.row(k).transpose();
+    const double s2 = widths_(k) * widths_(k);
+    const double g = std::exp(-d.squaredNorm() / s2);
+    phi(k) = basis_ == CriticSpec::Basis::Gaussian ? g : 1.0 - g;
+    // d/d chi of exp(-||chi./s - c||^2/sigma^2) = g * (-2 (chi_bar - c) / sigma^2) ./ s
+    jac.row(k) = (sign * g * (-2.0 / s2)) * d.cwiseQuotient(scale_).transpose();
+  }
+}
+
+Vec CriticBasis::features(const Vec& chi) const {
+  Vec phi;
+  Mat jac;
+  evaluate(chi, phi, jac);
+  return phi;
+}
+
+Mat CriticBasis::jacobian(const Vec& chi) const {
+  Vec phi;
+  Mat jac;
+  evaluate(chi, phi, jac);
+  return jac;
+}
+
+Vec CriticBasis::weights_of_quadratic_form(const Mat& p) const {
+  if (basis_ != CriticSpec::Basis::Quadratic) throw std::logic_error("weights_of_quadratic_form: not a quadratic basis");
+  const auto n = scale_.size();
+  Vec w(size_);
+  int k = 0;
+  for (Eigen::Index a = 0; a < n; ++a)
+    for (Eigen::Index b = a; b < n; ++b, ++k) {
+      // chi^T P chi = sum_a P_aa chi_a^2 + sum_{a<b} 2 P_ab chi_a chi_b, chi_a = s_a chi_bar_a
+      const double coeff = (a == b ? p(a, a) : p(a, b) + p(b, a));
+      w(k) = coeff * scale_(a) * scale_(b);
+    }
+  return w;
+}
+
+}  // namespace kairos::agent

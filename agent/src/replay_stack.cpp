@@ -1,0 +1,76 @@
+#include "kairos/agent/replay_stack.hpp"
+
+#include <cmath>
+
+namespace kairos::agent {
+namespace {
+Vec psi_of(const Vec& dphi) { return dphi / regressor_norm(dphi); }
+}  // namespace
+
+ReplayStack::ReplayStack(int capacity, int basis_size, ReplaySpec::Selection selection)
+    : capacity_(capacity), basis_size_(basis_size), selection_(selection), gram_(Mat::Zero(basis_size, basis_size)) {
+  samples_.reserve(static_cast<std::size_t>(capacity));
+}
+
+double ReplayStack::sigma_min_of_gram(const Mat& gram) const {
+  if (size() < basis_size_) return 0.0;
+  Eigen::SelfAdjointEigenSolver<Mat> es(gram, Eigen::EigenvaluesOnly);
+  return std::sqrt(std::max(0.0, es.eigenvalues()(0)));
+}
+
+bool ReplayStack::offer(ReplaySample sample) {
+  const Vec psi = psi_of(sample.delta_phi);
+  if (size() < capacity_) {
+    gram_ += psi * psi.transpose();
+    samples_.push_back(std::move(sample));
+    return true;
+  }
+  switch (selection_) {
+    case ReplaySpec::Selection::First:
+      return false;
+    case ReplaySpec::Selection::Fifo: {
+      samples_.erase(samples_.begin());
+      samples_.push_back(std::move(sample));
+      rebuild_gram();
+      return true;
+    }
+    case ReplaySpec::Selection::Informative: {
+      const double current = sigma_min_of_gram(gram_);
+      double best = current;
+      int best_k = -1;
+      for (int k = 0; k < size(); ++k) {
+        const Vec old = psi_of(samples_[static_cast<std::size_t>(k)].delta_phi);
+        const Mat g = gram_ - old * old.transpose() + psi * psi.transpose();
+        const double s = sigma_min_of_gram(g);
+        if (s > best) {
+          best = s;
+          best_k = k;
+        }
+      }
+      if (best_k < 0) return false;
+      samples_[static_cast<std::size_t>(best_k)] = std::move(sample);
+      rebuild_gram();
+      return true;
+    }
+  }
+  return false;
+}
+
+void ReplayStack::rebuild_gram() {
+  // Rebuilt rather than downdated, so that no round-off accumulates.
+  gram_.setZero();
+  for (const auto& s : samples_) {
+    const Vec p = psi_of(s.delta_phi);
+    gram_ += p * p.transpose();
+  }
+}
+
+double ReplayStack::informativity() const {
+  if (size() < basis_size_) return 0.0;
+  Mat psi(basis_size_, size());
+  for (int k = 0; k < size(); ++k) psi.col(k) = psi_of(samples_[static_cast<std::size_t>(k)].delta_phi);
+  Eigen::JacobiSVD<Mat> svd(psi);
+  return svd.singularValues()(basis_size_ - 1);
+}
+
+}  // namespace kairos::agent

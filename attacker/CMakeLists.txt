@@ -1,0 +1,3 @@
+add_library(kairos_attacker src/attacker.cpp)
+target_include_directories(kairos_attacker PUBLIC include)
+target_link_libraries(kairos_attacker PUBLIC kairos_common PRIVATE kairos_warnings)

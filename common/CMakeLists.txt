@@ -1,0 +1,15 @@
+# kairos_common: scenario, graph, signals, integrators, special functions,
+# telemetry and summary writers. No DDS, no process code.
+add_library(kairos_common
+  src/graph.cpp
+  src/signals.cpp
+  src/input_model.cpp
+  src/scenario.cpp
+  src/two_power.cpp
+  src/telemetry.cpp
+)
+target_include_directories(kairos_common PUBLIC include)
+target_link_libraries(kairos_common
+  PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json spdlog::spdlog
+  PRIVATE kairos_warnings)
+target_compile_definitions(kairos_common PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")

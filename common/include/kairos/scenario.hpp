@@ -1,0 +1,201 @@
+#pragma once
+// A scenario: one YAML file that describes a whole experiment (DESIGN.md §5).
+// Every field is validated at load; unknown fields are errors. The reference
+// of every field, with its default, is docs/scenario.md.
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "kairos/graph.hpp"
+#include "kairos/input_model.hpp"
+#include "kairos/linalg.hpp"
+#include "kairos/signals.hpp"
+
+namespace kairos {
+
+/// A scenario that failed validation: what() reads "FILE: FIELD: what was
+/// expected (got ...)".
+class ScenarioError : public std::runtime_error {
+ public:
+  ScenarioError(const std::string& file, const std::string& field, const std::string& message)
+      : std::runtime_error(file + ": " + (field.empty() ? std::string() : field + ": ") + message),
+        file_(file), field_(field) {}
+  const std::string& file() const { return file_; }
+  const std::string& field() const { return field_; }
+
+ private:
+  std::string file_, field_;
+};
+
+struct TimeSpec {
+  double dt = 0.01;       ///< Ts, s
+  double horizon = 60.0;  ///< s
+  long steps() const;     ///< horizon / dt, rounded
+};
+
+struct LeaderSpec {
+  enum class Model { ForcedOscillator };
+  Model model = Model::ForcedOscillator;
+  Vec x0;  ///< col(p0, v0)
+  // forced_oscillator, per axis l:  v0l' = -stiffness_l p0l - damping_l v0l + amplitude_l cos(frequency_l t + phase_l)
+  Vec stiffness, damping, amplitude, frequency, phase;
+};
+
+struct DriftSpec {
+  enum class Model { PaperPlanar, DampedDoubleIntegrator };
+  Model model = Model::PaperPlanar;
+  // paper_planar (Section VI), per axis x (l=0), y (l=1):
+  //   F_x = -damping_0 v_x + sin_gain_0 sin(sin_freq_0 p_x) + cross_gain sin(p_y v_x / cross_scale)
+  //         + forcing_amplitude cos(forcing_frequency_0 t + theta_i) + c_i
+  //   F_y = -damping_1 v_y + sin_gain_1 sin(sin_freq_1 p_y) + cross_gain sin(p_x v_y / cross_scale)
+  //         + forcing_amplitude sin(forcing_frequency_1 t + theta_i) - c_i
+  //   c_i = coupling_gain v_x v_y / (1 + coupling_softening (v_x^2 + v_y^2)),  theta_i = phase_step (i-1)
+  // damped_double_integrator: F_l = -damping_l v_l.
+  Vec damping;
+  Vec sin_gain, sin_freq;
+  double cross_gain = 0.05, cross_scale = 8.0;
+  double forcing_amplitude = 0.035;
+  Vec forcing_frequency;
+  double phase_step = 0.7;
+  double coupling_gain = 0.02, coupling_softening = 0.20;
+};
+
+struct FollowerSpec {
+  int id = 0;  ///< 1-based, the paper's i
+  Vec offset;  ///< h_i
+  Vec x0;      ///< x_i(0), before scaling
+  std::optional<DecayingSinusoids> disturbance;  ///< omega_i(t); none = 0
+};
+
+struct AttackSpec {
+  int target = 0;  ///< follower id
+  DecayingSinusoids signal;  ///< u_ai(t), shape decaying_sinusoids
+};
+
+struct ControlSpec {
+  Vec u_bar;       ///< diag of U_bar, m
+  Vec r;           ///< diag of R_i, m
+  Vec r_neighbour; ///< diag of R_ij, m
+};
+
+struct CriticSpec {
+  enum class Basis { Gaussian, GaussianBowl, Quadratic };
+  Basis basis = Basis::Gaussian;
+  Vec normalisation;  ///< chi_bar = chi ./ normalisation, n
+  Mat centres;        ///< K x n (gaussian bases)
+  Vec widths;         ///< K (gaussian bases)
+  Vec initial_weights;  ///< K
+  int size() const;     ///< number of basis functions K
+};
+
+struct CostSpec {
+  Vec q;                 ///< diag of Q_i, n
+  double kappa1 = 1.0;   ///< kappa_i1
+  double kappa2 = 1.0;   ///< kappa_i2
+  std::optional<double> lambda_x;  ///< none = synthesised from the deadline
+  double attenuation = 5.0;  ///< gamma_i
+  Vec t_self;            ///< diag of T_ii, dim(varpi_i) = m (omega) + m (u_a)
+  Vec t_neighbour;       ///< diag of T_ij
+};
+
+struct ReplaySpec {
+  enum class Selection { Fifo, First, Informative };
+  double period = 0.05;
+  double start = 0.0;
+  double stop = 8.0;
+  int capacity = 80;
+  Selection selection = Selection::Fifo;
+  double informativity_threshold = 1e-9;  ///< sigma_min above this counts as informative
+};
+
+struct CriticIntegratorSpec {
+  enum class Scheme { Proximal, Euler };
+  Scheme scheme = Scheme::Proximal;
+  std::optional<double> alpha;  ///< fixed alpha_c; none = synthesised from T_W and sigma_min
+  double alpha_cap = 1e4;       ///< alpha_c is never larger than this
+  int newton_iterations = 12;
+};
+
+struct ExcitationSpec {
+  enum class Kind { None, Sines };
+  Kind kind = Kind::None;
+  double amplitude = 0.0;   ///< added to the tanh argument, so |u| < U_bar still holds
+  Vec frequencies;          ///< rad/s
+  double stop = 8.0;        ///< s
+};
+
+struct HealthSpec {
+  enum class Fallback { LastHealthy, Initial };
+  double max_weight_norm = 1e6;
+  double max_residual = 1e9;
+  Fallback fallback = Fallback::LastHealthy;
+};
+
+struct LearningSpec {
+  bool enabled = true;
+  double window = 0.25;  ///< T_i
+  double gamma1 = 0.65, gamma2 = 1.70;
+  double k1 = 1.20, k2 = 0.18, k1_replay = 1.20, k2_replay = 0.18;
+  ReplaySpec replay;
+  CriticIntegratorSpec integrator;
+  ExcitationSpec excitation;
+  HealthSpec health;
+};
+
+struct DeadlineSpec {
+  double t_p = 20.0;                ///< the assigned deadline T_p
+  std::optional<double> informativity_bound;  ///< bar T_E; none = replay.stop
+  double allocation = 0.5;          ///< vartheta_T: T_W = vartheta_T (T_p - bar T_E - T_max)
+  double theta_w = 0.5, theta_j = 0.5;
+  double residual_radius = 1.0;     ///< ||chi|| radius that judges the deadline
+  double value_bound = 1.0;         ///< bar c_i: V* <= bar c_i ||chi||^2
+  double value_rate_bound = 1000.0; ///< L_{dV_i}: |dV*/dt| <= L
+  double operating_radius = 50.0;   ///< r_Omega_i: ||chi_i|| on the operating region
+};
+
+struct Scenario {
+  std::string name;
+  std::string source;  ///< the file it came from
+  int n = 4, m = 2;    ///< state and input dimension, n = 2m
+  TimeSpec time;
+  Graph graph{Mat::Zero(1, 1), Vec::Zero(1)};
+  LeaderSpec leader;
+  DriftSpec drift;
+  InputModelSpec input_matrix;        ///< g_i
+  InputModelSpec disturbance_matrix;  ///< d_i
+  std::vector<FollowerSpec> followers;  ///< sorted by id, ids 1..N
+  std::vector<AttackSpec> attacks;
+  ControlSpec control;
+  CriticSpec critic;
+  CostSpec cost;
+  LearningSpec learning;
+  DeadlineSpec deadline;
+
+  int followers_count() const { return static_cast<int>(followers.size()); }
+  /// x_i(0) = x0(0) + h_i + scale (x_i(0) - x0(0) - h_i).
+  Vec scaled_initial_state(int index, double scale) const;
+};
+
+/// A `--set key=value` override: a dotted path (sequence indices are numbers,
+/// e.g. followers.0.x0) and a YAML value.
+struct Override {
+  std::string path;
+  std::string value;
+};
+/// Parses "key=value"; throws ScenarioError on a malformed one.
+Override parse_override(const std::string& text);
+
+/// Loads and validates a scenario. Throws ScenarioError.
+Scenario load_scenario(const std::string& path, const std::vector<Override>& overrides = {});
+/// The same from YAML text (`source` names it in errors).
+Scenario load_scenario_text(const std::string& yaml, const std::string& source,
+                            const std::vector<Override>& overrides = {});
+
+/// The YAML text after overrides, as loaded (written to a run directory as
+/// the resolved scenario, so that a run can be repeated exactly).
+std::string resolved_scenario_yaml(const std::string& path, const std::vector<Override>& overrides);
+
+}  // namespace kairos

@@ -1,0 +1,27 @@
+#include "kairos/input_model.hpp"
+
+#include <cmath>
+
+namespace kairos {
+
+Vec input_diagonal(const InputModelSpec& spec, int index, const Vec& x) {
+  const auto m = spec.base.size();
+  if (spec.model == InputModelSpec::Model::Constant) return spec.base;
+  Vec g(m);
+  for (Eigen::Index l = 0; l < m; ++l) {
+    const double arg = spec.frequency(l) * x(l) + spec.phase_step(l) * index;
+    const double trig =
+        spec.trig[static_cast<std::size_t>(l)] == SinusoidTerm::Kind::Sin ? std::sin(arg) : std::cos(arg);
+    g(l) = spec.base(l) + spec.amplitude(l) * trig;
+  }
+  return g;
+}
+
+Mat velocity_channel_matrix(const Vec& diagonal) {
+  const auto m = diagonal.size();
+  Mat g = Mat::Zero(2 * m, m);
+  for (Eigen::Index l = 0; l < m; ++l) g(m + l, l) = diagonal(l);
+  return g;
+}
+
+}  // namespace kairos

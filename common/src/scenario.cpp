@@ -1,0 +1,712 @@
+#include "kairos/scenario.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace kairos {
+namespace {
+
+constexpr int kMaxFollowers = 64;
+constexpr int kMaxInputDim = 8;
+constexpr int kMaxBasis = 512;
+constexpr long kMaxSteps = 100'000'000;
+
+std::string describe(const YAML::Node& node) {
+  if (!node.IsDefined() || node.IsNull()) return "nothing";
+  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  if (node.IsSequence()) return "a list of " + std::to_string(node.size());
+  if (node.IsMap()) return "a mapping";
+  return "an unknown node";
+}
+
+// Reads one YAML mapping, remembering which keys were used, so that unknown
+// keys are reported when the mapping is done.
+class MapReader {
+ public:
+  MapReader(const YAML::Node& node, std::string path, const std::string& file)
+      : node_(node), path_(std::move(path)), file_(file) {
+    if (node_.IsDefined() && !node_.IsNull() && !node_.IsMap())
+      fail("", "expected a mapping, got " + describe(node_));
+  }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& message) const {
+    throw ScenarioError(file_, join(key), message);
+  }
+  std::string join(const std::string& key) const {
+    if (key.empty()) return path_;
+    return path_.empty() ? key : path_ + "." + key;
+  }
+  const std::string& file() const { return file_; }
+
+  bool has(const std::string& key) const {
+    return node_.IsMap() && node_[key].IsDefined() && !node_[key].IsNull();
+  }
+  YAML::Node raw(const std::string& key) {
+    seen_.insert(key);
+    return node_.IsMap() ? node_[key] : YAML::Node();
+  }
+  YAML::Node required(const std::string& key) {
+    if (!has(key)) fail(key, "is required but missing");
+    return raw(key);
+  }
+  MapReader map(const std::string& key) { return MapReader(raw(key), join(key), file_); }
+
+  double number(const std::string& key, std::optional<double> def = std::nullopt) {
+    if (!has(key)) {
+      raw(key);
+      if (!def) fail(key, "is required but missing (expected a number)");
+      return *def;
+    }
+    return scalar_number(raw(key), join(key));
+  }
+  std::optional<double> number_or_auto(const std::string& key, std::optional<double> def = std::nullopt) {
+    if (!has(key)) return raw(key), def;
+    const auto n = raw(key);
+    if (n.IsScalar() && n.Scalar() == "auto") return std::nullopt;
+    return scalar_number(n, join(key));
+  }
+  long integer(const std::string& key, std::optional<long> def = std::nullopt) {
+    if (!has(key)) {
+      raw(key);
+      if (!def) fail(key, "is required but missing (expected an integer)");
+      return *def;
+    }
+    const auto n = raw(key);
+    const double v = scalar_number(n, join(key));
+    if (v != std::floor(v) || std::abs(v) > 1e15)
+      throw ScenarioError(file_, join(key), "expected an integer, got " + describe(n));
+    return static_cast<long>(v);
+  }
+  bool boolean(const std::string& key, bool def) {
+    if (!has(key)) return raw(key), def;
+    const auto n = raw(key);
+    bool b = false;
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, b))
+      throw ScenarioError(file_, join(key), "expected true or false, got " + describe(n));
+    return b;
+  }
+  std::string text(const std::string& key, std::optional<std::string> def = std::nullopt) {
+    if (!has(key)) {
+      raw(key);
+      if (!def) fail(key, "is required but missing (expected a string)");
+      return *def;
+    }
+    const auto n = raw(key);
+    if (!n.IsScalar()) throw ScenarioError(file_, join(key), "expected a string, got " + describe(n));
+    return n.Scalar();
+  }
+  template <class E>
+  E choice(const std::string& key, const std::vector<std::pair<std::string, E>>& options, std::optional<E> def) {
+    if (!has(key) && def) return raw(key), *def;
+    const std::string v = text(key);
+    for (const auto& [name, value] : options)
+      if (name == v) return value;
+    std::string list;
+    for (const auto& o : options) list += (list.empty() ? "" : ", ") + o.first;
+    fail(key, "expected one of " + list + ", got '" + v + "'");
+  }
+  Vec vector(const std::string& key, int size, std::optional<Vec> def = std::nullopt) {
+    if (!has(key)) {
+      raw(key);
+      if (!def) fail(key, "is required but missing (expected a list of " + std::to_string(size) + " numbers)");
+      return *def;
+    }
+    return read_vector(raw(key), join(key), size);
+  }
+
+  // Every key of the mapping must have been read.
+  void done() const {
+    if (!node_.IsMap()) return;
+    for (const auto& kv : node_) {
+      const auto key = kv.first.as<std::string>();
+      if (!seen_.count(key)) {
+        std::string known;
+        for (const auto& s : seen_) known += (known.empty() ? "" : ", ") + s;
+        fail(key, "unknown field (known here: " + known + ")");
+      }
+    }
+  }
+
+  double scalar_number(const YAML::Node& n, const std::string& path) const {
+    double v = 0.0;
+    if (!n.IsScalar() || !YAML::convert<double>::decode(n, v))
+      throw ScenarioError(file_, path, "expected a number, got " + describe(n));
+    if (!std::isfinite(v)) throw ScenarioError(file_, path, "expected a finite number, got " + describe(n));
+    return v;
+  }
+  Vec read_vector(const YAML::Node& n, const std::string& path, int size) const {
+    if (!n.IsSequence())
+      throw ScenarioError(file_, path, "expected a list of " + (size >= 0 ? std::to_string(size) + " " : "") +
+                                           "numbers, got " + describe(n));
+    if (size >= 0 && static_cast<int>(n.size()) != size)
+      throw ScenarioError(file_, path,
+                          "expected " + std::to_string(size) + " numbers, got " + std::to_string(n.size()));
+    Vec v(static_cast<Eigen::Index>(n.size()));
+    for (std::size_t k = 0; k < n.size(); ++k)
+      v(static_cast<Eigen::Index>(k)) = scalar_number(n[k], path + "[" + std::to_string(k) + "]");
+    return v;
+  }
+  Mat read_matrix(const YAML::Node& n, const std::string& path, int rows, int cols) const {
+    if (!n.IsSequence()) throw ScenarioError(file_, path, "expected a list of rows, got " + describe(n));
+    if (rows >= 0 && static_cast<int>(n.size()) != rows)
+      throw ScenarioError(file_, path, "expected " + std::to_string(rows) + " rows, got " + std::to_string(n.size()));
+    const int r = static_cast<int>(n.size());
+    Mat m(r, std::max(cols, 0));
+    for (int i = 0; i < r; ++i) {
+      const auto row = read_vector(n[static_cast<std::size_t>(i)], path + "[" + std::to_string(i) + "]", cols);
+      if (i == 0 && cols < 0) m.resize(r, row.size());
+      if (row.size() != m.cols())
+        throw ScenarioError(file_, path + "[" + std::to_string(i) + "]",
+                            "expected " + std::to_string(m.cols()) + " numbers like row 0, got " +
+                                std::to_string(row.size()));
+      m.row(i) = row.transpose();
+    }
+    return m;
+  }
+
+ private:
+  YAML::Node node_;
+  std::string path_;
+  const std::string& file_;
+  std::set<std::string> seen_;
+};
+
+// --- value checks ----------------------------------------------------------
+
+void require(MapReader& r, const std::string& key, bool ok, const std::string& what, double got) {
+  if (!ok) {
+    std::ostringstream s;
+    s << "expected " << what << ", got " << got;
+    r.fail(key, s.str());
+  }
+}
+double positive(MapReader& r, const std::string& key, std::optional<double> def = std::nullopt) {
+  const double v = r.number(key, def);
+  require(r, key, v > 0, "a number > 0", v);
+  return v;
+}
+double nonnegative(MapReader& r, const std::string& key, std::optional<double> def = std::nullopt) {
+  const double v = r.number(key, def);
+  require(r, key, v >= 0, "a number >= 0", v);
+  return v;
+}
+double open_unit(MapReader& r, const std::string& key, double def) {
+  const double v = r.number(key, def);
+  require(r, key, v > 0 && v < 1, "a number in (0, 1)", v);
+  return v;
+}
+Vec positive_vector(MapReader& r, const std::string& key, int size, std::optional<Vec> def = std::nullopt) {
+  Vec v = r.vector(key, size, std::move(def));
+  for (Eigen::Index k = 0; k < v.size(); ++k)
+    if (!(v(k) > 0))
+      r.fail(key + "[" + std::to_string(k) + "]", "expected a number > 0, got " + std::to_string(v(k)));
+  return v;
+}
+long steps_of(MapReader& r, const std::string& key, double value, double dt) {
+  const double ratio = value / dt;
+  const double rounded = std::round(ratio);
+  if (std::abs(ratio - rounded) > 1e-6 * std::max(1.0, ratio) || rounded < 1)
+    r.fail(key, "expected a positive multiple of time.dt = " + std::to_string(dt) + ", got " + std::to_string(value));
+  return static_cast<long>(rounded);
+}
+
+// --- sections --------------------------------------------------------------
+
+SinusoidTerm read_term(const YAML::Node& n, const std::string& path, const std::string& file) {
+  MapReader r(n, path, file);
+  if (!n.IsMap()) r.fail("", "expected a term {kind, amplitude, frequency, phase}, got " + describe(n));
+  SinusoidTerm t;
+  t.kind = r.choice<SinusoidTerm::Kind>("kind", {{"sin", SinusoidTerm::Kind::Sin}, {"cos", SinusoidTerm::Kind::Cos}},
+                                        std::nullopt);
+  t.amplitude = r.number("amplitude");
+  t.frequency = r.number("frequency");
+  t.phase = r.number("phase", 0.0);
+  r.done();
+  return t;
+}
+
+DecayingSinusoids read_signal(MapReader r, int channels) {
+  DecayingSinusoids s;
+  const auto shape = r.text("shape", std::string("decaying_sinusoids"));
+  if (shape != "decaying_sinusoids") r.fail("shape", "expected decaying_sinusoids, got '" + shape + "'");
+  s.start = nonnegative(r, "start", 0.0);
+  if (r.has("stop")) {
+    s.stop = r.number("stop");
+    require(r, "stop", s.stop > s.start, "a time after start", s.stop);
+  } else {
+    r.raw("stop");
+  }
+  s.decay = nonnegative(r, "decay", 0.0);
+  const auto ch = r.required("channels");
+  if (!ch.IsSequence() || static_cast<int>(ch.size()) != channels)
+    r.fail("channels", "expected " + std::to_string(channels) + " channels (one list of terms per input), got " +
+                           describe(ch));
+  for (std::size_t c = 0; c < ch.size(); ++c) {
+    const std::string path = r.join("channels") + "[" + std::to_string(c) + "]";
+    if (!ch[c].IsSequence()) throw ScenarioError(r.file(), path, "expected a list of terms, got " + describe(ch[c]));
+    std::vector<SinusoidTerm> terms;
+    for (std::size_t k = 0; k < ch[c].size(); ++k)
+      terms.push_back(read_term(ch[c][k], path + "[" + std::to_string(k) + "]", r.file()));
+    s.channels.push_back(std::move(terms));
+  }
+  r.done();
+  return s;
+}
+
+InputModelSpec read_input_model(MapReader r, int m, bool paper_defaults) {
+  InputModelSpec s;
+  using M = InputModelSpec::Model;
+  s.model = r.choice<M>("model", {{"constant", M::Constant}, {"paper_planar", M::PaperPlanar}},
+                        paper_defaults ? M::PaperPlanar : M::Constant);
+  if (s.model == M::PaperPlanar) {
+    if (m != 2) r.fail("model", "paper_planar needs a planar follower (m = 2), got m = " + std::to_string(m));
+    s.base = r.vector("base", m, Vec{{1.0, 0.95}});
+    s.amplitude = r.vector("amplitude", m, Vec{{0.08, 0.08}});
+    s.frequency = r.vector("frequency", m, Vec{{0.30, 0.25}});
+    s.phase_step = r.vector("phase_step", m, Vec{{0.20, -0.20}});
+    s.trig = {SinusoidTerm::Kind::Cos, SinusoidTerm::Kind::Sin};
+    if (r.has("trig")) {
+      const auto n = r.raw("trig");
+      if (!n.IsSequence() || static_cast<int>(n.size()) != m) r.fail("trig", "expected a list of " + std::to_string(m) + " of sin|cos");
+      for (int l = 0; l < m; ++l) {
+        const auto v = n[static_cast<std::size_t>(l)].Scalar();
+        if (v != "sin" && v != "cos") r.fail("trig[" + std::to_string(l) + "]", "expected sin or cos, got '" + v + "'");
+        s.trig[static_cast<std::size_t>(l)] = v == "sin" ? SinusoidTerm::Kind::Sin : SinusoidTerm::Kind::Cos;
+      }
+    } else {
+      r.raw("trig");
+    }
+    const Vec floor = s.base.cwiseAbs() - s.amplitude.cwiseAbs();
+    for (int l = 0; l < m; ++l)
+      if (!(s.base(l) > std::abs(s.amplitude(l))))
+        r.fail("base[" + std::to_string(l) + "]", "must exceed |amplitude| so that the input gain stays positive, got " +
+                                                      std::to_string(s.base(l)));
+  } else {
+    s.base = positive_vector(r, "base", m, Vec::Ones(m));
+  }
+  r.done();
+  return s;
+}
+
+DriftSpec read_drift(MapReader r, int m) {
+  DriftSpec d;
+  using M = DriftSpec::Model;
+  d.model = r.choice<M>("model", {{"paper_planar", M::PaperPlanar}, {"damped_double_integrator", M::DampedDoubleIntegrator}},
+                        M::PaperPlanar);
+  if (d.model == M::PaperPlanar) {
+    if (m != 2) r.fail("model", "paper_planar needs a planar follower (m = 2), got m = " + std::to_string(m));
+    d.damping = r.vector("damping", 2, Vec{{0.30, 0.28}});
+    d.sin_gain = r.vector("sin_gain", 2, Vec{{0.16, 0.15}});
+    d.sin_freq = r.vector("sin_freq", 2, Vec{{0.45, 0.42}});
+    d.cross_gain = r.number("cross_gain", 0.05);
+    d.cross_scale = positive(r, "cross_scale", 8.0);
+    d.forcing_amplitude = r.number("forcing_amplitude", 0.035);
+    d.forcing_frequency = r.vector("forcing_frequency", 2, Vec{{0.80, 0.70}});
+    d.phase_step = r.number("phase_step", 0.7);
+    d.coupling_gain = r.number("coupling_gain", 0.02);
+    d.coupling_softening = nonnegative(r, "coupling_softening", 0.20);
+  } else {
+    d.damping = r.vector("damping", m, Vec::Zero(m));
+  }
+  r.done();
+  return d;
+}
+
+LeaderSpec read_leader(MapReader r, int n, int m) {
+  LeaderSpec l;
+  const auto model = r.text("model", std::string("forced_oscillator"));
+  if (model != "forced_oscillator") r.fail("model", "expected forced_oscillator, got '" + model + "'");
+  l.x0 = r.vector("x0", n);
+  l.stiffness = r.vector("stiffness", m, Vec::Zero(m));
+  l.damping = r.vector("damping", m, Vec::Zero(m));
+  l.amplitude = r.vector("amplitude", m, Vec::Zero(m));
+  l.frequency = r.vector("frequency", m, Vec::Zero(m));
+  l.phase = r.vector("phase", m, Vec::Zero(m));
+  r.done();
+  return l;
+}
+
+Scenario parse(const YAML::Node& root, const std::string& file) {
+  if (!root.IsMap()) throw ScenarioError(file, "", "expected a YAML mapping at the top, got " + describe(root));
+  MapReader top(root, "", file);
+  Scenario s;
+  s.source = file;
+  const long version = top.integer("kairos", 1);
+  if (version != 1) top.fail("kairos", "schema version 1 is the only one this build reads, got " + std::to_string(version));
+  s.name = top.text("name", std::string("unnamed"));
+
+  {
+    auto t = top.map("time");
+    s.time.dt = positive(t, "dt", 0.01);
+    s.time.horizon = positive(t, "horizon", 60.0);
+    const auto integrator = t.text("integrator", std::string("rk4"));
+    if (integrator != "rk4") t.fail("integrator", "expected rk4, got '" + integrator + "'");
+    const double steps = s.time.horizon / s.time.dt;
+    if (steps > static_cast<double>(kMaxSteps))
+      t.fail("horizon", "horizon / dt = " + std::to_string(steps) + " steps is more than the limit of " +
+                            std::to_string(kMaxSteps));
+    steps_of(t, "horizon", s.time.horizon, s.time.dt);
+    t.done();
+  }
+
+  // Dimensions follow from the leader's state: n = 2m.
+  {
+    auto l = top.map("leader");
+    const auto x0 = l.required("x0");
+    if (!x0.IsSequence() || x0.size() == 0 || x0.size() % 2 != 0 || static_cast<int>(x0.size()) > 2 * kMaxInputDim)
+      l.fail("x0", "expected an even-length list col(p0, v0) of at most " + std::to_string(2 * kMaxInputDim) +
+                       " numbers, got " + describe(x0));
+    s.n = static_cast<int>(x0.size());
+    s.m = s.n / 2;
+    s.leader = read_leader(std::move(l), s.n, s.m);
+  }
+  const int n = s.n, m = s.m;
+
+  // Followers before the graph, so that the graph can be checked against them.
+  {
+    const auto list = top.required("followers");
+    if (!list.IsSequence() || list.size() == 0)
+      top.fail("followers", "expected a non-empty list of followers, got " + describe(list));
+    if (static_cast<int>(list.size()) > kMaxFollowers)
+      top.fail("followers", std::to_string(list.size()) + " followers is more than the limit of " +
+                                std::to_string(kMaxFollowers));
+    std::map<int, std::size_t> where;
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      MapReader f(list[k], "followers[" + std::to_string(k) + "]", file);
+      if (!list[k].IsMap()) f.fail("", "expected a follower mapping {id, offset, x0}, got " + describe(list[k]));
+      FollowerSpec fs;
+      fs.id = static_cast<int>(f.integer("id"));
+      if (fs.id < 1 || fs.id > static_cast<int>(list.size()))
+        f.fail("id", "expected an id in 1.." + std::to_string(list.size()) + " (ids number the followers 1..N), got " +
+                         std::to_string(fs.id));
+      if (where.count(fs.id))
+        f.fail("id", "duplicate follower id " + std::to_string(fs.id) + " (also followers[" +
+                         std::to_string(where[fs.id]) + "])");
+      where[fs.id] = k;
+      fs.offset = f.vector("offset", n);
+      fs.x0 = f.vector("x0", n);
+      if (f.has("disturbance")) fs.disturbance = read_signal(f.map("disturbance"), m);
+      else f.raw("disturbance");
+      f.done();
+      s.followers.push_back(std::move(fs));
+    }
+    std::sort(s.followers.begin(), s.followers.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
+  }
+  const int N = s.followers_count();
+
+  {
+    auto g = top.map("graph");
+    const Mat a = g.read_matrix(g.required("adjacency"), g.join("adjacency"), N, N);
+    const Vec b = g.read_vector(g.required("pinning"), g.join("pinning"), N);
+    for (int i = 0; i < N; ++i) {
+      if (a(i, i) != 0.0)
+        g.fail("adjacency[" + std::to_string(i) + "][" + std::to_string(i) + "]",
+               "follower " + std::to_string(i + 1) + " has a self-loop; the diagonal must be 0");
+      if (b(i) < 0) g.fail("pinning[" + std::to_string(i) + "]", "expected a gain >= 0, got " + std::to_string(b(i)));
+      for (int j = 0; j < N; ++j)
+        if (a(i, j) < 0)
+          g.fail("adjacency[" + std::to_string(i) + "][" + std::to_string(j) + "]",
+                 "expected a weight >= 0, got " + std::to_string(a(i, j)));
+    }
+    s.graph = Graph(a, b);
+    const auto unreachable = s.graph.unreachable_from_leader();
+    if (!unreachable.empty() || !s.graph.leader_globally_reachable()) {
+      std::string who;
+      for (int i : unreachable) who += (who.empty() ? "" : ", ") + std::to_string(i + 1);
+      g.fail("", "the leader is not globally reachable (H = L + B0 is singular)" +
+                     (who.empty() ? std::string() : ": no directed path from the leader to follower(s) " + who));
+    }
+    g.done();
+  }
+
+  {
+    auto p = top.map("plant");
+    s.drift = read_drift(p.map("drift"), m);
+    s.input_matrix = read_input_model(p.map("input_matrix"), m, /*paper_defaults=*/m == 2);
+    s.disturbance_matrix = read_input_model(p.map("disturbance_matrix"), m, /*paper_defaults=*/false);
+    p.done();
+  }
+
+  {
+    const auto list = top.raw("attacks");
+    if (list.IsDefined() && !list.IsNull()) {
+      if (!list.IsSequence()) top.fail("attacks", "expected a list of attacks, got " + describe(list));
+      for (std::size_t k = 0; k < list.size(); ++k) {
+        const std::string path = "attacks[" + std::to_string(k) + "]";
+        if (!list[k].IsMap()) throw ScenarioError(file, path, "expected an attack mapping, got " + describe(list[k]));
+        YAML::Node copy = YAML::Clone(list[k]);
+        MapReader a(copy, path, file);
+        AttackSpec as;
+        as.target = static_cast<int>(a.integer("target"));
+        if (as.target < 1 || as.target > N)
+          a.fail("target", "expected a follower id in 1.." + std::to_string(N) + ", got " + std::to_string(as.target));
+        copy.remove("target");
+        as.signal = read_signal(MapReader(copy, path, file), m);
+        s.attacks.push_back(std::move(as));
+      }
+    }
+  }
+
+  {
+    auto c = top.map("control");
+    s.control.u_bar = positive_vector(c, "u_bar", m);
+    s.control.r = positive_vector(c, "r", m);
+    s.control.r_neighbour = positive_vector(c, "r_neighbour", m, s.control.r);
+    c.done();
+  }
+
+  {
+    auto c = top.map("critic");
+    using B = CriticSpec::Basis;
+    s.critic.basis = c.choice<B>(
+        "basis", {{"gaussian", B::Gaussian}, {"gaussian_bowl", B::GaussianBowl}, {"quadratic", B::Quadratic}},
+        B::Gaussian);
+    s.critic.normalisation = positive_vector(c, "normalisation", n, Vec::Ones(n));
+    int k = 0;
+    if (s.critic.basis == B::Quadratic) {
+      if (c.has("centres")) c.fail("centres", "the quadratic basis has no centres");
+      if (c.has("widths")) c.fail("widths", "the quadratic basis has no widths");
+      c.raw("centres");
+      c.raw("widths");
+      k = n * (n + 1) / 2;
+    } else {
+      s.critic.centres = c.read_matrix(c.required("centres"), c.join("centres"), -1, n);
+      k = static_cast<int>(s.critic.centres.rows());
+      if (k < 1 || k > kMaxBasis)
+        c.fail("centres", "expected between 1 and " + std::to_string(kMaxBasis) + " centres, got " + std::to_string(k));
+      const auto w = c.required("widths");
+      if (w.IsScalar()) s.critic.widths = Vec::Constant(k, c.scalar_number(w, c.join("widths")));
+      else s.critic.widths = c.read_vector(w, c.join("widths"), k);
+      for (int j = 0; j < k; ++j)
+        if (!(s.critic.widths(j) > 0))
+          c.fail("widths[" + std::to_string(j) + "]", "expected a width > 0, got " + std::to_string(s.critic.widths(j)));
+    }
+    const auto w0 = c.required("initial_weights");
+    if (w0.IsScalar()) s.critic.initial_weights = Vec::Constant(k, c.scalar_number(w0, c.join("initial_weights")));
+    else s.critic.initial_weights = c.read_vector(w0, c.join("initial_weights"), k);
+    c.done();
+  }
+
+  {
+    auto c = top.map("cost");
+    s.cost.q = positive_vector(c, "q", n, Vec::Ones(n));
+    s.cost.kappa1 = positive(c, "kappa1", 1.0);
+    s.cost.kappa2 = positive(c, "kappa2", 1.0);
+    s.cost.lambda_x = c.number_or_auto("lambda_x");
+    if (s.cost.lambda_x) require(c, "lambda_x", *s.cost.lambda_x >= 0, "a number >= 0 or auto", *s.cost.lambda_x);
+    s.cost.attenuation = positive(c, "attenuation", 5.0);
+    s.cost.t_self = positive_vector(c, "t_self", 2 * m, Vec::Ones(2 * m));
+    s.cost.t_neighbour = positive_vector(c, "t_neighbour", 2 * m, Vec::Ones(2 * m));
+    c.done();
+  }
+
+  {
+    auto l = top.map("learning");
+    auto& L = s.learning;
+    L.enabled = l.boolean("enabled", true);
+    L.window = positive(l, "window", 0.25);
+    steps_of(l, "window", L.window, s.time.dt);
+    L.gamma1 = l.number("gamma1", 0.65);
+    L.gamma2 = l.number("gamma2", 1.70);
+    if (!(L.gamma1 > 0 && L.gamma1 < 1)) l.fail("gamma1", "expected 0 < gamma1 < 1, got " + std::to_string(L.gamma1));
+    if (!(L.gamma2 > 1 && L.gamma2 < 10)) l.fail("gamma2", "expected 1 < gamma2 < 10, got " + std::to_string(L.gamma2));
+    L.k1 = positive(l, "k1", 1.20);
+    L.k2 = positive(l, "k2", 0.18);
+    L.k1_replay = positive(l, "k1_replay", 1.20);
+    L.k2_replay = positive(l, "k2_replay", 0.18);
+    {
+      auto r = l.map("replay");
+      L.replay.period = positive(r, "period", 0.05);
+      steps_of(r, "period", L.replay.period, s.time.dt);
+      L.replay.start = nonnegative(r, "start", 0.0);
+      L.replay.stop = r.number("stop", 8.0);
+      require(r, "stop", L.replay.stop > L.replay.start, "a time after replay.start", L.replay.stop);
+      L.replay.capacity = static_cast<int>(r.integer("capacity", 80));
+      require(r, "capacity", L.replay.capacity >= 1 && L.replay.capacity <= 100000, "an integer in 1..100000",
+              L.replay.capacity);
+      using S = ReplaySpec::Selection;
+      L.replay.selection = r.choice<S>(
+          "selection", {{"fifo", S::Fifo}, {"first", S::First}, {"informative", S::Informative}}, S::Fifo);
+      L.replay.informativity_threshold = positive(r, "informativity_threshold", 1e-9);
+      r.done();
+    }
+    {
+      auto c = l.map("integrator");
+      using S = CriticIntegratorSpec::Scheme;
+      L.integrator.scheme = c.choice<S>("scheme", {{"proximal", S::Proximal}, {"euler", S::Euler}}, S::Proximal);
+      L.integrator.alpha = c.number_or_auto("alpha");
+      if (L.integrator.alpha) require(c, "alpha", *L.integrator.alpha > 0, "a number > 0 or auto", *L.integrator.alpha);
+      L.integrator.alpha_cap = positive(c, "alpha_cap", 1e4);
+      L.integrator.newton_iterations = static_cast<int>(c.integer("newton_iterations", 12));
+      require(c, "newton_iterations", L.integrator.newton_iterations >= 1 && L.integrator.newton_iterations <= 100,
+              "an integer in 1..100", L.integrator.newton_iterations);
+      c.done();
+    }
+    {
+      auto e = l.map("excitation");
+      using K = ExcitationSpec::Kind;
+      L.excitation.kind = e.choice<K>("kind", {{"none", K::None}, {"sines", K::Sines}}, K::None);
+      if (L.excitation.kind == K::Sines) {
+        L.excitation.amplitude = nonnegative(e, "amplitude");
+        L.excitation.frequencies = e.vector("frequencies", -1);
+        if (L.excitation.frequencies.size() == 0) e.fail("frequencies", "expected at least one frequency");
+        L.excitation.stop = nonnegative(e, "stop", 8.0);
+      } else {
+        for (const char* key : {"amplitude", "frequencies", "stop"})
+          if (e.has(key)) e.fail(key, "only meaningful with kind: sines");
+          else e.raw(key);
+      }
+      e.done();
+    }
+    {
+      auto h = l.map("health");
+      L.health.max_weight_norm = positive(h, "max_weight_norm", 1e6);
+      L.health.max_residual = positive(h, "max_residual", 1e9);
+      using F = HealthSpec::Fallback;
+      L.health.fallback =
+          h.choice<F>("fallback", {{"last_healthy", F::LastHealthy}, {"initial", F::Initial}}, F::LastHealthy);
+      h.done();
+    }
+    l.done();
+  }
+
+  {
+    auto d = top.map("deadline");
+    auto& D = s.deadline;
+    D.t_p = positive(d, "t_p", 20.0);
+    D.informativity_bound = d.number_or_auto("informativity_bound");
+    if (D.informativity_bound)
+      require(d, "informativity_bound", *D.informativity_bound >= 0, "a time >= 0 or auto", *D.informativity_bound);
+    D.allocation = open_unit(d, "allocation", 0.5);
+    D.theta_w = open_unit(d, "theta_w", 0.5);
+    D.theta_j = open_unit(d, "theta_j", 0.5);
+    D.residual_radius = positive(d, "residual_radius", 1.0);
+    D.value_bound = positive(d, "value_bound", 1.0);
+    D.value_rate_bound = positive(d, "value_rate_bound", 1000.0);
+    D.operating_radius = positive(d, "operating_radius", 50.0);
+    const double te = D.informativity_bound.value_or(s.learning.replay.stop);
+    if (!(D.t_p > te + s.learning.window))
+      d.fail("t_p", "the deadline must exceed bar T_E + T_max = " + std::to_string(te + s.learning.window) +
+                        " s (informativity bound plus the Bellman window), got " + std::to_string(D.t_p));
+    d.done();
+  }
+
+  // Cross-field checks.
+  if (s.critic.basis != CriticSpec::Basis::Quadratic && s.critic.centres.cols() != n)
+    throw ScenarioError(file, "critic.centres", "each centre needs n = " + std::to_string(n) + " coordinates");
+  top.done();
+  return s;
+}
+
+// Applies `path=value` to the YAML tree, creating mapping keys on the way.
+void apply_override(YAML::Node node, const std::vector<std::string>& parts, std::size_t at, const YAML::Node& value,
+                    const std::string& file, const std::string& full) {
+  const std::string& part = parts[at];
+  const bool last = at + 1 == parts.size();
+  if (node.IsSequence()) {
+    char* end = nullptr;
+    const long idx = std::strtol(part.c_str(), &end, 10);
+    if (end == part.c_str() || *end != '\0' || idx < 0 || idx >= static_cast<long>(node.size()))
+      throw ScenarioError(file, full, "--set: '" + part + "' is not an index of a list of " + std::to_string(node.size()));
+    if (last) node[static_cast<std::size_t>(idx)] = value;
+    else apply_override(node[static_cast<std::size_t>(idx)], parts, at + 1, value, file, full);
+    return;
+  }
+  if (!node.IsMap() && !node.IsNull() && node.IsDefined())
+    throw ScenarioError(file, full, "--set: cannot descend into '" + part + "': its parent is not a mapping");
+  if (last) {
+    node[part] = value;
+    return;
+  }
+  YAML::Node child = node[part];
+  if (!child.IsDefined() || child.IsNull()) {
+    node[part] = YAML::Node(YAML::NodeType::Map);
+    child = node[part];
+  }
+  apply_override(child, parts, at + 1, value, file, full);
+}
+
+YAML::Node load_tree(const std::string& yaml, const std::string& source, const std::vector<Override>& overrides) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(source, "", std::string("not valid YAML: ") + e.what());
+  }
+  for (const auto& o : overrides) {
+    std::vector<std::string> parts;
+    std::stringstream ss(o.path);
+    for (std::string p; std::getline(ss, p, '.');) {
+      if (p.empty()) throw ScenarioError(source, o.path, "--set: empty path component");
+      parts.push_back(p);
+    }
+    YAML::Node value;
+    try {
+      value = YAML::Load(o.value);
+    } catch (const YAML::Exception& e) {
+      throw ScenarioError(source, o.path, "--set: value '" + o.value + "' is not valid YAML");
+    }
+    if (!root.IsMap()) throw ScenarioError(source, "", "expected a YAML mapping at the top");
+    apply_override(root, parts, 0, value, source, o.path);
+  }
+  return root;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ScenarioError(path, "", "cannot open the scenario file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+long TimeSpec::steps() const { return static_cast<long>(std::llround(horizon / dt)); }
+
+int CriticSpec::size() const { return static_cast<int>(initial_weights.size()); }
+
+Vec Scenario::scaled_initial_state(int index, double scale) const {
+  const auto& f = followers[static_cast<std::size_t>(index)];
+  return leader.x0 + f.offset + scale * (f.x0 - leader.x0 - f.offset);
+}
+
+Override parse_override(const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ScenarioError("--set", text, "expected key=value, e.g. learning.enabled=false");
+  return {text.substr(0, eq), text.substr(eq + 1)};
+}
+
+Scenario load_scenario_text(const std::string& yaml, const std::string& source, const std::vector<Override>& overrides) {
+  const YAML::Node root = load_tree(yaml, source, overrides);
+  try {
+    return parse(root, source);
+  } catch (const ScenarioError&) {
+    throw;
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(source, "", std::string("malformed YAML structure: ") + e.what());
+  } catch (const std::invalid_argument& e) {
+    throw ScenarioError(source, "", e.what());
+  }
+}
+
+Scenario load_scenario(const std::string& path, const std::vector<Override>& overrides) {
+  return load_scenario_text(read_file(path), path, overrides);
+}
+
+std::string resolved_scenario_yaml(const std::string& path, const std::vector<Override>& overrides) {
+  YAML::Emitter out;
+  out << load_tree(read_file(path), path, overrides);
+  return std::string("# Resolved from ") + path + " with " + std::to_string(overrides.size()) +
+         " override(s); fields not written take their documented defaults.\n" + out.c_str() + "\n";
+}
+
+}  // namespace kairos

@@ -1,0 +1,124 @@
+#include "kairos/telemetry.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <stdexcept>
+
+namespace kairos {
+
+std::vector<std::string> telemetry_header(int followers, int n, int m, int basis) {
+  std::vector<std::string> h{"t"};
+  for (int c = 0; c < n; ++c) h.push_back("x0_" + std::to_string(c));
+  for (int i = 1; i <= followers; ++i) {
+    const auto id = std::to_string(i);
+    for (int c = 0; c < n; ++c) h.push_back("x" + id + "_" + std::to_string(c));
+    for (int c = 0; c < m; ++c) h.push_back("uc" + id + "_" + std::to_string(c));
+    for (int c = 0; c < m; ++c) h.push_back("ua" + id + "_" + std::to_string(c));
+    for (int c = 0; c < m; ++c) h.push_back("w" + id + "_" + std::to_string(c));
+    for (int c = 0; c < n; ++c) h.push_back("chi" + id + "_" + std::to_string(c));
+    for (int c = 0; c < basis; ++c) h.push_back("W" + id + "_" + std::to_string(c));
+    h.push_back("residual" + id);
+    h.push_back("sigma" + id);
+  }
+  return h;
+}
+
+void append_number(std::string& out, double v) {
+  char buf[32];
+  if (std::isnan(v)) {
+    out += "nan";
+    return;
+  }
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, res.ptr);
+}
+
+TelemetryWriter::TelemetryWriter(const std::string& path, int followers, int n, int m, int basis) : path_(path) {
+  file_ = std::fopen(path.c_str(), "w");
+  if (!file_) throw std::runtime_error("cannot write telemetry to " + path);
+  std::string header;
+  for (const auto& c : telemetry_header(followers, n, m, basis)) header += (header.empty() ? "" : ",") + c;
+  header += '\n';
+  std::fputs(header.c_str(), file_);
+}
+
+TelemetryWriter::~TelemetryWriter() {
+  if (file_) std::fclose(file_);
+}
+
+void TelemetryWriter::write(const StepRecord& r) {
+  line_.clear();
+  append_number(line_, r.t);
+  auto vec = [this](const Vec& v) {
+    for (Eigen::Index c = 0; c < v.size(); ++c) {
+      line_ += ',';
+      append_number(line_, v(c));
+    }
+  };
+  vec(r.leader);
+  for (const auto& f : r.followers) {
+    vec(f.x);
+    vec(f.command);
+    vec(f.attack);
+    vec(f.disturbance);
+    vec(f.chi);
+    vec(f.weights);
+    line_ += ',';
+    append_number(line_, f.residual);
+    line_ += ',';
+    append_number(line_, f.sigma_min);
+  }
+  line_ += '\n';
+  if (std::fputs(line_.c_str(), file_) < 0) throw std::runtime_error("write failed: " + path_);
+  if (++rows_ % 500 == 0) flush();
+}
+
+void TelemetryWriter::flush() {
+  if (std::fflush(file_) != 0) throw std::runtime_error("flush failed: " + path_);
+}
+
+RunStatistics::RunStatistics(const Scenario& s) : scenario_(s), dt_(s.time.dt) {
+  chi_trace_.reserve(static_cast<std::size_t>(s.time.steps() + 1));
+}
+
+void RunStatistics::add(const StepRecord& r) {
+  double chi2 = 0.0, e2 = 0.0;
+  for (std::size_t i = 0; i < r.followers.size(); ++i) {
+    const auto& f = r.followers[i];
+    chi2 += f.chi.squaredNorm();
+    e2 += (f.x - r.leader - scenario_.followers[i].offset).squaredNorm();
+    for (Eigen::Index l = 0; l < f.command.size(); ++l) {
+      const double a = std::abs(f.command(l));
+      if (std::isfinite(a)) max_u_ = std::max(max_u_, a);
+      if (!(a < scenario_.control.u_bar(l))) bound_held_ = false;
+    }
+    auto count = [this](const Vec& v) {
+      for (Eigen::Index c = 0; c < v.size(); ++c)
+        if (!std::isfinite(v(c))) ++nonfinite_;
+    };
+    count(f.x);
+    count(f.command);
+    count(f.attack);
+    count(f.disturbance);
+    count(f.chi);
+    count(f.weights);
+    if (std::isinf(f.residual) || (std::isnan(f.residual) && r.k * dt_ >= scenario_.learning.window + 1e-9)) ++nonfinite_;
+    if (!std::isfinite(f.sigma_min)) ++nonfinite_;
+  }
+  const double chi = std::sqrt(chi2);
+  if (steps_ == 0) chi_initial_ = chi;
+  chi_final_ = chi;
+  e_final_ = std::sqrt(e2);
+  chi_trace_.push_back(chi);
+  if (!(chi <= scenario_.deadline.residual_radius)) last_outside_ = r.t;
+  last_t_ = r.t;
+  ++steps_;
+}
+
+std::optional<double> RunStatistics::entry_time() const {
+  if (!last_outside_) return 0.0;
+  if (*last_outside_ >= last_t_) return std::nullopt;
+  return *last_outside_ + dt_;
+}
+
+}  // namespace kairos

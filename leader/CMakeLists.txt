@@ -1,0 +1,3 @@
+add_library(kairos_leader src/leader.cpp)
+target_include_directories(kairos_leader PUBLIC include)
+target_link_libraries(kairos_leader PUBLIC kairos_common PRIVATE kairos_warnings)

@@ -1,0 +1,30 @@
+#pragma once
+// The leader x0' = f0(t, x0) (eq. leader_model), integrated with RK4 at Ts.
+// forced_oscillator, per axis l:
+//   p0l' = v0l,   v0l' = -stiffness_l p0l - damping_l v0l + amplitude_l cos(frequency_l t + phase_l)
+// (Section VI: stiffness (0.035, 0.030), damping (0.160, 0.180), amplitude
+// (0.480, 0.420), frequency (0.32, 0.28), phase (0, -pi/2) for cos and sin).
+#include "kairos/linalg.hpp"
+#include "kairos/scenario.hpp"
+
+namespace kairos::leader {
+
+/// f0(t, x0).
+Vec leader_dynamics(const LeaderSpec& spec, double t, const Vec& x0);
+
+class Leader {
+ public:
+  Leader(const LeaderSpec& spec, double dt) : spec_(spec), dt_(dt), x_(spec.x0) {}
+  const Vec& state() const { return x_; }
+  double time() const { return t_; }
+  void step();
+
+ private:
+  const LeaderSpec& spec_;
+  double dt_;
+  Vec x_;
+  double t_ = 0.0;
+  long k_ = 0;
+};
+
+}  // namespace kairos::leader

@@ -1,0 +1,44 @@
+#pragma once
+// The physical world (DESIGN.md §1): every follower's true dynamics
+//
+//   x_i' = f_i(t, x_i) + g_i(x_i) (u_ci + u_ai) + d_i(x_i) omega_i(t)
+//
+// (eq. attacked_follower_model), integrated with RK4 at the scenario's Ts.
+// The commands u_ci and attacks u_ai are held over a step (zero-order hold);
+// the disturbance omega_i(t) is evaluated inside the step. The drift f_i and
+// omega_i live only here: no agent sees them.
+#include <vector>
+
+#include "kairos/linalg.hpp"
+#include "kairos/scenario.hpp"
+
+namespace kairos::plant {
+
+/// f_i(t, x) of follower `index` (0-based) under the scenario's drift model.
+Vec drift(const DriftSpec& spec, int index, double t, const Vec& x);
+
+class Plant {
+ public:
+  /// Followers start at Scenario::scaled_initial_state(i, scale).
+  Plant(const Scenario& scenario, double scale);
+
+  int followers() const { return static_cast<int>(states_.size()); }
+  double time() const { return t_; }
+  long step_index() const { return k_; }
+  const Vec& state(int i) const { return states_[static_cast<std::size_t>(i)]; }
+
+  /// omega_i(t) for follower i (zero when the scenario gives none).
+  Vec disturbance(int i, double t) const;
+
+  /// Advances every follower from t_k to t_{k+1} with the applied input
+  /// u_i = u_ci + u_ai held constant. `applied[i]` has m entries.
+  void step(const std::vector<Vec>& applied);
+
+ private:
+  const Scenario& scenario_;
+  std::vector<Vec> states_;
+  double t_ = 0.0;
+  long k_ = 0;
+};
+
+}  // namespace kairos::plant

@@ -1,0 +1,61 @@
+#include "kairos/plant/plant.hpp"
+
+#include <cmath>
+
+#include "kairos/input_model.hpp"
+#include "kairos/rk4.hpp"
+
+namespace kairos::plant {
+
+Vec drift(const DriftSpec& d, int index, double t, const Vec& x) {
+  const auto m = x.size() / 2;
+  Vec f(x.size());
+  f.head(m) = x.tail(m);  // p' = v
+  if (d.model == DriftSpec::Model::DampedDoubleIntegrator) {
+    f.tail(m) = -d.damping.cwiseProduct(x.tail(m));
+    return f;
+  }
+  // paper_planar (Section VI)
+  const double px = x(0), py = x(1), vx = x(2), vy = x(3);
+  const double theta = d.phase_step * index;
+  const double c = d.coupling_gain * vx * vy / (1.0 + d.coupling_softening * (vx * vx + vy * vy));
+  f(2) = -d.damping(0) * vx + d.sin_gain(0) * std::sin(d.sin_freq(0) * px) +
+         d.cross_gain * std::sin(py * vx / d.cross_scale) +
+         d.forcing_amplitude * std::cos(d.forcing_frequency(0) * t + theta) + c;
+  f(3) = -d.damping(1) * vy + d.sin_gain(1) * std::sin(d.sin_freq(1) * py) +
+         d.cross_gain * std::sin(px * vy / d.cross_scale) +
+         d.forcing_amplitude * std::sin(d.forcing_frequency(1) * t + theta) - c;
+  return f;
+}
+
+Plant::Plant(const Scenario& scenario, double scale) : scenario_(scenario) {
+  for (int i = 0; i < scenario.followers_count(); ++i) states_.push_back(scenario.scaled_initial_state(i, scale));
+}
+
+Vec Plant::disturbance(int i, double t) const {
+  const auto& f = scenario_.followers[static_cast<std::size_t>(i)];
+  if (!f.disturbance) return Vec::Zero(scenario_.m);
+  return f.disturbance->value(t);
+}
+
+void Plant::step(const std::vector<Vec>& applied) {
+  const double dt = scenario_.time.dt;
+  for (int i = 0; i < followers(); ++i) {
+    const Vec& u = applied[static_cast<std::size_t>(i)];
+    auto rhs = [&](double t, const Vec& x) -> Vec {
+      Vec dx = drift(scenario_.drift, i, t, x);
+      const Vec g = input_diagonal(scenario_.input_matrix, i, x);
+      const Vec d = input_diagonal(scenario_.disturbance_matrix, i, x);
+      const Vec w = disturbance(i, t);
+      const auto m = u.size();
+      dx.tail(m) += g.cwiseProduct(u) + d.cwiseProduct(w);
+      return dx;
+    };
+    auto& x = states_[static_cast<std::size_t>(i)];
+    x = rk4_step(rhs, t_, x, dt);
+  }
+  ++k_;
+  t_ = static_cast<double>(k_) * dt;
+}
+
+}  // namespace kairos::plant

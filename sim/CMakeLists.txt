@@ -1,0 +1,15 @@
+# kairos_sim_core: agent, plant, leader and attacker wired together in one
+# process, no DDS: the reference for distributed runs and the fast path for
+# sweeps. kairos-sim and kairos-design are its command-line tools.
+add_library(kairos_sim_core src/simulation.cpp src/summary.cpp src/plots.cpp)
+target_include_directories(kairos_sim_core PUBLIC include)
+target_link_libraries(kairos_sim_core
+  PUBLIC kairos_agent_core kairos_plant kairos_leader kairos_attacker kairos_common
+  PRIVATE kairos_warnings)
+target_compile_definitions(kairos_sim_core PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
+
+add_executable(kairos-sim src/kairos_sim_main.cpp)
+target_link_libraries(kairos-sim PRIVATE kairos_sim_core CLI11::CLI11 kairos_warnings)
+
+add_executable(kairos-design src/kairos_design_main.cpp)
+target_link_libraries(kairos-design PRIVATE kairos_sim_core CLI11::CLI11 kairos_warnings)

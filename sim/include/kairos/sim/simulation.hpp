@@ -1,0 +1,45 @@
+#pragma once
+// kairos-sim's engine: the same FollowerController, Plant, Leader and
+// Attacker the processes run, wired together in one process and stepped with
+// the lockstep protocol of DESIGN.md §3:
+//   1. the plant has x_i(k), the leader x_0(k), the attacker u_ai(k);
+//   2. every agent publishes its status (x_i - h_i, g_i, d_i, u_ci(k-1));
+//   3. every agent computes u_ci(k) from its own state, its neighbours'
+//      status and, if pinned, x_0(k);
+//   4. the plant integrates [t_k, t_{k+1}] with u_ci(k) + u_ai(k).
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "kairos/agent/deadline.hpp"
+#include "kairos/agent/follower.hpp"
+#include "kairos/attacker/attacker.hpp"
+#include "kairos/leader/leader.hpp"
+#include "kairos/plant/plant.hpp"
+#include "kairos/scenario.hpp"
+#include "kairos/telemetry.hpp"
+
+namespace kairos::sim {
+
+class Simulation {
+ public:
+  Simulation(const Scenario& scenario, double scale);
+
+  /// Runs every step 0..steps, calling `observer` with each step's record.
+  void run(const std::function<void(const StepRecord&)>& observer);
+
+  const agent::DeadlineDesign& design() const { return design_; }
+  const std::vector<agent::FollowerController>& controllers() const { return agents_; }
+
+ private:
+  StepRecord step(long k);
+
+  const Scenario& scenario_;
+  agent::DeadlineDesign design_;
+  plant::Plant plant_;
+  leader::Leader leader_;
+  attacker::Attacker attacker_;
+  std::vector<agent::FollowerController> agents_;
+};
+
+}  // namespace kairos::sim

@@ -1,0 +1,132 @@
+#include "kairos/sim/summary.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+namespace kairos::sim {
+namespace {
+
+nlohmann::json to_json(const Vec& v) {
+  auto a = nlohmann::json::array();
+  for (Eigen::Index k = 0; k < v.size(); ++k) a.push_back(v(k));
+  return a;
+}
+
+nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+void write_atomically(const std::filesystem::path& path, const std::string& text) {
+  const auto tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    if (!out) throw std::runtime_error("cannot write " + tmp);
+    out << text;
+    if (!out.flush()) throw std::runtime_error("write failed: " + tmp);
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace
+
+nlohmann::json build_summary(const Scenario& s, double scale, const Simulation& sim, const RunStatistics& st,
+                             double wall) {
+  const auto& d = sim.design();
+  nlohmann::json j;
+  j["scenario"] = s.name;
+  j["scale"] = scale;
+  j["dt"] = s.time.dt;
+  j["steps"] = st.steps() - 1;
+  j["horizon_s"] = s.time.horizon;
+  j["learning"] = s.learning.enabled;
+  j["deadline_s"] = s.deadline.t_p;
+  j["residual_radius"] = s.deadline.residual_radius;
+  j["chi_norm_initial"] = st.chi_norm_initial();
+  j["chi_norm_final"] = number_or_null(st.chi_norm_final());
+  j["formation_error_final"] = number_or_null(st.formation_error_final());
+  const auto entry = st.entry_time();
+  j["entry_time_s"] = entry ? nlohmann::json(*entry) : nlohmann::json(nullptr);
+  j["deadline_met"] = entry.has_value() && *entry <= s.deadline.t_p;
+  j["max_abs_u"] = st.max_abs_command();
+  j["u_bar"] = to_json(s.control.u_bar);
+  j["command_bound_held"] = st.command_bound_held();
+  j["nonfinite_values"] = st.nonfinite_values();
+  j["wall_time_s"] = wall;
+  j["design"] = {{"T_p", d.t_p},
+                 {"informativity_bound_s", d.informativity_bound},
+                 {"T_max", d.t_max},
+                 {"T_W", d.t_w},
+                 {"T_X", d.t_x},
+                 {"C_gamma", d.c_gamma},
+                 {"frak_C_mu_nu", d.frak_c},
+                 {"Lambda_X", d.lambda_cap_x},
+                 {"rho_window", d.rho_window},
+                 {"lambda_x", d.lambda_x},
+                 {"lambda_x_required", d.lambda_x_required},
+                 {"lambda_x_synthesised", d.lambda_x_synthesised}};
+  auto agents = nlohmann::json::array();
+  bool all_healthy = true;
+  for (const auto& a : sim.controllers()) {
+    nlohmann::json aj;
+    aj["id"] = a.index() + 1;
+    const auto te = a.informativity_time();
+    aj["informativity_time_s"] = te ? nlohmann::json(*te) : nlohmann::json(nullptr);
+    aj["sigma_min"] = a.sigma_min();
+    aj["replay_samples"] = a.replay_stack().size();
+    aj["alpha_c"] = a.alpha_c();
+    aj["alpha_c_required"] = number_or_null(a.last_gain().alpha_required);
+    aj["weights_initial"] = to_json(a.initial_weights());
+    aj["weights_final"] = to_json(a.weights());
+    const double w0 = a.initial_weights().norm();
+    aj["weights_relative_change"] = w0 > 0 ? (a.weights() - a.initial_weights()).norm() / w0 : 0.0;
+    const auto& h = a.health();
+    all_healthy = all_healthy && h.healthy;
+    aj["critic_health"] = h.healthy ? nlohmann::json("healthy")
+                                    : nlohmann::json({{"status", "diverged"},
+                                                      {"at_s", h.diverged_at},
+                                                      {"reason", h.reason},
+                                                      {"rejected_updates", h.rejected_updates},
+                                                      {"fallback", s.learning.health.fallback ==
+                                                                           HealthSpec::Fallback::Initial
+                                                                       ? "initial"
+                                                                       : "last_healthy"}});
+    agents.push_back(aj);
+  }
+  j["critics_healthy"] = all_healthy;
+  j["agents"] = agents;
+  // A one-line verdict for people.
+  std::string verdict = j["deadline_met"].get<bool>() ? "deadline met" : "deadline MISSED";
+  if (entry) verdict += " (entry at " + std::to_string(*entry) + " s, T_p = " + std::to_string(s.deadline.t_p) + " s)";
+  else verdict += " (||chi|| never stayed within " + std::to_string(s.deadline.residual_radius) + ")";
+  if (!all_healthy) verdict += "; some critics diverged and fell back";
+  if (!st.command_bound_held()) verdict += "; the command bound was violated";
+  if (st.nonfinite_values() > 0) verdict += "; non-finite values in the telemetry";
+  j["verdict"] = verdict;
+  return j;
+}
+
+nlohmann::json run_to_directory(const Scenario& s, double scale, const RunOptions& o) {
+  namespace fs = std::filesystem;
+  fs::create_directories(o.out_dir);
+  if (!o.resolved_yaml.empty()) write_atomically(fs::path(o.out_dir) / "scenario.resolved.yaml", o.resolved_yaml);
+  const auto t0 = std::chrono::steady_clock::now();
+  Simulation sim(s, scale);
+  RunStatistics stats(s);
+  TelemetryWriter telemetry((fs::path(o.out_dir) / "telemetry.csv").string(), s.followers_count(), s.n, s.m,
+                            s.critic.size());
+  const long steps = s.time.steps();
+  const long every = std::max(1L, steps / 20);
+  sim.run([&](const StepRecord& r) {
+    telemetry.write(r);
+    stats.add(r);
+    if (o.progress && r.k % every == 0) o.progress(static_cast<double>(r.k) / static_cast<double>(steps));
+  });
+  telemetry.flush();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  auto summary = build_summary(s, scale, sim, stats, wall);
+  write_atomically(fs::path(o.out_dir) / "summary.json", summary.dump(2) + "\n");
+  return summary;
+}
+
+}  // namespace kairos::sim
