@@ -3,7 +3,34 @@ include(GoogleTest)
 
 add_executable(kairos_unit_tests
   test_graph.cpp
+  test_critic_policy_cost.cpp
+  test_two_power.cpp
+  test_learning.cpp
+  test_scenario.cpp
+  test_simulation.cpp
 )
 target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core GTest::gtest_main kairos_warnings)
 target_compile_definitions(kairos_unit_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
 gtest_discover_tests(kairos_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Command-line behaviour of the tools.
+set(SCN ${KAIROS_SOURCE_DIR}/deploy/scenarios)
+add_test(NAME cli.sim_baseline_sweep_meets_deadline
+  COMMAND kairos-sim --scenario ${SCN}/paper-baseline.yaml --sweep 0.5,1,1.5,2,2.5
+          --out ${CMAKE_CURRENT_BINARY_DIR}/runs/baseline --require-deadline --no-plots -q)
+# One run with its figures: every PNG the paper's Section VI shows.
+add_test(NAME cli.sim_writes_the_run_directory
+  COMMAND sh -c "rm -rf ${CMAKE_CURRENT_BINARY_DIR}/runs/one && $<TARGET_FILE:kairos-sim> --scenario ${SCN}/paper-baseline.yaml --scale 1 --out ${CMAKE_CURRENT_BINARY_DIR}/runs/one -q && cd ${CMAKE_CURRENT_BINARY_DIR}/runs/one && ls scenario.resolved.yaml telemetry.csv summary.json states.png trajectories.png critic_weights.png formation_errors.png secure_inputs.png fdi_attacks.png disturbances.png chi_norm.png && test $(wc -l < telemetry.csv) -eq 6002")
+add_test(NAME cli.sim_bad_override_is_a_clear_error
+  COMMAND kairos-sim --scenario ${SCN}/paper.yaml --set learning.gamma1=1.5 --out ${CMAKE_CURRENT_BINARY_DIR}/runs/bad --no-plots)
+set_tests_properties(cli.sim_bad_override_is_a_clear_error PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.sim_bad_override_message
+  COMMAND sh -c "$<TARGET_FILE:kairos-sim> --scenario ${SCN}/paper.yaml --set learning.gamma1=1.5 --out ${CMAKE_CURRENT_BINARY_DIR}/runs/bad --no-plots 2>&1; test $? -eq 1")
+set_tests_properties(cli.sim_bad_override_message PROPERTIES
+  PASS_REGULAR_EXPRESSION "bad scenario: .*paper.yaml: learning.gamma1: expected 0 < gamma1 < 1")
+add_test(NAME cli.design_prints_the_allocation COMMAND kairos-design --scenario ${SCN}/paper.yaml)
+set_tests_properties(cli.design_prints_the_allocation PROPERTIES PASS_REGULAR_EXPRESSION "T_W +[0-9.]+ s.*lambda_x required")
+add_test(NAME cli.sim_help COMMAND kairos-sim --help)
+set_tests_properties(cli.sim_help PROPERTIES PASS_REGULAR_EXPRESSION "--set")
+set_tests_properties(cli.sim_baseline_sweep_meets_deadline cli.sim_writes_the_run_directory cli.sim_bad_override_is_a_clear_error
+  cli.design_prints_the_allocation cli.sim_help PROPERTIES TIMEOUT 120)

@@ -35,21 +35,32 @@ double two_power_settling_bound(const TwoPowerExponents& e, double a, double b) 
 
 double two_power_settling_integral(const TwoPowerExponents& e, double a, double b, double y0) {
   if (y0 <= 0.0) return 0.0;
-  // Substitute s = y0 * exp(-u), ds = s du: the integrand s / (a s^mu + b s^nu)
-  // decays like s^(1-mu) as u -> inf, so integrate u over [0, U] until the
-  // tail is negligible, then add the analytic tail int_0^{s_min} s^-mu / a ds.
+  // With w = s^(1-mu):  int_0^Y0 ds / (a s^mu + b s^nu) = 1/(1-mu) int_0^W0 dw / (a + b w^p),
+  // p = (nu-mu)/(1-mu) > 1, W0 = Y0^(1-mu): a smooth bounded integrand. Simpson on
+  // [0, min(W0, w_x)] (w_x the balance point a = b w^p), then on a log grid beyond,
+  // where w / (a + b w^p) decays like w^(1-p).
   const double mu = e.mu(), nu = e.nu();
-  const double u_max = std::max(60.0, 40.0 / (1.0 - mu));
-  const int n = 20000;  // even
-  const double h = u_max / n;
-  auto f = [&](double u) {
-    const double s = y0 * std::exp(-u);
-    return s / (a * std::pow(s, mu) + b * std::pow(s, nu));
+  const double p = (nu - mu) / (1.0 - mu);
+  const double w0 = std::pow(y0, 1.0 - mu);
+  const double wx = std::pow(a / b, 1.0 / p);
+  auto simpson = [](auto f, double lo, double hi) {
+    const int n = 20000;  // even
+    const double h = (hi - lo) / n;
+    double acc = f(lo) + f(hi);
+    for (int k = 1; k < n; ++k) acc += (k % 2 ? 4.0 : 2.0) * f(lo + k * h);
+    return acc * h / 3.0;
   };
-  double acc = f(0.0) + f(u_max);
-  for (int k = 1; k < n; ++k) acc += (k % 2 ? 4.0 : 2.0) * f(k * h);
-  const double s_min = y0 * std::exp(-u_max);
-  return acc * h / 3.0 + std::pow(s_min, 1.0 - mu) / ((1.0 - mu) * a);
+  const double w1 = std::min(w0, wx);
+  double total = simpson([&](double w) { return 1.0 / (a + b * std::pow(w, p)); }, 0.0, w1);
+  if (w0 > wx) {
+    total += simpson(
+        [&](double v) {
+          const double w = wx * std::exp(v);
+          return w / (a + b * std::pow(w, p));
+        },
+        0.0, std::log(w0 / wx));
+  }
+  return total / (1.0 - mu);
 }
 
 double two_power_root(const TwoPowerExponents& e, double c1, double c2, double rhs) {

@@ -57,7 +57,7 @@ void print_table(const std::vector<nlohmann::json>& runs, std::FILE* out, bool m
   for (const auto& r : runs)
     std::fprintf(out, "| %s | %s | %s | %s | %s | %s | %s | %s |\n", fmt(r["scale"], "%g").c_str(),
                  fmt(r["chi_norm_initial"], "%.2f").c_str(), fmt(r["entry_time_s"], "%.2f").c_str(),
-                 fmt(r["deadline_met"]).c_str(), fmt(r["max_abs_u"], "%.3f").c_str(),
+                 fmt(r["deadline_met"]).c_str(), fmt(r["max_abs_u"], "%.10g").c_str(),
                  fmt(r["formation_error_final"], "%.4f").c_str(),
                  r["critics_healthy"].get<bool>() ? "healthy" : "fell back", fmt(r["wall_time_s"], "%.3f").c_str());
 }

@@ -1,6 +1,7 @@
 #include "kairos/sim/summary.hpp"
 
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -50,6 +51,9 @@ nlohmann::json build_summary(const Scenario& s, double scale, const Simulation& 
   j["deadline_met"] = entry.has_value() && *entry <= s.deadline.t_p;
   j["max_abs_u"] = st.max_abs_command();
   j["u_bar"] = to_json(s.control.u_bar);
+  auto offsets = nlohmann::json::array();
+  for (const auto& f : s.followers) offsets.push_back(to_json(f.offset));
+  j["offsets"] = offsets;
   j["command_bound_held"] = st.command_bound_held();
   j["nonfinite_values"] = st.nonfinite_values();
   j["wall_time_s"] = wall;
@@ -96,9 +100,12 @@ nlohmann::json build_summary(const Scenario& s, double scale, const Simulation& 
   j["critics_healthy"] = all_healthy;
   j["agents"] = agents;
   // A one-line verdict for people.
-  std::string verdict = j["deadline_met"].get<bool>() ? "deadline met" : "deadline MISSED";
-  if (entry) verdict += " (entry at " + std::to_string(*entry) + " s, T_p = " + std::to_string(s.deadline.t_p) + " s)";
-  else verdict += " (||chi|| never stayed within " + std::to_string(s.deadline.residual_radius) + ")";
+  char buf[160];
+  if (entry)
+    std::snprintf(buf, sizeof buf, " (entry at %.2f s, T_p = %g s)", *entry, s.deadline.t_p);
+  else
+    std::snprintf(buf, sizeof buf, " (||chi|| never stayed within %g)", s.deadline.residual_radius);
+  std::string verdict = std::string(j["deadline_met"].get<bool>() ? "deadline met" : "deadline MISSED") + buf;
   if (!all_healthy) verdict += "; some critics diverged and fell back";
   if (!st.command_bound_held()) verdict += "; the command bound was violated";
   if (st.nonfinite_values() > 0) verdict += "; non-finite values in the telemetry";

@@ -1,0 +1,191 @@
+// Bellman window, replay stack and the two-power critic update, with a
+// linear-quadratic oracle (the Riccati solution of a double integrator).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "kairos/agent/bellman.hpp"
+#include "kairos/agent/critic.hpp"
+#include "kairos/agent/critic_update.hpp"
+#include "kairos/agent/deadline.hpp"
+#include "kairos/agent/replay_stack.hpp"
+#include "kairos/rk4.hpp"
+
+using namespace kairos;
+using namespace kairos::agent;
+
+TEST(BellmanWindow, TrapezoidAndDeltaPhiOverTheWindow) {
+  const double dt = 0.01;
+  BellmanWindow w(25, 1, dt);
+  for (int k = 0; k <= 60; ++k) {
+    const double t = k * dt;
+    w.push(Vec::Constant(1, t * t), std::cos(t));
+    if (k < 25) {
+      EXPECT_FALSE(w.full());
+      continue;
+    }
+    ASSERT_TRUE(w.full());
+    const double t0 = t - 0.25;
+    EXPECT_NEAR(w.delta_phi()(0), t * t - t0 * t0, 1e-12);
+    // int cos = sin t - sin t0, trapezoid error <= T h^2 max|cos''| / 12
+    EXPECT_NEAR(w.integral(), std::sin(t) - std::sin(t0), 0.25 * dt * dt / 12 + 1e-12);
+  }
+}
+
+TEST(ReplayStack, InformativityIsTheSmallestSingularValueOfPsi) {
+  ReplayStack st(10, 3, ReplaySpec::Selection::Fifo);
+  EXPECT_EQ(st.informativity(), 0.0);
+  st.offer({Vec{{1, 0, 0}}, 0, 0});
+  st.offer({Vec{{0, 1, 0}}, 0, 0});
+  EXPECT_EQ(st.informativity(), 0.0);  // fewer samples than basis functions
+  st.offer({Vec{{0, 0, 2}}, 0, 0});
+  // psi = dphi / (1 + |dphi|^2): (0.5, 0.5, 0.4) on the diagonal
+  EXPECT_NEAR(st.informativity(), 0.4, 1e-12);
+}
+
+TEST(ReplayStack, SelectionRules) {
+  auto fill = [](ReplayStack& st) {
+    for (int k = 0; k < 3; ++k) st.offer({Vec{{1.0, 1.0 + 1e-3 * k}}, double(k), double(k)});
+  };
+  ReplayStack fifo(3, 2, ReplaySpec::Selection::Fifo), first(3, 2, ReplaySpec::Selection::First),
+      info(3, 2, ReplaySpec::Selection::Informative);
+  fill(fifo);
+  fill(first);
+  fill(info);
+  const ReplaySample orthogonal{Vec{{1.0, -1.0}}, 9, 9};
+  EXPECT_TRUE(fifo.offer(orthogonal));
+  EXPECT_EQ(fifo.samples().front().time, 1.0);
+  EXPECT_FALSE(first.offer(orthogonal));
+  const double before = info.informativity();
+  EXPECT_TRUE(info.offer(orthogonal));
+  EXPECT_GT(info.informativity(), 10 * before);
+  // A sample that adds nothing is refused by the informative rule.
+  EXPECT_FALSE(info.offer({Vec{{1.0, 1.0}}, 10, 10}));
+}
+
+namespace {
+
+// Double integrator x1' = x2, x2' = u, cost x^T x + u^2: the Riccati solution
+// is P = [[sqrt3, 1], [1, sqrt3]], u* = -[1, sqrt3] x, V* = x^T P x.
+struct LqData {
+  CriticBasis basis;
+  Vec w_star;
+  std::vector<ReplaySample> samples;
+};
+
+LqData lq_samples(int count, unsigned seed) {
+  CriticSpec spec;
+  spec.basis = CriticSpec::Basis::Quadratic;
+  spec.normalisation = Vec::Ones(2);
+  spec.initial_weights = Vec::Zero(3);
+  LqData d{CriticBasis(spec), Vec(), {}};
+  const double s3 = std::sqrt(3.0);
+  Mat p(2, 2);
+  p << s3, 1, 1, s3;
+  d.w_star = d.basis.weights_of_quadratic_form(p);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-2, 2);
+  const double dt = 1e-3, window = 0.25;
+  const int steps = static_cast<int>(window / dt);
+  auto f = [&](double, const Vec& x) { return Vec{{x(1), -(x(0) + s3 * x(1))}}; };
+  auto cost = [&](const Vec& x) {
+    const double uu = -(x(0) + s3 * x(1));
+    return x.squaredNorm() + uu * uu;
+  };
+  for (int k = 0; k < count; ++k) {
+    Vec x{{u(rng), u(rng)}};
+    const Vec phi0 = d.basis.features(x);
+    double rho = 0.5 * cost(x);
+    for (int s = 0; s < steps; ++s) {
+      x = rk4_step(f, 0.0, x, dt);
+      rho += (s + 1 == steps ? 0.5 : 1.0) * cost(x);
+    }
+    d.samples.push_back({d.basis.features(x) - phi0, rho * dt, double(k)});
+  }
+  return d;
+}
+
+}  // namespace
+
+TEST(CriticUpdate, TheRiccatiWeightsZeroTheResidual) {
+  const auto d = lq_samples(20, 1);
+  // Exact up to the trapezoid rule on the 1 ms grid: |error| <= T h^2 max|r''| / 12 ~ 1e-5.
+  double worst = 0;
+  for (const auto& s : d.samples) {
+    EXPECT_NEAR(bellman_residual(d.w_star, s.delta_phi, s.rho), 0.0, 1e-5 * (1 + std::abs(s.rho)));
+    worst = std::max(worst, std::abs(bellman_residual(d.w_star, s.delta_phi, s.rho)));
+  }
+  // ... while other weights leave residuals orders of magnitude larger.
+  double other = 0;
+  for (const auto& s : d.samples) other = std::max(other, std::abs(bellman_residual(1.1 * d.w_star, s.delta_phi, s.rho)));
+  EXPECT_GT(other, 100 * worst);
+}
+
+TEST(CriticUpdate, ProximalTwoPowerFlowRecoversTheRiccatiWeights) {
+  const auto d = lq_samples(30, 2);
+  ResidualObjective obj(TwoPowerExponents(0.65, 1.70));
+  for (const auto& s : d.samples) obj.add(s.delta_phi, s.rho, 1.2, 0.18);
+  Vec w = Vec::Constant(3, 50.0);  // far from W* = (1.73, 2, 1.73)
+  double prev = obj.value(w);
+  for (int k = 0; k < 400; ++k) {
+    w = proximal_update(obj, w, 10.0 * 0.01, 12);
+    const double now = obj.value(w);
+    EXPECT_LE(now, prev * (1 + 1e-12));  // the proximal step never raises E
+    prev = now;
+  }
+  EXPECT_LT((w - d.w_star).norm(), 1e-3 * d.w_star.norm()) << "W = " << w.transpose();
+}
+
+TEST(CriticUpdate, ProximalIsStableWhereEulerOverflows) {
+  const auto d = lq_samples(30, 3);
+  ResidualObjective obj(TwoPowerExponents(0.65, 1.70));
+  for (const auto& s : d.samples) obj.add(s.delta_phi, s.rho, 1.2, 0.18);
+  const double huge_step = 1e7 * 0.01;
+  Vec we = Vec::Constant(3, 50.0), wp = we;
+  for (int k = 0; k < 30; ++k) {
+    we = euler_update(obj, we, huge_step);
+    wp = proximal_update(obj, wp, huge_step, 30);
+  }
+  EXPECT_FALSE(we.allFinite() && (we - d.w_star).norm() < 1.0);  // explicit Euler blows up
+  EXPECT_TRUE(wp.allFinite());
+  EXPECT_LT((wp - d.w_star).norm(), 1e-3 * d.w_star.norm());
+}
+
+TEST(CriticUpdate, GradientIsTheTwoPowerLawOfTheUpdate) {
+  // grad E = sum psi_k [k1 |delta|^g1 sgn + k2 |delta|^g2 sgn] (eq. irl_objective_gradient_basic),
+  // checked against finite differences of E.
+  const auto d = lq_samples(8, 4);
+  ResidualObjective obj(TwoPowerExponents(0.65, 1.70));
+  for (const auto& s : d.samples) obj.add(s.delta_phi, s.rho, 1.2, 0.18);
+  const Vec w{{3.0, -1.0, 0.5}};
+  const Vec g = obj.gradient(w);
+  for (int c = 0; c < 3; ++c) {
+    Vec p = w, m = w;
+    p(c) += 1e-6;
+    m(c) -= 1e-6;
+    EXPECT_NEAR(g(c), (obj.value(p) - obj.value(m)) / 2e-6, 1e-5 * (1 + g.norm()));
+  }
+}
+
+// Theorem 2 (i): with exact residuals and alpha_c from eq. alpha_ci_exact,
+// the replay-driven critic error vanishes within T_W.
+TEST(CriticUpdate, ExactDesignGainConvergesWithinTheCriticHorizon) {
+  const auto d = lq_samples(20, 5);
+  ReplayStack st(20, 3, ReplaySpec::Selection::Fifo);
+  for (const auto& s : d.samples) st.offer(s);
+  const double sigma = st.informativity();
+  ASSERT_GT(sigma, 0.0);
+  Scenario sc;
+  sc.followers.resize(1);
+  auto design = design_deadline(sc);
+  design.t_w = 2.0;
+  const double alpha = critic_gain(design, sc.learning, sigma, st.size()).alpha_exact;
+  ResidualObjective obj(design.exponents);
+  for (const auto& s : st.samples()) obj.add(s.delta_phi, s.rho, sc.learning.k1_replay, sc.learning.k2_replay);
+  Vec w = d.w_star + Vec{{20.0, -15.0, 30.0}};
+  const double dt = 1e-3;
+  for (int k = 0; k * dt < design.t_w; ++k) w = proximal_update(obj, w, alpha * dt, 20);
+  // The residuals are exact up to the trapezoid and RK4 errors (~1e-7).
+  EXPECT_LT((w - d.w_star).norm(), 1e-3) << "alpha = " << alpha << ", W = " << w.transpose();
+}

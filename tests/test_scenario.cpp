@@ -1,0 +1,194 @@
+// Scenario loading: the paper's values, overrides, and one clear error per
+// kind of malformed input.
+#include <gtest/gtest.h>
+
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "kairos/attacker/attacker.hpp"
+#include "kairos/plant/plant.hpp"
+#include "kairos/scenario.hpp"
+
+using namespace kairos;
+
+namespace {
+const std::string kPaper = KAIROS_SOURCE_DIR "/deploy/scenarios/paper.yaml";
+const std::string kBaseline = KAIROS_SOURCE_DIR "/deploy/scenarios/paper-baseline.yaml";
+
+std::string read(const std::string& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+TEST(Scenario, PaperHoldsSectionSix) {
+  const Scenario s = load_scenario(kPaper);
+  EXPECT_EQ(s.n, 4);
+  EXPECT_EQ(s.m, 2);
+  EXPECT_EQ(s.followers_count(), 4);
+  EXPECT_EQ(s.time.dt, 0.01);
+  EXPECT_EQ(s.time.steps(), 6000);
+  EXPECT_TRUE(s.graph.pinning().isApprox(Vec{{1.4, 0, 0, 1.2}}));
+  EXPECT_EQ(s.graph.neighbours(0), (std::vector<int>{1, 3}));
+  EXPECT_EQ(s.learning.window, 0.25);
+  EXPECT_EQ(s.learning.replay.period, 0.05);
+  EXPECT_EQ(s.learning.replay.stop, 8.0);
+  EXPECT_EQ(s.learning.replay.capacity, 80);
+  EXPECT_TRUE(s.critic.initial_weights.isApprox(Vec::Constant(6, 50.0)));
+  EXPECT_EQ(s.critic.basis, CriticSpec::Basis::Gaussian);
+  EXPECT_TRUE(s.critic.normalisation.isApprox(Vec{{5, 5, 3, 3}}));
+  EXPECT_EQ(s.learning.gamma1, 0.65);
+  EXPECT_EQ(s.learning.gamma2, 1.70);
+  EXPECT_EQ(s.learning.k1, 1.20);
+  EXPECT_EQ(s.learning.k2, 0.18);
+  EXPECT_TRUE(s.control.r.isApprox(Vec{{0.08, 0.08}}));
+  EXPECT_TRUE(s.control.u_bar.isApprox(Vec{{40, 40}}));
+  EXPECT_TRUE(s.learning.enabled);
+  EXPECT_TRUE(s.followers[2].x0.isApprox(Vec{{-4, 9, 2.0, 2.3}}));
+  EXPECT_TRUE(s.followers[3].offset.isApprox(Vec{{10, 6, 0, 0}}));
+  EXPECT_TRUE(s.leader.x0.isApprox(Vec{{0, 0, 1.2, 1.6}}));
+
+  // The FDI signal of follower 2 against the paper's formula, off before 8 s.
+  const attacker::Attacker atk(s);
+  EXPECT_EQ(atk.injection(1, 7.99).norm(), 0.0);
+  const double t = 9.3, ta = 8, th = 0.7, ph = 0.75, env = std::exp(-0.08 * (t - ta));
+  EXPECT_NEAR(atk.injection(1, t)(0), env * (0.46 * std::sin(1.07 * t + th) + 0.11 * std::cos(1.41 * t + ph)), 1e-12);
+  EXPECT_NEAR(atk.injection(1, t)(1), env * (0.34 * std::cos(1.18 * t + ph) + 0.19 * std::sin(1.55 * t + th)), 1e-12);
+  // The disturbance of follower 3.
+  const plant::Plant p(s, 1.0);
+  const double e = std::exp(-0.06 * t);
+  EXPECT_NEAR(p.disturbance(2, t)(0), e * (0.045 * std::sin(1.5 * t) + 0.018 * std::cos(2.34 * t + 0.6)), 1e-12);
+  EXPECT_NEAR(p.disturbance(2, t)(1), e * (0.040 * std::cos(1.66 * t) + 0.020 * std::sin(2.63 * t + 0.4)), 1e-12);
+  // The drift of follower 4 against Section VI's F_ix, F_iy.
+  const Vec x{{1.5, -2.0, 0.7, -1.1}};
+  const double vx = 0.7, vy = -1.1, px = 1.5, py = -2.0, ti = 2.1, thi = 0.7 * 3;
+  const double c = 0.02 * vx * vy / (1 + 0.2 * (vx * vx + vy * vy));
+  const Vec f = plant::drift(s.drift, 3, ti, x);
+  EXPECT_NEAR(f(2), -0.30 * vx + 0.16 * std::sin(0.45 * px) + 0.05 * std::sin(py * vx / 8) + 0.035 * std::cos(0.8 * ti + thi) + c, 1e-14);
+  EXPECT_NEAR(f(3), -0.28 * vy + 0.15 * std::sin(0.42 * py) + 0.05 * std::sin(px * vy / 8) + 0.035 * std::sin(0.7 * ti + thi) - c, 1e-14);
+  const Vec g = input_diagonal(s.input_matrix, 3, x);
+  EXPECT_NEAR(g(0), 1 + 0.08 * std::cos(0.30 * px + 0.20 * 3), 1e-14);
+  EXPECT_NEAR(g(1), 0.95 + 0.08 * std::sin(0.25 * py - 0.20 * 3), 1e-14);
+}
+
+TEST(Scenario, BaselineDiffersOnlyInTheCritic) {
+  const Scenario a = load_scenario(kPaper), b = load_scenario(kBaseline);
+  EXPECT_FALSE(b.learning.enabled);
+  EXPECT_EQ(b.critic.basis, CriticSpec::Basis::GaussianBowl);
+  EXPECT_TRUE(a.critic.centres.isApprox(b.critic.centres));
+  EXPECT_LE(b.deadline.t_p, 25.0);
+  EXPECT_LE(b.deadline.residual_radius, 1.0);
+  EXPECT_TRUE(a.graph.h_matrix().isApprox(b.graph.h_matrix()));
+}
+
+TEST(Scenario, OverridesApplyAndScaleInitialErrors) {
+  const Scenario s = load_scenario(kPaper, {parse_override("learning.enabled=false"), parse_override("time.horizon=2"),
+                                            parse_override("followers.0.x0=[1, 2, 3, 4]")});
+  EXPECT_FALSE(s.learning.enabled);
+  EXPECT_EQ(s.time.steps(), 200);
+  EXPECT_TRUE(s.followers[0].x0.isApprox(Vec{{1, 2, 3, 4}}));
+  // x_i(0) = x0(0) + h_i + S (x_i(0) - x0(0) - h_i)
+  const Vec base = s.leader.x0 + s.followers[1].offset;
+  EXPECT_TRUE(s.scaled_initial_state(1, 2.5).isApprox(base + 2.5 * (s.followers[1].x0 - base)));
+  EXPECT_THROW(parse_override("no-equals-sign"), ScenarioError);
+}
+
+struct BadCase {
+  std::string set;       ///< key=value applied to paper-baseline.yaml
+  std::string expected;  ///< fragment of the error
+};
+
+class MalformedScenario : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(MalformedScenario, IsRejectedWithItsOwnMessage) {
+  const auto& c = GetParam();
+  try {
+    load_scenario(kBaseline, {parse_override(c.set)});
+    FAIL() << "accepted: " << c.set;
+  } catch (const ScenarioError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(c.expected), std::string::npos) << "for " << c.set << " got: " << what;
+    EXPECT_EQ(what.rfind(kBaseline, 0), 0u) << "the message must start with the file: " << what;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Corpus, MalformedScenario,
+    ::testing::Values(
+        BadCase{"learning.gamma1=1.2", "learning.gamma1: expected 0 < gamma1 < 1"},
+        BadCase{"learning.gamma2=0.9", "learning.gamma2: expected 1 < gamma2"},
+        BadCase{"graph.pinning=[0, 0, 0, 0]", "graph: the leader is not globally reachable"},
+        BadCase{"graph.adjacency=[[0,0,0,1],[0,0,1,0],[0,1,0,0],[1,0,0,0]]", "follower(s) 2, 3"},
+        BadCase{"graph.adjacency.0.0=1", "has a self-loop"},
+        BadCase{"graph.adjacency.0.1=-1", "graph.adjacency[0][1]: expected a weight >= 0"},
+        BadCase{"learning.foo=1", "learning.foo: unknown field"},
+        BadCase{"bogus=1", "bogus: unknown field"},
+        BadCase{"control.u_bar=[40]", "control.u_bar: expected 2 numbers, got 1"},
+        BadCase{"control.u_bar=[40, -1]", "control.u_bar[1]: expected a number > 0"},
+        BadCase{"time.dt=-0.01", "time.dt: expected a number > 0"},
+        BadCase{"time.dt=abc", "time.dt: expected a number, got 'abc'"},
+        BadCase{"time.dt=.nan", "time.dt: expected a finite number"},
+        BadCase{"followers.1.id=1", "duplicate follower id 1"},
+        BadCase{"followers.0.id=7", "followers[0].id: expected an id in 1..4"},
+        BadCase{"followers.0.x0=[1, 2, 3]", "followers[0].x0: expected 4 numbers, got 3"},
+        BadCase{"critic.basis=mlp", "critic.basis: expected one of gaussian, gaussian_bowl, quadratic"},
+        BadCase{"critic.widths=[1, 2]", "critic.widths: expected 6 numbers, got 2"},
+        BadCase{"critic.centres.2=[1, 2]", "critic.centres[2]: expected 4 numbers, got 2"},
+        BadCase{"deadline.t_p=5", "deadline.t_p: the deadline must exceed"},
+        BadCase{"learning.window=0.255", "learning.window: expected a positive multiple of time.dt"},
+        BadCase{"attacks.0.target=9", "attacks[0].target: expected a follower id in 1..4"},
+        BadCase{"learning.replay.selection=random", "learning.replay.selection: expected one of fifo, first, informative"},
+        BadCase{"learning.enabled=maybe", "learning.enabled: expected true or false"},
+        BadCase{"graph.adjacency=[[0,1],[1,0]]", "graph.adjacency: expected 4 rows, got 2"},
+        BadCase{"leader.x0=[0, 0, 1]", "leader.x0: expected an even-length list"},
+        BadCase{"time.horizon=1e12", "steps is more than the limit"},
+        BadCase{"kairos=2", "kairos: schema version 1 is the only one"},
+        BadCase{"cost.lambda_x=-1", "cost.lambda_x: expected a number >= 0 or auto"},
+        BadCase{"deadline.allocation=1.5", "deadline.allocation: expected a number in (0, 1)"},
+        BadCase{"followers.0.disturbance.channels=[[]]", "expected 2 channels"},
+        BadCase{"plant.drift.model=foo", "plant.drift.model: expected one of paper_planar, damped_double_integrator"},
+        BadCase{"learning.replay.capacity=0", "learning.replay.capacity: expected an integer in 1..100000"},
+        BadCase{"learning.integrator.newton_iterations=2.5", "newton_iterations: expected an integer"},
+        BadCase{"learning.excitation.amplitude=1", "learning.excitation.amplitude: only meaningful with kind: sines"},
+        BadCase{"followers.0.disturbance.channels.0.0.kind=tan", "channels[0][0].kind: expected one of sin, cos"},
+        BadCase{"followers.9=1", "--set: '9' is not an index of a list of 4"}),
+    [](const ::testing::TestParamInfo<BadCase>& p) {
+      std::string name = std::to_string(p.index) + "_";
+      for (char c : p.param.set.substr(0, p.param.set.find('=')))
+        name += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+      return name;
+    });
+
+TEST(Scenario, StructuralErrors) {
+  auto expect = [](const std::string& text, const std::string& fragment) {
+    try {
+      load_scenario_text(text, "inline.yaml");
+      FAIL() << "accepted: " << text;
+    } catch (const ScenarioError& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  expect("a: [1,", "inline.yaml: not valid YAML");
+  expect("[1, 2]", "inline.yaml: expected a YAML mapping at the top");
+  std::string no_followers = read(kBaseline);
+  no_followers.replace(no_followers.find("followers:"), 10, "others:");
+  expect(no_followers, "followers: is required but missing");
+  EXPECT_THROW(load_scenario("/nonexistent/kairos.yaml"), ScenarioError);
+}
+
+TEST(Scenario, AllErrorMessagesOfTheCorpusAreDistinct) {
+  std::set<std::string> seen;
+  for (const auto& c : {"learning.gamma1=1.2", "learning.gamma2=0.9", "time.dt=-0.01", "bogus=1", "kairos=2"}) {
+    try {
+      load_scenario(kBaseline, {parse_override(c)});
+    } catch (const ScenarioError& e) {
+      EXPECT_TRUE(seen.insert(e.what()).second) << e.what();
+    }
+  }
+  EXPECT_EQ(seen.size(), 5u);
+}
