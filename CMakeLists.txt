@@ -17,6 +17,8 @@ find_package(spdlog REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps 2.9 REQUIRED)
 
 # Warnings for our own code only (generated code gets its own flags later).
 add_library(kairos_warnings INTERFACE)
@@ -29,12 +31,14 @@ endif()
 # an installed-in-place build finds them without flags.
 set(KAIROS_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 
+add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(plant)
 add_subdirectory(leader)
 add_subdirectory(attacker)
 add_subdirectory(agent)
 add_subdirectory(sim)
+add_subdirectory(tools)
 
 if(KAIROS_BUILD_TESTS)
   enable_testing()

@@ -11,3 +11,6 @@ add_library(kairos_agent_core
 )
 target_include_directories(kairos_agent_core PUBLIC include)
 target_link_libraries(kairos_agent_core PUBLIC kairos_common PRIVATE kairos_warnings)
+
+add_executable(kairos-agent src/agent_main.cpp)
+target_link_libraries(kairos-agent PRIVATE kairos_agent_core kairos_dds kairos_record kairos_warnings)

@@ -9,6 +9,8 @@ packages=(
   libeigen3-dev libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy
+  libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless fastdds-tools
+  iproute2 procps
 )
 
 missing=()

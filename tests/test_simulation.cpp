@@ -28,7 +28,9 @@ Run run(const Scenario& s, double scale) {
     stats.add(rec);
     r.records.push_back(rec);
   });
-  r.summary = sim::build_summary(s, scale, sim, stats, 0.0);
+  std::vector<nlohmann::json> reports;
+  for (const auto& a : sim.controllers()) reports.push_back(sim::agent_report(s, a));
+  r.summary = sim::build_summary(s, scale, sim.design(), stats, reports, 0.0);
   return r;
 }
 

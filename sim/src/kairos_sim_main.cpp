@@ -10,7 +10,7 @@
 
 #include "kairos/scenario.hpp"
 #include "kairos/sim/plots.hpp"
-#include "kairos/sim/summary.hpp"
+#include "kairos/sim/run.hpp"
 
 namespace fs = std::filesystem;
 using kairos::Override;

@@ -1,6 +1,5 @@
 #include "kairos/sim/summary.hpp"
 
-#include <chrono>
 #include <cstdio>
 #include <cmath>
 #include <filesystem>
@@ -18,8 +17,10 @@ nlohmann::json to_json(const Vec& v) {
 
 nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
-void write_atomically(const std::filesystem::path& path, const std::string& text) {
-  const auto tmp = path.string() + ".tmp";
+}  // namespace
+
+void write_atomically(const std::string& path, const std::string& text) {
+  const auto tmp = path + ".tmp";
   {
     std::ofstream out(tmp);
     if (!out) throw std::runtime_error("cannot write " + tmp);
@@ -29,11 +30,34 @@ void write_atomically(const std::filesystem::path& path, const std::string& text
   std::filesystem::rename(tmp, path);
 }
 
-}  // namespace
+nlohmann::json agent_report(const Scenario& s, const agent::FollowerController& a) {
+  nlohmann::json aj;
+  aj["id"] = a.index() + 1;
+  const auto te = a.informativity_time();
+  aj["informativity_time_s"] = te ? nlohmann::json(*te) : nlohmann::json(nullptr);
+  aj["sigma_min"] = a.sigma_min();
+  aj["replay_samples"] = a.replay_stack().size();
+  aj["alpha_c"] = a.alpha_c();
+  aj["alpha_c_required"] = number_or_null(a.last_gain().alpha_required);
+  aj["weights_initial"] = to_json(a.initial_weights());
+  aj["weights_final"] = to_json(a.weights());
+  const double w0 = a.initial_weights().norm();
+  aj["weights_relative_change"] = w0 > 0 ? (a.weights() - a.initial_weights()).norm() / w0 : 0.0;
+  const auto& h = a.health();
+  aj["critic_health"] =
+      h.healthy ? nlohmann::json("healthy")
+                : nlohmann::json({{"status", "diverged"},
+                                  {"at_s", h.diverged_at},
+                                  {"reason", h.reason},
+                                  {"rejected_updates", h.rejected_updates},
+                                  {"fallback", s.learning.health.fallback == HealthSpec::Fallback::Initial
+                                                   ? "initial"
+                                                   : "last_healthy"}});
+  return aj;
+}
 
-nlohmann::json build_summary(const Scenario& s, double scale, const Simulation& sim, const RunStatistics& st,
-                             double wall) {
-  const auto& d = sim.design();
+nlohmann::json build_summary(const Scenario& s, double scale, const agent::DeadlineDesign& d, const RunStatistics& st,
+                             const std::vector<nlohmann::json>& agent_reports, double wall) {
   nlohmann::json j;
   j["scenario"] = s.name;
   j["scale"] = scale;
@@ -71,32 +95,11 @@ nlohmann::json build_summary(const Scenario& s, double scale, const Simulation& 
                  {"lambda_x_synthesised", d.lambda_x_synthesised}};
   auto agents = nlohmann::json::array();
   bool all_healthy = true;
-  for (const auto& a : sim.controllers()) {
-    nlohmann::json aj;
-    aj["id"] = a.index() + 1;
-    const auto te = a.informativity_time();
-    aj["informativity_time_s"] = te ? nlohmann::json(*te) : nlohmann::json(nullptr);
-    aj["sigma_min"] = a.sigma_min();
-    aj["replay_samples"] = a.replay_stack().size();
-    aj["alpha_c"] = a.alpha_c();
-    aj["alpha_c_required"] = number_or_null(a.last_gain().alpha_required);
-    aj["weights_initial"] = to_json(a.initial_weights());
-    aj["weights_final"] = to_json(a.weights());
-    const double w0 = a.initial_weights().norm();
-    aj["weights_relative_change"] = w0 > 0 ? (a.weights() - a.initial_weights()).norm() / w0 : 0.0;
-    const auto& h = a.health();
-    all_healthy = all_healthy && h.healthy;
-    aj["critic_health"] = h.healthy ? nlohmann::json("healthy")
-                                    : nlohmann::json({{"status", "diverged"},
-                                                      {"at_s", h.diverged_at},
-                                                      {"reason", h.reason},
-                                                      {"rejected_updates", h.rejected_updates},
-                                                      {"fallback", s.learning.health.fallback ==
-                                                                           HealthSpec::Fallback::Initial
-                                                                       ? "initial"
-                                                                       : "last_healthy"}});
-    agents.push_back(aj);
+  for (const auto& r : agent_reports) {
+    all_healthy = all_healthy && r.contains("critic_health") && r["critic_health"] == "healthy";
+    agents.push_back(r);
   }
+  if (static_cast<int>(agent_reports.size()) != s.followers_count()) all_healthy = false;
   j["critics_healthy"] = all_healthy;
   j["agents"] = agents;
   // A one-line verdict for people.
@@ -106,34 +109,15 @@ nlohmann::json build_summary(const Scenario& s, double scale, const Simulation& 
   else
     std::snprintf(buf, sizeof buf, " (||chi|| never stayed within %g)", s.deadline.residual_radius);
   std::string verdict = std::string(j["deadline_met"].get<bool>() ? "deadline met" : "deadline MISSED") + buf;
-  if (!all_healthy) verdict += "; some critics diverged and fell back";
+  if (static_cast<int>(agent_reports.size()) != s.followers_count())
+    verdict += "; reports missing from " + std::to_string(s.followers_count() - static_cast<int>(agent_reports.size())) +
+               " agent(s)";
+  else if (!all_healthy)
+    verdict += "; some critics diverged and fell back";
   if (!st.command_bound_held()) verdict += "; the command bound was violated";
   if (st.nonfinite_values() > 0) verdict += "; non-finite values in the telemetry";
   j["verdict"] = verdict;
   return j;
-}
-
-nlohmann::json run_to_directory(const Scenario& s, double scale, const RunOptions& o) {
-  namespace fs = std::filesystem;
-  fs::create_directories(o.out_dir);
-  if (!o.resolved_yaml.empty()) write_atomically(fs::path(o.out_dir) / "scenario.resolved.yaml", o.resolved_yaml);
-  const auto t0 = std::chrono::steady_clock::now();
-  Simulation sim(s, scale);
-  RunStatistics stats(s);
-  TelemetryWriter telemetry((fs::path(o.out_dir) / "telemetry.csv").string(), s.followers_count(), s.n, s.m,
-                            s.critic.size());
-  const long steps = s.time.steps();
-  const long every = std::max(1L, steps / 20);
-  sim.run([&](const StepRecord& r) {
-    telemetry.write(r);
-    stats.add(r);
-    if (o.progress && r.k % every == 0) o.progress(static_cast<double>(r.k) / static_cast<double>(steps));
-  });
-  telemetry.flush();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  auto summary = build_summary(s, scale, sim, stats, wall);
-  write_atomically(fs::path(o.out_dir) / "summary.json", summary.dump(2) + "\n");
-  return summary;
 }
 
 }  // namespace kairos::sim

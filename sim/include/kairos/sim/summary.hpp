@@ -1,29 +1,28 @@
 #pragma once
-// One run of kairos-sim into a run directory: scenario.resolved.yaml,
-// telemetry.csv, summary.json (and, by plots.hpp, the figures).
-#include <functional>
+// summary.json: built the same way by kairos-sim and by the kairos-plant
+// process (which gets the agents' parts as their end-of-run reports).
+#include <vector>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "kairos/scenario.hpp"
-#include "kairos/sim/simulation.hpp"
+#include "kairos/agent/deadline.hpp"
+#include "kairos/agent/follower.hpp"
 #include "kairos/telemetry.hpp"
 
 namespace kairos::sim {
 
-struct RunOptions {
-  std::string out_dir;
-  std::string resolved_yaml;  ///< written as scenario.resolved.yaml when not empty
-  /// Called about every 5 % of the run with the fraction done.
-  std::function<void(double)> progress;
-};
+/// One follower's part of summary.json (`agents[]`), from its controller.
+/// The kairos-agent process publishes the same record as its end-of-run report.
+nlohmann::json agent_report(const Scenario& scenario, const agent::FollowerController& controller);
 
 /// The summary.json of a finished run (fields in docs/outputs.md).
-nlohmann::json build_summary(const Scenario& scenario, double scale, const Simulation& sim, const RunStatistics& stats,
+nlohmann::json build_summary(const Scenario& scenario, double scale, const agent::DeadlineDesign& design,
+                             const RunStatistics& stats, const std::vector<nlohmann::json>& agent_reports,
                              double wall_time_s);
 
-/// Runs the scenario at `scale` and writes the run directory. Returns the summary.
-nlohmann::json run_to_directory(const Scenario& scenario, double scale, const RunOptions& options);
+/// Writes `text` to `path` through a temporary file and a rename.
+void write_atomically(const std::string& path, const std::string& text);
 
 }  // namespace kairos::sim

@@ -1,0 +1,183 @@
+#pragma once
+// The transport adapter: one Fast DDS participant per process, created from
+// a named XML profile, with one partition per run so that two runs on one
+// domain never match. Readers only signal; the owning thread takes samples
+// and waits with a deadline (there is no wait without one).
+//
+// QoS per topic kind (docs/runtime.md):
+//   Stream   state, leader, status, cmd, attack, clock: RELIABLE, KEEP_LAST 64,
+//            TRANSIENT_LOCAL (a sample written just before a match still arrives)
+//   Latest   the same topics in real-time mode: RELIABLE, KEEP_LAST 1, VOLATILE
+//   Report   end-of-run reports: RELIABLE, KEEP_LAST 1, TRANSIENT_LOCAL
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+namespace kairos::dds {
+
+using Clock = std::chrono::steady_clock;
+
+enum class TopicKind { Stream, Latest, Report };
+
+struct ParticipantOptions {
+  int domain = 0;
+  std::string name;           ///< participant name, e.g. "kairos-agent-2"
+  std::string profiles_file;  ///< Fast DDS XML profiles
+  std::string profile;        ///< participant profile name in that file
+  std::string partition;      ///< e.g. "kairos.<run id>"; "*" matches every run (observers)
+};
+
+/// The transport failed (a participant, topic or endpoint could not be
+/// created): what() says which and why.
+class TransportError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class Participant;
+
+/// Wakes the participant's waiters when data arrives or a match changes.
+class Signal : public eprosima::fastdds::dds::DataReaderListener,
+               public eprosima::fastdds::dds::DataWriterListener {
+ public:
+  explicit Signal(Participant& p) : p_(p) {}
+  void on_data_available(eprosima::fastdds::dds::DataReader*) override;
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus&) override;
+  void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                              const eprosima::fastdds::dds::PublicationMatchedStatus&) override;
+
+ private:
+  Participant& p_;
+};
+
+template <class T>
+class Writer {
+ public:
+  Writer(eprosima::fastdds::dds::DataWriter* w, std::string topic) : w_(w), topic_(std::move(topic)) {}
+  /// Throws TransportError when the write is refused.
+  void write(const T& sample) {
+    if (!w_->write(const_cast<T*>(&sample)))
+      throw TransportError("write to " + topic_ + " failed");
+  }
+  int matched() const {
+    eprosima::fastdds::dds::PublicationMatchedStatus s;
+    w_->get_publication_matched_status(s);
+    return s.current_count;
+  }
+  /// Waits until every matched reader acknowledged what was written.
+  bool wait_acknowledged(std::chrono::milliseconds timeout) {
+    return w_->wait_for_acknowledgments(
+               eprosima::fastrtps::Duration_t(static_cast<int32_t>(timeout.count() / 1000),
+                                               static_cast<uint32_t>((timeout.count() % 1000) * 1000000))) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
+  const std::string& topic() const { return topic_; }
+
+ private:
+  eprosima::fastdds::dds::DataWriter* w_;
+  std::string topic_;
+};
+
+template <class T>
+class Reader {
+ public:
+  Reader(eprosima::fastdds::dds::DataReader* r, std::string topic) : r_(r), topic_(std::move(topic)) {}
+  /// Takes the next valid sample, if any.
+  bool take(T& out) {
+    eprosima::fastdds::dds::SampleInfo info;
+    while (r_->take_next_sample(&out, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+      if (info.valid_data) return true;
+    return false;
+  }
+  int matched() const {
+    eprosima::fastdds::dds::SubscriptionMatchedStatus s;
+    r_->get_subscription_matched_status(s);
+    return s.current_count;
+  }
+  const std::string& topic() const { return topic_; }
+
+ private:
+  eprosima::fastdds::dds::DataReader* r_;
+  std::string topic_;
+};
+
+class Participant {
+ public:
+  explicit Participant(const ParticipantOptions& options);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  template <class T, class PubSubType>
+  std::unique_ptr<Writer<T>> writer(const std::string& topic, TopicKind kind) {
+    return std::make_unique<Writer<T>>(create_writer(topic, register_type<PubSubType>(), kind), topic);
+  }
+  template <class T, class PubSubType>
+  std::unique_ptr<Reader<T>> reader(const std::string& topic, TopicKind kind) {
+    return std::make_unique<Reader<T>>(create_reader(topic, register_type<PubSubType>(), kind), topic);
+  }
+
+  /// Blocks until `ready()` is true or the deadline passes; `ready` is
+  /// evaluated on this thread after every signal and at least every 20 ms.
+  /// Returns the final value of ready(). Also returns early (false) when
+  /// `stop` becomes true.
+  bool wait_until(const std::function<bool()>& ready, Clock::time_point deadline,
+                  const std::atomic<bool>* stop = nullptr);
+
+  /// Called by the listeners.
+  void notify();
+
+  eprosima::fastdds::dds::DomainParticipant* native() { return participant_; }
+  const ParticipantOptions& options() const { return options_; }
+
+ private:
+  template <class PubSubType>
+  std::string register_type() {
+    eprosima::fastdds::dds::TypeSupport type(new PubSubType());
+    const std::string name = type.get_type_name();
+    if (!registered_.count(name)) {
+      if (type.register_type(participant_) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+        throw TransportError("cannot register type " + name);
+      registered_[name] = true;
+    }
+    return name;
+  }
+  eprosima::fastdds::dds::Topic* topic(const std::string& name, const std::string& type);
+  eprosima::fastdds::dds::DataWriter* create_writer(const std::string& topic, const std::string& type, TopicKind kind);
+  eprosima::fastdds::dds::DataReader* create_reader(const std::string& topic, const std::string& type, TopicKind kind);
+
+  ParticipantOptions options_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::map<std::string, bool> registered_;
+  Signal signal_{*this};
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  unsigned long generation_ = 0;
+};
+
+/// The XML profiles file for a transport name (default, udp, discovery-client)
+/// under deploy/dds/, or the path itself when it names a file.
+std::string profiles_file_for(const std::string& transport);
+
+}  // namespace kairos::dds

@@ -1,0 +1,65 @@
+#pragma once
+// What the Kairos processes (kairos-plant, -leader, -agent, -attacker) share:
+// their command-line options, the scenario they load, their participant,
+// clean shutdown on SIGINT/SIGTERM, and exit codes.
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "kairos/dds/participant.hpp"
+#include "kairos/scenario.hpp"
+
+namespace kairos::dds {
+
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitBadScenario = 1,
+  kExitUsage = 2,
+  kExitPeerTimeout = 4,  ///< a peer did not answer within its timeout
+  kExitTransport = 5,    ///< DDS could not be set up
+  kExitFailure = 6,      ///< any other error
+  kExitInterrupted = 130,
+};
+
+struct ProcessOptions {
+  std::string scenario;
+  std::vector<std::string> sets;
+  std::string run_dir = ".";
+  int domain = 0;
+  unsigned long long run_id = 1;
+  double scale = 1.0;
+  std::string mode = "lockstep";  ///< lockstep | realtime
+  std::string transport = "default";
+  double startup_timeout_s = 30.0;
+  double step_timeout_s = 10.0;
+};
+
+void add_process_options(CLI::App& app, ProcessOptions& o);
+Scenario load_process_scenario(const ProcessOptions& o);
+ParticipantOptions participant_options(const ProcessOptions& o, const std::string& name);
+
+/// A peer did not answer in time: what() names the step and the peer.
+class PeerTimeout : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// SIGINT and SIGTERM set the flag (and nothing else).
+void install_stop_handlers();
+const std::atomic<bool>& stop_requested();
+
+/// Parses arguments and runs `body`, turning exceptions into a message on
+/// stderr and an exit code.
+int process_main(const std::string& description, int argc, char** argv, ProcessOptions& options,
+                 const std::function<void(CLI::App&)>& extra_options, const std::function<int()>& body);
+
+inline Clock::time_point after(double seconds) {
+  return Clock::now() + std::chrono::microseconds(static_cast<long long>(seconds * 1e6));
+}
+
+}  // namespace kairos::dds

@@ -1,0 +1,138 @@
+#include "kairos/dds/participant.hpp"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+namespace kairos::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+void Signal::on_data_available(fdds::DataReader*) { p_.notify(); }
+void Signal::on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus&) { p_.notify(); }
+void Signal::on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus&) { p_.notify(); }
+
+std::string profiles_file_for(const std::string& transport) {
+  namespace fs = std::filesystem;
+  if (fs::is_regular_file(transport)) return transport;
+  std::string dir = KAIROS_SOURCE_DIR "/deploy/dds";
+  if (const char* env = std::getenv("KAIROS_DDS_PROFILES")) dir = env;
+  const std::string path = dir + "/" + transport + ".xml";
+  if (!fs::is_regular_file(path))
+    throw TransportError("unknown transport '" + transport + "': no profile file " + path +
+                         " (known: default, udp, discovery-client, or a path to an XML file)");
+  return path;
+}
+
+Participant::Participant(const ParticipantOptions& o) : options_(o) {
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  if (factory->load_XML_profiles_file(o.profiles_file) != ReturnCode_t::RETCODE_OK)
+    throw TransportError("cannot load Fast DDS profiles from " + o.profiles_file);
+  fdds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(o.profile, qos) != ReturnCode_t::RETCODE_OK)
+    throw TransportError("no participant profile '" + o.profile + "' in " + o.profiles_file);
+  qos.name(o.name);
+  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(o.domain), qos);
+  if (!participant_)
+    throw TransportError("cannot create a DDS participant on domain " + std::to_string(o.domain) + " with profile '" +
+                         o.profile + "' of " + o.profiles_file);
+  fdds::PublisherQos pq = fdds::PUBLISHER_QOS_DEFAULT;
+  fdds::SubscriberQos sq = fdds::SUBSCRIBER_QOS_DEFAULT;
+  if (!o.partition.empty()) {
+    pq.partition().push_back(o.partition.c_str());
+    sq.partition().push_back(o.partition.c_str());
+  }
+  publisher_ = participant_->create_publisher(pq);
+  subscriber_ = participant_->create_subscriber(sq);
+  if (!publisher_ || !subscriber_) throw TransportError("cannot create publisher/subscriber for " + o.name);
+}
+
+Participant::~Participant() {
+  if (!participant_) return;
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* Participant::topic(const std::string& name, const std::string& type) {
+  auto it = topics_.find(name);
+  if (it != topics_.end()) return it->second;
+  auto* t = participant_->create_topic(name, type, fdds::TOPIC_QOS_DEFAULT);
+  if (!t) throw TransportError("cannot create topic " + name + " of type " + type);
+  topics_[name] = t;
+  return t;
+}
+
+namespace {
+template <class Q>
+void apply(Q& q, TopicKind kind) {
+  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  switch (kind) {
+    case TopicKind::Stream:
+      q.history().depth = 64;
+      q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+      break;
+    case TopicKind::Latest:
+      q.history().depth = 1;
+      q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+      break;
+    case TopicKind::Report:
+      q.history().depth = 1;
+      q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+      break;
+  }
+}
+}  // namespace
+
+fdds::DataWriter* Participant::create_writer(const std::string& name, const std::string& type, TopicKind kind) {
+  fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
+  apply(q, kind);
+  q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
+  auto* w = publisher_->create_datawriter(topic(name, type), q, &signal_);
+  if (!w) throw TransportError("cannot create a writer on " + name + " (not permitted, or bad QoS)");
+  return w;
+}
+
+fdds::DataReader* Participant::create_reader(const std::string& name, const std::string& type, TopicKind kind) {
+  fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
+  apply(q, kind);
+  auto* r = subscriber_->create_datareader(topic(name, type), q, &signal_);
+  if (!r) throw TransportError("cannot create a reader on " + name + " (not permitted, or bad QoS)");
+  return r;
+}
+
+void Participant::notify() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++generation_;
+  }
+  cv_.notify_all();
+}
+
+bool Participant::wait_until(const std::function<bool()>& ready, Clock::time_point deadline,
+                             const std::atomic<bool>* stop) {
+  for (;;) {
+    unsigned long seen;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      seen = generation_;
+    }
+    if (ready()) return true;
+    if (stop && stop->load()) return false;
+    const auto now = Clock::now();
+    if (now >= deadline) return ready();
+    std::unique_lock<std::mutex> lock(mutex_);
+    cv_.wait_until(lock, std::min(deadline, now + std::chrono::milliseconds(20)),
+                   [&] { return generation_ != seen; });
+  }
+}
+
+}  // namespace kairos::dds

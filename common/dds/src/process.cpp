@@ -1,0 +1,91 @@
+#include "kairos/dds/process.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <csignal>
+#include <cstdio>
+
+#include "kairos/dds/topics.hpp"
+
+namespace kairos::dds {
+namespace {
+std::atomic<bool> g_stop{false};
+extern "C" void on_stop_signal(int) { g_stop.store(true); }
+}  // namespace
+
+void add_process_options(CLI::App& app, ProcessOptions& o) {
+  app.add_option("--scenario", o.scenario, "scenario YAML file")->required();
+  app.add_option("--set", o.sets, "override a scenario field, key=value (repeatable)");
+  app.add_option("--run-dir", o.run_dir, "run directory (logs, telemetry, summary)")->capture_default_str();
+  app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--run-id", o.run_id, "run id: the DDS partition kairos.<id> and the stamp every message carries")
+      ->capture_default_str();
+  app.add_option("--scale", o.scale, "initial formation-error scaling S")->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--mode", o.mode, "lockstep (plant waits for every command) or realtime (plant paced by a clock)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))
+      ->capture_default_str();
+  app.add_option("--transport", o.transport,
+                 "Fast DDS profile: default (shared memory + UDP), udp, discovery-client, or an XML file")
+      ->capture_default_str();
+  app.add_option("--startup-timeout", o.startup_timeout_s, "seconds to wait for every peer to appear")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--step-timeout", o.step_timeout_s, "seconds to wait for a peer's message within a step")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+}
+
+Scenario load_process_scenario(const ProcessOptions& o) {
+  std::vector<Override> ov;
+  for (const auto& s : o.sets) ov.push_back(parse_override(s));
+  return load_scenario(o.scenario, ov);
+}
+
+ParticipantOptions participant_options(const ProcessOptions& o, const std::string& name) {
+  ParticipantOptions p;
+  p.domain = o.domain;
+  p.name = name;
+  p.profiles_file = profiles_file_for(o.transport);
+  p.profile = "kairos";
+  p.partition = topics::run_partition(o.run_id);
+  return p;
+}
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+const std::atomic<bool>& stop_requested() { return g_stop; }
+
+int process_main(const std::string& description, int argc, char** argv, ProcessOptions& options,
+                 const std::function<void(CLI::App&)>& extra_options, const std::function<int()>& body) {
+  CLI::App app{description};
+  add_process_options(app, options);
+  if (extra_options) extra_options(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+  }
+  install_stop_handlers();
+  const std::string name = app.get_name().empty() ? std::string(argv[0]) : app.get_name();
+  try {
+    return body();
+  } catch (const ScenarioError& e) {
+    spdlog::error("bad scenario: {}", e.what());
+    return kExitBadScenario;
+  } catch (const PeerTimeout& e) {
+    spdlog::error("{}", e.what());
+    return kExitPeerTimeout;
+  } catch (const TransportError& e) {
+    spdlog::error("transport: {}", e.what());
+    return kExitTransport;
+  } catch (const std::exception& e) {
+    spdlog::error("error: {}", e.what());
+    return kExitFailure;
+  }
+}
+
+}  // namespace kairos::dds

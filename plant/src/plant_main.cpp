@@ -1,0 +1,343 @@
+// kairos-plant: the physical world and the clock of a Kairos run.
+//
+// Lockstep (default, DESIGN.md §3): for k = 0..steps it publishes clock(k)
+// and state(k) of every follower, waits for cmd(k) of every agent, x0(k) of
+// the leader and, when the scenario has attacks, u_a(k) of the attacker
+// (every wait bounded by --step-timeout, a missing peer is reported by name
+// and step), records the telemetry row and integrates to k+1.
+//
+// Real-time (--mode realtime): steps are paced by a steady clock at 1/Ts; at
+// the end of each period the latest command of each agent is applied (zero-
+// order hold) and its age recorded; nothing waits.
+//
+// At the end it collects every agent's report and writes summary.json.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <thread>
+
+#include "kairos.h"
+#include "kairosPubSubTypes.h"
+#include "kairos/agent/deadline.hpp"
+#include "kairos/dds/inbox.hpp"
+#include "kairos/dds/messages.hpp"
+#include "kairos/dds/process.hpp"
+#include "kairos/dds/topics.hpp"
+#include "kairos/plant/plant.hpp"
+#include "kairos/sim/summary.hpp"
+#include "kairos/telemetry.hpp"
+
+namespace fs = std::filesystem;
+namespace msg = kairos::msg;
+using namespace kairos;
+using namespace kairos::dds;
+
+namespace {
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const auto hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+class PlantProcess {
+ public:
+  PlantProcess(const ProcessOptions& o, const Scenario& s)
+      : o_(o), s_(s), N_(s.followers_count()), realtime_(o.mode == "realtime"),
+        participant_(participant_options(o, "kairos-plant")), world_(s, o.scale) {
+    const auto kind = realtime_ ? TopicKind::Latest : TopicKind::Stream;
+    const auto run = o.run_id;
+    clock_ = participant_.writer<msg::Clock, msg::ClockPubSubType>(topics::clock(), TopicKind::Stream);
+    for (int i = 1; i <= N_; ++i) {
+      states_.push_back(participant_.writer<msg::State, msg::StatePubSubType>(topics::plant_state(i), kind));
+      commands_.emplace_back(participant_.reader<msg::Command, msg::CommandPubSubType>(topics::agent_command(i), kind),
+                             [this, run, i](const msg::Command& m, long k) { return check_command(m, s_, run, k, i); });
+      reports_.push_back(participant_.reader<msg::Report, msg::ReportPubSubType>(topics::agent_report(i), TopicKind::Report));
+      if (has_attacker())
+        attacks_.emplace_back(participant_.reader<msg::Attack, msg::AttackPubSubType>(topics::attack(i), kind),
+                              [this, run, i](const msg::Attack& m, long k) { return check_attack(m, s_, run, k, i); });
+    }
+    leader_ = std::make_unique<Inbox<msg::LeaderState>>(
+        participant_.reader<msg::LeaderState, msg::LeaderStatePubSubType>(topics::leader_state(), kind),
+        [this, run](const msg::LeaderState& m, long k) { return check_leader(m, s_, run, k); });
+  }
+
+  int run() {
+    const auto t0 = Clock::now();
+    wait_for_peers();
+    startup_s_ = std::chrono::duration<double>(Clock::now() - t0).count();
+    spdlog::info("all peers matched after {:.3f} s; {} run of {} steps", startup_s_, o_.mode, s_.time.steps());
+    fs::create_directories(o_.run_dir);
+    TelemetryWriter telemetry((fs::path(o_.run_dir) / "telemetry.csv").string(), N_, s_.n, s_.m, s_.critic.size());
+    RunStatistics stats(s_);
+    const auto loop_start = Clock::now();
+    const long steps = s_.time.steps();
+    const bool ok = realtime_ ? run_realtime(telemetry, stats) : run_lockstep(telemetry, stats);
+    telemetry.flush();
+    const double loop_s = std::chrono::duration<double>(Clock::now() - loop_start).count();
+    publish_clock(steps_done_, msg::CLOCK_STOP);
+    auto reports = collect_reports();
+    auto summary = sim::build_summary(s_, o_.scale, agent::design_deadline(s_), stats, reports, loop_s);
+    summary["mode"] = o_.mode;
+    summary["run_id"] = o_.run_id;
+    summary["completed"] = ok;
+    summary["startup_s"] = startup_s_;
+    summary["steps_per_second"] = steps_done_ > 0 ? static_cast<double>(steps_done_) / loop_s : 0.0;
+    nlohmann::json drops = nlohmann::json::object();
+    long dropped = 0;
+    for (int i = 0; i < N_; ++i) dropped += commands_[static_cast<std::size_t>(i)].rejected();
+    drops["commands_rejected"] = dropped;
+    summary["messages"] = drops;
+    if (realtime_) summary["realtime"] = realtime_figures();
+    if (!ok) summary["verdict"] = "INTERRUPTED at step " + std::to_string(steps_done_) + " of " + std::to_string(steps);
+    sim::write_atomically((fs::path(o_.run_dir) / "summary.json").string(), summary.dump(2) + "\n");
+    spdlog::info("{} ({} steps in {:.3f} s, {:.0f} steps/s)", summary["verdict"].get<std::string>(), steps_done_, loop_s,
+                 summary["steps_per_second"].get<double>());
+    return ok ? kExitOk : kExitInterrupted;
+  }
+
+ private:
+  bool has_attacker() const { return !s_.attacks.empty(); }
+
+  void wait_for_peers() {
+    auto missing = [this]() {
+      std::vector<std::string> m;
+      for (int i = 0; i < N_; ++i) {
+        if (states_[static_cast<std::size_t>(i)]->matched() < 1) m.push_back("kairos-agent " + std::to_string(i + 1) + " (reader of " + states_[static_cast<std::size_t>(i)]->topic() + ")");
+        if (commands_[static_cast<std::size_t>(i)].reader().matched() < 1) m.push_back("kairos-agent " + std::to_string(i + 1) + " (writer of " + commands_[static_cast<std::size_t>(i)].reader().topic() + ")");
+        if (has_attacker() && attacks_[static_cast<std::size_t>(i)].reader().matched() < 1) m.push_back("kairos-attacker (writer of " + attacks_[static_cast<std::size_t>(i)].reader().topic() + ")");
+      }
+      if (leader_->reader().matched() < 1) m.push_back("kairos-leader (writer of " + topics::leader_state() + ")");
+      if (clock_->matched() < 1 + (has_attacker() ? 1 : 0)) m.push_back("kairos-leader/kairos-attacker (readers of " + topics::clock() + ")");
+      return m;
+    };
+    const bool ok = participant_.wait_until([&] { return missing().empty(); }, after(o_.startup_timeout_s), &stop_requested());
+    if (!ok) {
+      if (stop_requested()) throw PeerTimeout("interrupted while waiting for peers");
+      std::string list;
+      for (const auto& m : missing()) list += (list.empty() ? "" : ", ") + m;
+      throw PeerTimeout("startup: no answer within " + std::to_string(o_.startup_timeout_s) + " s from " + list);
+    }
+  }
+
+  void publish_clock(long k, msg::ClockAction action) {
+    msg::Clock c;
+    c.stamp(stamp(o_.run_id, k, static_cast<double>(k) * s_.time.dt));
+    c.action(action);
+    c.steps(s_.time.steps());
+    clock_->write(c);
+  }
+
+  void publish_states(long k, double t) {
+    msg::State m;
+    for (int i = 0; i < N_; ++i) {
+      m.stamp(stamp(o_.run_id, k, t));
+      m.follower(static_cast<uint16_t>(i + 1));
+      m.x(to_std(world_.state(i)));
+      states_[static_cast<std::size_t>(i)]->write(m);
+    }
+  }
+
+  StepRecord record(long k, double t, const std::vector<const msg::Command*>& cmds,
+                    const std::vector<const msg::Attack*>& attacks, const msg::LeaderState* leader) {
+    StepRecord rec;
+    rec.k = k;
+    rec.t = t;
+    rec.leader = leader ? to_vec(leader->x()) : Vec::Constant(s_.n, std::nan(""));
+    rec.followers.resize(static_cast<std::size_t>(N_));
+    for (int i = 0; i < N_; ++i) {
+      auto& f = rec.followers[static_cast<std::size_t>(i)];
+      const msg::Command* c = cmds[static_cast<std::size_t>(i)];
+      f.x = world_.state(i);
+      f.command = c ? to_vec(c->u()) : Vec::Zero(s_.m);
+      f.attack = attacks[static_cast<std::size_t>(i)] ? to_vec(attacks[static_cast<std::size_t>(i)]->u()) : Vec::Zero(s_.m);
+      f.disturbance = world_.disturbance(i, t);
+      f.chi = c ? to_vec(c->chi()) : Vec::Constant(s_.n, std::nan(""));
+      f.weights = c ? to_vec(c->weights()) : Vec::Constant(s_.critic.size(), std::nan(""));
+      f.residual = c ? c->residual() : std::nan("");
+      f.sigma_min = c ? c->sigma_min() : std::nan("");
+    }
+    return rec;
+  }
+
+  void advance(const StepRecord& rec) {
+    std::vector<Vec> applied;
+    for (const auto& f : rec.followers) applied.push_back(f.command + f.attack);
+    world_.step(applied);
+  }
+
+  bool run_lockstep(TelemetryWriter& telemetry, RunStatistics& stats) {
+    const long steps = s_.time.steps();
+    for (long k = 0; k <= steps; ++k) {
+      if (stop_requested()) return false;
+      const double t = world_.time();
+      publish_clock(k, msg::CLOCK_STEP);
+      publish_states(k, t);
+      auto complete = [&] {
+        bool all = leader_->poll(k);
+        for (auto& c : commands_) all = c.poll(k) && all;
+        for (auto& a : attacks_) all = a.poll(k) && all;
+        return all;
+      };
+      if (!participant_.wait_until(complete, after(k == 0 ? o_.startup_timeout_s : o_.step_timeout_s), &stop_requested())) {
+        if (stop_requested()) return false;
+        std::string who;
+        for (int i = 0; i < N_; ++i) {
+          if (!commands_[static_cast<std::size_t>(i)].has(k)) who += " kairos-agent " + std::to_string(i + 1) + " (cmd),";
+          if (has_attacker() && !attacks_[static_cast<std::size_t>(i)].has(k)) who += " kairos-attacker (attack/" + std::to_string(i + 1) + "),";
+        }
+        if (!leader_->has(k)) who += " kairos-leader (state),";
+        who.pop_back();
+        throw PeerTimeout("step " + std::to_string(k) + " (t = " + std::to_string(t) + " s): no message within " +
+                          std::to_string(o_.step_timeout_s) + " s from" + who);
+      }
+      std::vector<const msg::Command*> cmds;
+      std::vector<const msg::Attack*> atk(static_cast<std::size_t>(N_), nullptr);
+      for (auto& c : commands_) cmds.push_back(&c.get());
+      for (std::size_t i = 0; i < attacks_.size(); ++i) atk[i] = &attacks_[i].get();
+      const StepRecord rec = record(k, t, cmds, atk, &leader_->get());
+      telemetry.write(rec);
+      stats.add(rec);
+      steps_done_ = k;
+      if (k == steps) break;
+      advance(rec);
+    }
+    return true;
+  }
+
+  bool run_realtime(TelemetryWriter& telemetry, RunStatistics& stats) {
+    const long steps = s_.time.steps();
+    const auto period = std::chrono::nanoseconds(static_cast<long long>(std::llround(s_.time.dt * 1e9)));
+    auto tick = Clock::now();
+    std::vector<Clock::time_point> sent(static_cast<std::size_t>(steps + 1));
+    for (long k = 0; k <= steps; ++k) {
+      if (stop_requested()) return false;
+      const double t = world_.time();
+      sent[static_cast<std::size_t>(k)] = Clock::now();
+      publish_clock(k, msg::CLOCK_STEP);
+      publish_states(k, t);
+      const auto deadline = tick + period;
+      participant_.wait_until(
+          [&] {
+            for (std::size_t i = 0; i < commands_.size(); ++i) {
+              const long before = commands_[i].latest_step();
+              if (commands_[i].poll_latest() && commands_[i].latest_step() != before) {
+                const long j = commands_[i].latest_step();
+                if (j >= 0 && j <= k)
+                  latency_ms_.push_back(std::chrono::duration<double, std::milli>(Clock::now() - sent[static_cast<std::size_t>(j)]).count());
+              }
+            }
+            for (auto& a : attacks_) a.poll_latest();
+            leader_->poll_latest();
+            return false;  // poll until the end of the period
+          },
+          deadline, &stop_requested());
+      std::vector<const msg::Command*> cmds;
+      std::vector<const msg::Attack*> atk(static_cast<std::size_t>(N_), nullptr);
+      for (auto& c : commands_) {
+        if (c.latest()) {
+          cmds.push_back(&*c.latest());
+          const long age = k - c.latest_step();
+          age_steps_.push_back(static_cast<double>(age));
+          if (age > 0) ++stale_commands_;
+        } else {
+          cmds.push_back(nullptr);
+          ++missing_commands_;
+        }
+      }
+      for (std::size_t i = 0; i < attacks_.size(); ++i) atk[i] = attacks_[i].latest() ? &*attacks_[i].latest() : nullptr;
+      const StepRecord rec = record(k, t, cmds, atk, leader_->latest() ? &*leader_->latest() : nullptr);
+      telemetry.write(rec);
+      stats.add(rec);
+      steps_done_ = k;
+      if (k == steps) break;
+      advance(rec);
+      tick += period;
+      if (Clock::now() > tick + period) {
+        ++overruns_;
+        tick = Clock::now();  // do not try to catch up in a burst
+      }
+    }
+    return true;
+  }
+
+  nlohmann::json realtime_figures() const {
+    nlohmann::json j;
+    j["rate_hz"] = 1.0 / s_.time.dt;
+    j["command_latency_ms"] = {{"p50", percentile(latency_ms_, 0.5)},
+                               {"p99", percentile(latency_ms_, 0.99)},
+                               {"max", latency_ms_.empty() ? 0.0 : *std::max_element(latency_ms_.begin(), latency_ms_.end())},
+                               {"samples", latency_ms_.size()}};
+    j["command_age_steps"] = {{"p50", percentile(age_steps_, 0.5)},
+                              {"p99", percentile(age_steps_, 0.99)},
+                              {"max", age_steps_.empty() ? 0.0 : *std::max_element(age_steps_.begin(), age_steps_.end())}};
+    j["stale_command_steps"] = stale_commands_;    // follower-steps that applied an older command
+    j["missing_command_steps"] = missing_commands_;  // follower-steps with no command yet (zero applied)
+    j["overrun_steps"] = overruns_;                // periods the plant itself missed
+    return j;
+  }
+
+  std::vector<nlohmann::json> collect_reports() {
+    std::vector<nlohmann::json> out(static_cast<std::size_t>(N_));
+    std::vector<bool> have(static_cast<std::size_t>(N_), false);
+    auto all = [&] {
+      msg::Report r;
+      for (int i = 0; i < N_; ++i)
+        while (!have[static_cast<std::size_t>(i)] && reports_[static_cast<std::size_t>(i)]->take(r)) {
+          if (r.stamp().run_id() != o_.run_id || r.follower() != i + 1) continue;
+          try {
+            out[static_cast<std::size_t>(i)] = nlohmann::json::parse(r.json().to_string());
+            have[static_cast<std::size_t>(i)] = true;
+          } catch (const std::exception& e) {
+            spdlog::warn("report of agent {} is not JSON: {}", i + 1, e.what());
+          }
+        }
+      return std::all_of(have.begin(), have.end(), [](bool b) { return b; });
+    };
+    if (!participant_.wait_until(all, after(o_.step_timeout_s), &stop_requested()))
+      for (int i = 0; i < N_; ++i)
+        if (!have[static_cast<std::size_t>(i)]) spdlog::warn("no end-of-run report from kairos-agent {}", i + 1);
+    std::vector<nlohmann::json> got;
+    for (int i = 0; i < N_; ++i)
+      if (have[static_cast<std::size_t>(i)]) got.push_back(out[static_cast<std::size_t>(i)]);
+    return got;
+  }
+
+  const ProcessOptions& o_;
+  const Scenario& s_;
+  int N_;
+  bool realtime_;
+  Participant participant_;
+  plant::Plant world_;
+  std::unique_ptr<Writer<msg::Clock>> clock_;
+  std::vector<std::unique_ptr<Writer<msg::State>>> states_;
+  std::vector<Inbox<msg::Command>> commands_;
+  std::vector<Inbox<msg::Attack>> attacks_;
+  std::unique_ptr<Inbox<msg::LeaderState>> leader_;
+  std::vector<std::unique_ptr<Reader<msg::Report>>> reports_;
+  long steps_done_ = 0;
+  double startup_s_ = 0;
+  std::vector<double> latency_ms_, age_steps_;
+  long stale_commands_ = 0, missing_commands_ = 0, overruns_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ProcessOptions o;
+  return process_main(
+      "kairos-plant: the followers' true dynamics and the clock of a Kairos run; writes telemetry.csv and\n"
+      "summary.json to --run-dir. Started by kairos-launch; run by hand with the same --domain and --run-id\n"
+      "as the other processes.",
+      argc, argv, o, nullptr, [&] {
+        spdlog::set_pattern("[%H:%M:%S.%e] [kairos-plant] [%l] %v");
+        const Scenario s = load_process_scenario(o);
+        PlantProcess p(o, s);
+        return p.run();
+      });
+}

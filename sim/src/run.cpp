@@ -1,0 +1,33 @@
+#include "kairos/sim/run.hpp"
+
+#include <chrono>
+#include <filesystem>
+
+namespace kairos::sim {
+
+nlohmann::json run_to_directory(const Scenario& s, double scale, const RunOptions& o) {
+  namespace fs = std::filesystem;
+  fs::create_directories(o.out_dir);
+  if (!o.resolved_yaml.empty()) write_atomically((fs::path(o.out_dir) / "scenario.resolved.yaml").string(), o.resolved_yaml);
+  const auto t0 = std::chrono::steady_clock::now();
+  Simulation sim(s, scale);
+  RunStatistics stats(s);
+  TelemetryWriter telemetry((fs::path(o.out_dir) / "telemetry.csv").string(), s.followers_count(), s.n, s.m,
+                            s.critic.size());
+  const long steps = s.time.steps();
+  const long every = std::max(1L, steps / 20);
+  sim.run([&](const StepRecord& r) {
+    telemetry.write(r);
+    stats.add(r);
+    if (o.progress && r.k % every == 0) o.progress(static_cast<double>(r.k) / static_cast<double>(steps));
+  });
+  telemetry.flush();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::vector<nlohmann::json> reports;
+  for (const auto& a : sim.controllers()) reports.push_back(agent_report(s, a));
+  auto summary = build_summary(s, scale, sim.design(), stats, reports, wall);
+  write_atomically((fs::path(o.out_dir) / "summary.json").string(), summary.dump(2) + "\n");
+  return summary;
+}
+
+}  // namespace kairos::sim
