@@ -30,6 +30,8 @@ endif()
 # Where the plotting script and scenarios live, baked into the tools so that
 # an installed-in-place build finds them without flags.
 set(KAIROS_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+# Every tool lands in build/bin, so that kairos-launch finds its siblings.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 add_subdirectory(idl)
 add_subdirectory(common)

@@ -1,24 +1,28 @@
 #!/usr/bin/env bash
-# The main job: the paper's Section VI scenario at the five initial-error
-# scalings s = 0.5, 1, 1.5, 2, 2.5, with summaries and figures.
+# The main job: the paper's Section VI scenario, distributed (one process per
+# follower, plus the plant, the leader and the attacker, talking only over
+# Fast DDS), at the five initial-error scalings s = 0.5, 1, 1.5, 2, 2.5, with
+# summaries and figures:
 #   runs/paper-baseline/  the admissible fixed-weight critic (learning off)
 #   runs/paper/           the paper as written (learning on, literal update law)
-# Usage: bash deploy/run-paper.sh [OUT_DIR]   (installs and builds first if needed)
+# Each run is lockstep, so its telemetry equals kairos-sim's value for value.
+# Usage: bash deploy/run-paper.sh [OUT_DIR] [extra kairos-launch options, e.g. --mode realtime]
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="${1:-$here/runs}"
+shift || true
 build="$here/build"
 bash "$here/deploy/setup.sh"
-if [ ! -x "$build/sim/kairos-sim" ]; then
+if [ ! -f "$build/CMakeCache.txt" ]; then
   cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=Release
 fi
-cmake --build "$build" -j"$(nproc)" --target kairos-sim kairos-design
+cmake --build "$build" -j"$(nproc)" --target kairos-launch kairos-plant kairos-leader kairos-agent kairos-attacker kairos-sim kairos-echo
 for scenario in paper-baseline paper; do
   echo
-  echo "== $scenario =="
-  "$build/sim/kairos-sim" --scenario "$here/deploy/scenarios/$scenario.yaml" \
-    --sweep 0.5,1,1.5,2,2.5 --out "$out/$scenario"
+  echo "== $scenario: 5 distributed runs =="
+  "$build/bin/kairos-launch" --scenario "$here/deploy/scenarios/$scenario.yaml" \
+    --sweep 0.5,1,1.5,2,2.5 --out "$out/$scenario" "$@"
 done
 echo
-echo "Per run: telemetry.csv, summary.json and figures in $out/<scenario>/scale-<s>/;"
+echo "Per run: telemetry.csv, summary.json, logs/ (one per process) and figures in $out/<scenario>/scale-<s>/;"
 echo "the ||chi(t)|| overlay of all scalings in $out/<scenario>/chi_norm_sweep.png."

@@ -34,3 +34,35 @@ add_test(NAME cli.sim_help COMMAND kairos-sim --help)
 set_tests_properties(cli.sim_help PROPERTIES PASS_REGULAR_EXPRESSION "--set")
 set_tests_properties(cli.sim_baseline_sweep_meets_deadline cli.sim_writes_the_run_directory cli.sim_bad_override_is_a_clear_error
   cli.design_prints_the_allocation cli.sim_help PROPERTIES TIMEOUT 120)
+
+# Distributed runs: real processes on this host over Fast DDS. Each script has
+# a time limit, cleans up what it started by PID and fails on leftovers.
+set(IT ${CMAKE_CURRENT_SOURCE_DIR}/integration)
+set(IT_ARGS --bin ${CMAKE_BINARY_DIR}/bin --scenarios ${SCN} --work ${CMAKE_CURRENT_BINARY_DIR}/it)
+find_program(PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+foreach(scale 0.5 1 1.5 2 2.5)
+  add_test(NAME it.lockstep_equals_sim.paper.s${scale}
+    COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 11 --scenario paper.yaml --scale ${scale})
+endforeach()
+add_test(NAME it.lockstep_equals_sim.baseline
+  COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 12 --scenario paper-baseline.yaml)
+add_test(NAME it.lockstep_equals_sim.baseline_udp
+  COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 12 --scenario paper-baseline.yaml --transport udp)
+add_test(NAME it.lockstep_equals_sim.directed_ring5
+  COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 13 --scenario directed-ring5.yaml)
+add_test(NAME it.discovery_graph.paper
+  COMMAND ${PYTHON3} ${IT}/test_discovery_graph.py ${IT_ARGS} --domain 14 --scenario paper-baseline.yaml)
+add_test(NAME it.discovery_graph.directed_ring5
+  COMMAND ${PYTHON3} ${IT}/test_discovery_graph.py ${IT_ARGS} --domain 15 --scenario directed-ring5.yaml)
+add_test(NAME it.process_faults COMMAND ${PYTHON3} ${IT}/test_process_faults.py ${IT_ARGS} --domain 16)
+add_test(NAME it.concurrent_runs COMMAND ${PYTHON3} ${IT}/test_concurrent_runs.py ${IT_ARGS} --domain 17)
+add_test(NAME it.echo COMMAND ${PYTHON3} ${IT}/test_echo.py ${IT_ARGS} --domain 18)
+add_test(NAME it.realtime_100hz COMMAND ${PYTHON3} ${IT}/test_realtime.py ${IT_ARGS} --domain 19)
+set_tests_properties(
+  it.lockstep_equals_sim.paper.s0.5 it.lockstep_equals_sim.paper.s1 it.lockstep_equals_sim.paper.s1.5
+  it.lockstep_equals_sim.paper.s2 it.lockstep_equals_sim.paper.s2.5 it.lockstep_equals_sim.baseline
+  it.lockstep_equals_sim.baseline_udp it.lockstep_equals_sim.directed_ring5 it.discovery_graph.paper
+  it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo
+  PROPERTIES TIMEOUT 300 LABELS integration)
+# Timing-sensitive: alone on the machine.
+set_tests_properties(it.realtime_100hz PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS integration)

@@ -7,6 +7,7 @@ add_library(kairos_dds
   src/topics.cpp
   src/messages.cpp
   src/process.cpp
+  src/discovery.cpp
 )
 target_include_directories(kairos_dds PUBLIC include)
 target_link_libraries(kairos_dds PUBLIC kairos_idl kairos_agent_core kairos_common CLI11::CLI11 PRIVATE kairos_warnings)

@@ -71,6 +71,7 @@ class PlantProcess {
     const auto t0 = Clock::now();
     wait_for_peers();
     startup_s_ = std::chrono::duration<double>(Clock::now() - t0).count();
+    first_step_unix_s_ = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
     spdlog::info("all peers matched after {:.3f} s; {} run of {} steps", startup_s_, o_.mode, s_.time.steps());
     fs::create_directories(o_.run_dir);
     TelemetryWriter telemetry((fs::path(o_.run_dir) / "telemetry.csv").string(), N_, s_.n, s_.m, s_.critic.size());
@@ -86,7 +87,8 @@ class PlantProcess {
     summary["mode"] = o_.mode;
     summary["run_id"] = o_.run_id;
     summary["completed"] = ok;
-    summary["startup_s"] = startup_s_;
+    summary["peer_wait_s"] = startup_s_;
+    summary["first_step_unix_s"] = first_step_unix_s_;
     summary["steps_per_second"] = steps_done_ > 0 ? static_cast<double>(steps_done_) / loop_s : 0.0;
     nlohmann::json drops = nlohmann::json::object();
     long dropped = 0;
@@ -94,7 +96,10 @@ class PlantProcess {
     drops["commands_rejected"] = dropped;
     summary["messages"] = drops;
     if (realtime_) summary["realtime"] = realtime_figures();
-    if (!ok) summary["verdict"] = "INTERRUPTED at step " + std::to_string(steps_done_) + " of " + std::to_string(steps);
+    if (!ok) {
+      summary["verdict"] = "INTERRUPTED at step " + std::to_string(steps_done_) + " of " + std::to_string(steps);
+      summary["deadline_met"] = false;
+    }
     sim::write_atomically((fs::path(o_.run_dir) / "summary.json").string(), summary.dump(2) + "\n");
     spdlog::info("{} ({} steps in {:.3f} s, {:.0f} steps/s)", summary["verdict"].get<std::string>(), steps_done_, loop_s,
                  summary["steps_per_second"].get<double>());
@@ -321,7 +326,7 @@ class PlantProcess {
   std::unique_ptr<Inbox<msg::LeaderState>> leader_;
   std::vector<std::unique_ptr<Reader<msg::Report>>> reports_;
   long steps_done_ = 0;
-  double startup_s_ = 0;
+  double startup_s_ = 0, first_step_unix_s_ = 0;
   std::vector<double> latency_ms_, age_steps_;
   long stale_commands_ = 0, missing_commands_ = 0, overruns_ = 0;
 };

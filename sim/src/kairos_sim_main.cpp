@@ -42,26 +42,6 @@ std::string scale_dir_name(double s) {
   return buf;
 }
 
-std::string fmt(const nlohmann::json& v, const char* f = "%.3f") {
-  if (v.is_null()) return "never";
-  if (v.is_boolean()) return v.get<bool>() ? "yes" : "NO";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v.get<double>());
-  return buf;
-}
-
-void print_table(const std::vector<nlohmann::json>& runs, std::FILE* out, bool markdown) {
-  const char* head = "| scale | ||chi(0)|| | entry time [s] | deadline met | max|u_c| | final ||e|| | critics | wall [s] |";
-  std::fprintf(out, "%s\n", head);
-  if (markdown) std::fprintf(out, "|---|---|---|---|---|---|---|---|\n");
-  for (const auto& r : runs)
-    std::fprintf(out, "| %s | %s | %s | %s | %s | %s | %s | %s |\n", fmt(r["scale"], "%g").c_str(),
-                 fmt(r["chi_norm_initial"], "%.2f").c_str(), fmt(r["entry_time_s"], "%.2f").c_str(),
-                 fmt(r["deadline_met"]).c_str(), fmt(r["max_abs_u"], "%.10g").c_str(),
-                 fmt(r["formation_error_final"], "%.4f").c_str(),
-                 r["critics_healthy"].get<bool>() ? "healthy" : "fell back", fmt(r["wall_time_s"], "%.3f").c_str());
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -126,16 +106,13 @@ int main(int argc, char** argv) {
       nlohmann::json j = nlohmann::json::array();
       for (const auto& r : runs) j.push_back(r);
       std::ofstream(fs::path(out_dir) / "sweep.json") << j.dump(2) << "\n";
-      if (std::FILE* f = std::fopen((fs::path(out_dir) / "sweep.md").c_str(), "w")) {
-        print_table(runs, f, true);
-        std::fclose(f);
-      }
+      kairos::sim::write_atomically((fs::path(out_dir) / "sweep.md").string(), kairos::sim::summary_table(runs));
       if (!no_plots) {
         const auto p = kairos::sim::draw_plots("sweep", out_dir);
         if (!p.ok) spdlog::warn("{}", p.message);
       }
     }
-    print_table(runs, stdout, true);
+    std::fputs(kairos::sim::summary_table(runs).c_str(), stdout);
     std::printf("results: %s\n", fs::absolute(out_dir).c_str());
     if (require_deadline)
       for (const auto& r : runs)

@@ -26,6 +26,7 @@ nlohmann::json run_to_directory(const Scenario& s, double scale, const RunOption
   std::vector<nlohmann::json> reports;
   for (const auto& a : sim.controllers()) reports.push_back(agent_report(s, a));
   auto summary = build_summary(s, scale, sim.design(), stats, reports, wall);
+  summary["mode"] = "in-process";
   write_atomically((fs::path(o.out_dir) / "summary.json").string(), summary.dump(2) + "\n");
   return summary;
 }

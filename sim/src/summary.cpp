@@ -30,6 +30,32 @@ void write_atomically(const std::string& path, const std::string& text) {
   std::filesystem::rename(tmp, path);
 }
 
+namespace {
+std::string cell(const nlohmann::json& j, const char* key, const char* f) {
+  if (!j.contains(key) || j[key].is_null()) return "never";
+  if (j[key].is_boolean()) return j[key].get<bool>() ? "yes" : "NO";
+  if (j[key].is_string()) return j[key].get<std::string>();
+  if (!j[key].is_number()) return "?";
+  char b[64];
+  std::snprintf(b, sizeof b, f, j[key].get<double>());
+  return b;
+}
+}  // namespace
+
+std::string summary_table(const std::vector<nlohmann::json>& runs) {
+  std::string t =
+      "| scale | mode | ||chi(0)|| | entry time [s] | deadline met | max|u_c| | final ||e|| | critics | verdict |\n"
+      "|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& j : runs) {
+    const std::string critics = !j.contains("critics_healthy") ? "?" : j["critics_healthy"].get<bool>() ? "healthy" : "fell back";
+    t += "| " + cell(j, "scale", "%g") + " | " + (j.contains("mode") ? j["mode"].get<std::string>() : "in-process") +
+         " | " + cell(j, "chi_norm_initial", "%.2f") + " | " + cell(j, "entry_time_s", "%.2f") + " | " +
+         cell(j, "deadline_met", "") + " | " + cell(j, "max_abs_u", "%.10g") + " | " +
+         cell(j, "formation_error_final", "%.4f") + " | " + critics + " | " + cell(j, "verdict", "") + " |\n";
+  }
+  return t;
+}
+
 nlohmann::json agent_report(const Scenario& s, const agent::FollowerController& a) {
   nlohmann::json aj;
   aj["id"] = a.index() + 1;

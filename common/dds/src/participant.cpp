@@ -40,7 +40,8 @@ Participant::Participant(const ParticipantOptions& o) : options_(o) {
   if (factory->get_participant_qos_from_profile(o.profile, qos) != ReturnCode_t::RETCODE_OK)
     throw TransportError("no participant profile '" + o.profile + "' in " + o.profiles_file);
   qos.name(o.name);
-  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(o.domain), qos);
+  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(o.domain), qos, o.discovery_listener,
+                                             fdds::StatusMask::none());
   if (!participant_)
     throw TransportError("cannot create a DDS participant on domain " + std::to_string(o.domain) + " with profile '" +
                          o.profile + "' of " + o.profiles_file);
@@ -87,6 +88,11 @@ void apply(Q& q, TopicKind kind) {
     case TopicKind::Report:
       q.history().depth = 1;
       q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+      break;
+    case TopicKind::Observe:
+      q.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+      q.history().depth = 64;
+      q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
       break;
   }
 }

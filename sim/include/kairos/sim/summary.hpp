@@ -1,6 +1,7 @@
 #pragma once
 // summary.json: built the same way by kairos-sim and by the kairos-plant
 // process (which gets the agents' parts as their end-of-run reports).
+#include <string>
 #include <vector>
 #include <string>
 
@@ -21,6 +22,10 @@ nlohmann::json agent_report(const Scenario& scenario, const agent::FollowerContr
 nlohmann::json build_summary(const Scenario& scenario, double scale, const agent::DeadlineDesign& design,
                              const RunStatistics& stats, const std::vector<nlohmann::json>& agent_reports,
                              double wall_time_s);
+
+/// A Markdown table of run summaries, one row a run: scale, mode, ||chi(0)||,
+/// entry time, deadline met, max|u_c|, final ||e||, critics, verdict.
+std::string summary_table(const std::vector<nlohmann::json>& runs);
 
 /// Writes `text` to `path` through a temporary file and a rename.
 void write_atomically(const std::string& path, const std::string& text);

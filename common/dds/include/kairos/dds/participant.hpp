@@ -9,7 +9,10 @@
 //            TRANSIENT_LOCAL (a sample written just before a match still arrives)
 //   Latest   the same topics in real-time mode: RELIABLE, KEEP_LAST 1, VOLATILE
 //   Report   end-of-run reports: RELIABLE, KEEP_LAST 1, TRANSIENT_LOCAL
+//   Observe  kairos-echo's readers: BEST_EFFORT, VOLATILE, KEEP_LAST 64, so
+//            that watching a run never slows it down
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -34,14 +37,16 @@ namespace kairos::dds {
 
 using Clock = std::chrono::steady_clock;
 
-enum class TopicKind { Stream, Latest, Report };
+enum class TopicKind { Stream, Latest, Report, Observe };
 
 struct ParticipantOptions {
   int domain = 0;
   std::string name;           ///< participant name, e.g. "kairos-agent-2"
   std::string profiles_file;  ///< Fast DDS XML profiles
   std::string profile;        ///< participant profile name in that file
-  std::string partition;      ///< e.g. "kairos.<run id>"; "*" matches every run (observers)
+  std::string partition;      ///< e.g. "kairos.<run id>"; "kairos.*" matches every run (observers)
+  /// Optional: told about every participant, reader and writer discovered.
+  eprosima::fastdds::dds::DomainParticipantListener* discovery_listener = nullptr;
 };
 
 /// The transport failed (a participant, topic or endpoint could not be

@@ -1,0 +1,41 @@
+#pragma once
+// What DDS discovery says about a running system: every participant by name
+// with the topics of its readers and writers, in one run's partition. This is
+// how a test checks that the communication graph is the set of subscriptions.
+#include <map>
+#include <mutex>
+#include <set>
+#include <string>
+
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <nlohmann/json.hpp>
+
+namespace kairos::dds {
+
+class DiscoveryObserver : public eprosima::fastdds::dds::DomainParticipantListener {
+ public:
+  /// Keeps only endpoints whose partitions include `partition` (empty: all).
+  explicit DiscoveryObserver(std::string partition) : partition_(std::move(partition)) {}
+
+  void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
+  void on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override;
+  void on_publisher_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
+
+  /// {"<participant name>": {"readers": [...], "writers": [...]}, ...}
+  nlohmann::json graph() const;
+
+ private:
+  struct Node {
+    std::string name;
+    std::set<std::string> readers, writers;
+  };
+  bool in_partition(const std::vector<std::string>& names) const;
+  std::string partition_;
+  mutable std::mutex mutex_;
+  std::map<std::string, Node> nodes_;  ///< by GUID prefix
+};
+
+}  // namespace kairos::dds

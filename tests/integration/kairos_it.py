@@ -1,0 +1,132 @@
+"""Helpers for Kairos's integration tests: real processes on this host, each
+test with a time limit, every process it started cleaned up by PID, and a
+check that nothing of its run is left behind."""
+import argparse
+import csv
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+
+def args(extra=None):
+    p = argparse.ArgumentParser()
+    p.add_argument("--bin", required=True, help="directory of the kairos-* executables")
+    p.add_argument("--scenarios", required=True, help="deploy/scenarios")
+    p.add_argument("--work", required=True, help="scratch directory for run directories")
+    p.add_argument("--domain", type=int, default=0)
+    if extra:
+        extra(p)
+    a = p.parse_args()
+    os.makedirs(a.work, exist_ok=True)
+    return a
+
+
+def fail(message):
+    print("FAIL: " + message, flush=True)
+    sys.exit(1)
+
+
+def new_run_id():
+    return random.randrange(1, 2**62)
+
+
+def run_processes(run_id):
+    """PIDs of kairos processes started for `run_id` (by their command line)."""
+    out = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                argv = f.read().split(b"\0")
+        except OSError:
+            continue
+        if b"--run-id" in argv:
+            i = argv.index(b"--run-id")
+            if i + 1 < len(argv) and argv[i + 1] == str(run_id).encode():
+                out.append(int(pid))
+    return out
+
+
+def assert_no_leftovers(run_id, grace=5.0):
+    end = time.time() + grace
+    while time.time() < end:
+        left = run_processes(run_id)
+        if not left:
+            return
+        time.sleep(0.1)
+    for pid in left:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except OSError:
+            pass
+    fail(f"processes of run {run_id} left behind: {left}")
+
+
+class Launch:
+    """kairos-launch in the background, killed (with its children) on exit."""
+
+    def __init__(self, a, scenario, out, run_id, extra=()):
+        self.run_id = run_id
+        self.out = out
+        cmd = [os.path.join(a.bin, "kairos-launch"), "--scenario", os.path.join(a.scenarios, scenario),
+               "--out", out, "--run-id", str(run_id), "--domain", str(a.domain), "--no-plots", *extra]
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+    def wait(self, timeout):
+        try:
+            out, _ = self.proc.communicate(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            fail(f"kairos-launch did not finish within {timeout} s")
+        return self.proc.returncode, out
+
+    def kill(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+        for pid in run_processes(self.run_id):
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except OSError:
+                pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.kill()
+
+
+def run_sim(a, scenario, out, extra=()):
+    cmd = [os.path.join(a.bin, "kairos-sim"), "--scenario", os.path.join(a.scenarios, scenario), "--out", out,
+           "--no-plots", "-q", *extra]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    if r.returncode != 0:
+        fail(f"kairos-sim failed: {r.stdout}{r.stderr}")
+
+
+def summary(run_dir):
+    with open(os.path.join(run_dir, "summary.json")) as f:
+        return json.load(f)
+
+
+def compare_telemetry(a_path, b_path):
+    """Every value of two telemetry files, compared as text (shortest round-trip
+    form, so equal text is equal doubles). Returns None or the first difference."""
+    with open(a_path) as fa, open(b_path) as fb:
+        ra, rb = list(csv.reader(fa)), list(csv.reader(fb))
+    if ra[0] != rb[0]:
+        return "headers differ"
+    if len(ra) != len(rb):
+        return f"{len(ra) - 1} rows vs {len(rb) - 1} rows"
+    header = ra[0]
+    for k, (x, y) in enumerate(zip(ra[1:], rb[1:])):
+        for c, (u, v) in enumerate(zip(x, y)):
+            if u != v:
+                return f"row {k} (t = {x[0]}), column {header[c]}: {u} vs {v}"
+    return None

@@ -1,0 +1,43 @@
+"""A lockstep distributed run (N + 3 processes over Fast DDS) reproduces
+kairos-sim: identical telemetry.csv, value for value."""
+import os
+
+from kairos_it import Launch, args, assert_no_leftovers, compare_telemetry, fail, new_run_id, run_sim, summary
+
+
+def extra(p):
+    p.add_argument("--scenario", required=True)
+    p.add_argument("--scale", default="1")
+    p.add_argument("--transport", default="default")
+
+
+a = args(extra)
+tag = f"{os.path.splitext(a.scenario)[0]}-s{a.scale}-{a.transport}"
+sim_dir = os.path.join(a.work, tag + "-sim")
+dist_dir = os.path.join(a.work, tag + "-dist")
+run_sim(a, a.scenario, sim_dir, ["--scale", a.scale])
+run_id = new_run_id()
+with Launch(a, a.scenario, dist_dir, run_id, ["--scale", a.scale, "--transport", a.transport]) as l:
+    code, out = l.wait(timeout=240)
+print(out)
+if code != 0:
+    fail(f"kairos-launch exited {code}")
+assert_no_leftovers(run_id)
+s = summary(dist_dir)
+procs = s["processes"]
+n = len(summary(sim_dir)["agents"])
+expected = n + 2 + (1 if any(p["name"] == "kairos-attacker" for p in procs) else 0)
+if len(procs) != expected or not all(p["ok"] for p in procs):
+    fail(f"processes: {procs}")
+if any(p["name"] == "kairos-attacker" for p in procs) and len(procs) != n + 3:
+    fail("expected N + 3 processes")
+diff = compare_telemetry(os.path.join(sim_dir, "telemetry.csv"), os.path.join(dist_dir, "telemetry.csv"))
+if diff:
+    fail("telemetry differs from kairos-sim: " + diff)
+if s["mode"] != "lockstep" or not s.get("completed"):
+    fail("summary: mode/completed wrong")
+for key in ("entry_time_s", "deadline_met", "max_abs_u", "formation_error_final"):
+    if s[key] != summary(sim_dir)[key]:
+        fail(f"summary {key}: {s[key]} vs {summary(sim_dir)[key]}")
+print(f"OK: {tag}: {len(procs)} processes, telemetry identical to kairos-sim, {s['steps_per_second']:.0f} steps/s, "
+      f"first step {s['launch_to_first_step_s']:.3f} s after launch")

@@ -1,0 +1,63 @@
+"""Killing a process mid-run ends the run with a clear message naming it,
+within the timeout, and leaves no process behind; Ctrl-C (SIGINT to the
+launcher) stops every process cleanly."""
+import os
+import signal
+import time
+
+from kairos_it import Launch, args, assert_no_leftovers, fail, new_run_id, run_processes, summary
+
+a = args()
+
+
+def pid_of(run_id, needle):
+    for pid in run_processes(run_id):
+        with open(f"/proc/{pid}/cmdline", "rb") as f:
+            argv = [x.decode() for x in f.read().split(b"\0") if x]
+        if os.path.basename(argv[0]) == needle[0] and all(x in argv for x in needle[1:]):
+            return pid
+    return None
+
+
+for victim, needle in [("kairos-agent-2", ["kairos-agent", "--id", "2"]), ("kairos-leader", ["kairos-leader"])]:
+    run_id = new_run_id()
+    out = os.path.join(a.work, "kill-" + victim)
+    with Launch(a, "paper-baseline.yaml", out, run_id, ["--step-timeout", "5"]) as l:
+        time.sleep(2.0)
+        pid = pid_of(run_id, needle)
+        if pid is None:
+            fail(f"{victim} is not running")
+        os.kill(pid, signal.SIGKILL)
+        t0 = time.time()
+        code, log = l.wait(timeout=30)
+        elapsed = time.time() - t0
+    print(log)
+    if code == 0:
+        fail(f"killing {victim} did not fail the run")
+    s = summary(out)
+    if victim not in s.get("failure", "") or "signal 9" not in s["failure"]:
+        fail(f"the failure does not name {victim}: {s.get('failure')}")
+    if victim not in log:
+        fail("the launcher's output does not name the victim")
+    if s.get("deadline_met"):
+        fail("an interrupted run claims its deadline")
+    assert_no_leftovers(run_id)
+    print(f"OK: killing {victim} ended the run in {elapsed:.2f} s: {s['failure']}")
+
+# Ctrl-C: the launcher forwards a clean stop; every process exits by itself.
+run_id = new_run_id()
+out = os.path.join(a.work, "interrupt")
+with Launch(a, "paper-baseline.yaml", out, run_id) as l:
+    time.sleep(2.0)
+    l.proc.send_signal(signal.SIGINT)
+    code, log = l.wait(timeout=30)
+if code != 130:
+    fail(f"Ctrl-C: exit {code}, expected 130\n{log}")
+s = summary(out)
+bad = [p for p in s["processes"] if "signal" in p["exit_status"]]
+if bad:
+    fail(f"processes were killed instead of stopping cleanly: {bad}")
+if "INTERRUPTED" not in s["verdict"]:
+    fail(f"verdict: {s['verdict']}")
+assert_no_leftovers(run_id)
+print("OK: Ctrl-C stopped every process cleanly:", [p["exit_status"] for p in s["processes"]])

@@ -1,0 +1,153 @@
+// kairos-echo: prints the samples of any Kairos topic of a running system,
+// one JSON object a line (like `ros2 topic echo`), or with --graph the
+// discovery graph: every participant of the run with its readers and writers.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <regex>
+
+#include "kairos.h"
+#include "kairosPubSubTypes.h"
+#include "kairos/dds/discovery.hpp"
+#include "kairos/dds/participant.hpp"
+#include "kairos/dds/process.hpp"
+#include "kairos/dds/topics.hpp"
+
+namespace msg = kairos::msg;
+using namespace kairos::dds;
+using nlohmann::json;
+
+namespace {
+
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+json vec(const std::vector<double>& v) {
+  json a = json::array();
+  for (double x : v) a.push_back(num(x));
+  return a;
+}
+json head(const msg::StepStamp& s, const std::string& topic) {
+  return {{"topic", topic}, {"run_id", s.run_id()}, {"step", s.step()}, {"t", s.t()}};
+}
+
+json to_json(const msg::State& m, const std::string& t) { auto j = head(m.stamp(), t); j["follower"] = m.follower(); j["x"] = vec(m.x()); return j; }
+json to_json(const msg::LeaderState& m, const std::string& t) { auto j = head(m.stamp(), t); j["x"] = vec(m.x()); return j; }
+json to_json(const msg::Status& m, const std::string& t) {
+  auto j = head(m.stamp(), t);
+  j["follower"] = m.follower();
+  j["shifted_state"] = vec(m.shifted_state());
+  j["input_diagonal"] = vec(m.input_diagonal());
+  j["disturbance_diagonal"] = vec(m.disturbance_diagonal());
+  j["last_command"] = vec(m.last_command());
+  return j;
+}
+json to_json(const msg::Command& m, const std::string& t) {
+  auto j = head(m.stamp(), t);
+  j["follower"] = m.follower();
+  j["u"] = vec(m.u());
+  j["saturated"] = m.saturated();
+  j["chi"] = vec(m.chi());
+  j["weights"] = vec(m.weights());
+  j["residual"] = num(m.residual());
+  j["sigma_min"] = num(m.sigma_min());
+  return j;
+}
+json to_json(const msg::Attack& m, const std::string& t) { auto j = head(m.stamp(), t); j["follower"] = m.follower(); j["u"] = vec(m.u()); return j; }
+json to_json(const msg::Clock& m, const std::string& t) {
+  auto j = head(m.stamp(), t);
+  j["action"] = m.action() == msg::CLOCK_STOP ? "stop" : "step";
+  j["steps"] = m.steps();
+  return j;
+}
+json to_json(const msg::Report& m, const std::string& t) {
+  auto j = head(m.stamp(), t);
+  j["follower"] = m.follower();
+  j["report"] = json::parse(m.json().to_string(), nullptr, false);
+  return j;
+}
+
+template <class T, class P>
+int echo(Participant& p, const std::string& topic, long count, double duration) {
+  auto r = p.reader<T, P>(topic, TopicKind::Observe);
+  long printed = 0;
+  T m;
+  const auto end = after(duration > 0 ? duration : 1e9);
+  while (!stop_requested() && (count <= 0 || printed < count)) {
+    p.wait_until([&] {
+      bool any = false;
+      while ((count <= 0 || printed < count) && r->take(m)) {
+        std::printf("%s\n", to_json(m, topic).dump().c_str());
+        ++printed;
+        any = true;
+      }
+      if (any) std::fflush(stdout);
+      return false;
+    }, std::min(end, after(0.2)), &stop_requested());
+    if (Clock::now() >= end) break;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "kairos-echo: watch a running Kairos system.\n"
+      "  kairos-echo [--run-id ID] TOPIC     print every sample of TOPIC as a JSON line\n"
+      "  kairos-echo --graph [--run-id ID]   print the discovered participants with their readers and writers\n"
+      "Topics: kairos/plant/state/<i>, kairos/leader/state, kairos/agent/<i>/status, kairos/agent/<i>/cmd,\n"
+      "kairos/agent/<i>/report, kairos/attack/<i>, kairos/clock. Readers are best-effort, so watching never\n"
+      "slows a run. The run id is printed by kairos-launch and stored in summary.json (run_id)."};
+  std::string topic, transport = "default";
+  int domain = 0;
+  unsigned long long run_id = 0;
+  long count = 0;
+  double duration = 0;
+  bool graph = false;
+  app.add_option("topic", topic, "topic to print");
+  app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
+  app.add_option("--run-id", run_id, "only this run (default: every run on the domain)");
+  app.add_option("--transport", transport, "Fast DDS profile: default, udp, discovery-client, or an XML file")->capture_default_str();
+  app.add_option("--count,-n", count, "stop after this many samples");
+  app.add_option("--duration", duration, "stop after this many seconds");
+  app.add_flag("--graph", graph, "print the discovery graph (after --duration, default 2 s) instead of samples");
+  try {
+    app.parse(argc, argv);
+    if (!graph && topic.empty()) throw CLI::ValidationError("topic", "name a topic, or use --graph");
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  install_stop_handlers();
+  try {
+    ParticipantOptions po;
+    po.domain = domain;
+    po.name = "kairos-echo";
+    po.profiles_file = profiles_file_for(transport);
+    po.profile = "kairos";
+    po.partition = run_id ? topics::run_partition(run_id) : "kairos.*";
+    DiscoveryObserver observer(run_id ? topics::run_partition(run_id) : "kairos.*");
+    if (graph) po.discovery_listener = &observer;
+    Participant p(po);
+    if (graph) {
+      p.wait_until([] { return false; }, after(duration > 0 ? duration : 2.0), &stop_requested());
+      auto g = observer.graph();
+      g.erase("kairos-echo");
+      std::printf("%s\n", g.dump(2).c_str());
+      return 0;
+    }
+    std::smatch m;
+    if (std::regex_match(topic, m, std::regex(R"(kairos/plant/state/\d+)"))) return echo<msg::State, msg::StatePubSubType>(p, topic, count, duration);
+    if (topic == topics::leader_state()) return echo<msg::LeaderState, msg::LeaderStatePubSubType>(p, topic, count, duration);
+    if (std::regex_match(topic, m, std::regex(R"(kairos/agent/\d+/status)"))) return echo<msg::Status, msg::StatusPubSubType>(p, topic, count, duration);
+    if (std::regex_match(topic, m, std::regex(R"(kairos/agent/\d+/cmd)"))) return echo<msg::Command, msg::CommandPubSubType>(p, topic, count, duration);
+    if (std::regex_match(topic, m, std::regex(R"(kairos/agent/\d+/report)"))) return echo<msg::Report, msg::ReportPubSubType>(p, topic, count, duration);
+    if (std::regex_match(topic, m, std::regex(R"(kairos/attack/\d+)"))) return echo<msg::Attack, msg::AttackPubSubType>(p, topic, count, duration);
+    if (topic == topics::clock()) return echo<msg::Clock, msg::ClockPubSubType>(p, topic, count, duration);
+    std::fprintf(stderr, "kairos-echo: '%s' is not a Kairos topic (see --help)\n", topic.c_str());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "kairos-echo: %s\n", e.what());
+    return 5;
+  }
+}

@@ -1,0 +1,334 @@
+// kairos-launch: starts every process of a scenario on this host, watches
+// them, and leaves the same run directory as kairos-sim.
+#include <CLI/CLI.hpp>
+#include <fcntl.h>
+#include <nlohmann/json.hpp>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "kairos/scenario.hpp"
+#include "kairos/sim/plots.hpp"
+#include "kairos/sim/summary.hpp"
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+std::atomic<int> g_signal{0};
+extern "C" void on_signal(int s) { g_signal.store(s); }
+
+struct Child {
+  std::string name;
+  std::vector<std::string> argv;
+  pid_t pid = -1;
+  bool running = false;
+  int status = 0;  // waitpid status
+  std::string describe() const {
+    if (running) return "running";
+    if (WIFEXITED(status)) return "exit " + std::to_string(WEXITSTATUS(status));
+    if (WIFSIGNALED(status)) return std::string("killed by signal ") + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
+    return "unknown";
+  }
+  bool succeeded() const { return !running && WIFEXITED(status) && WEXITSTATUS(status) == 0; }
+};
+
+std::string self_dir() {
+  std::error_code ec;
+  const auto p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string(".") : p.parent_path().string();
+}
+
+pid_t spawn(Child& c, const std::string& log_path) {
+  const pid_t launcher = getpid();
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
+  if (pid == 0) {
+    // The child dies with the launcher: no orphans even if the launcher is SIGKILLed.
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != launcher) _exit(127);
+    signal(SIGINT, SIG_IGN);  // Ctrl-C reaches the launcher, which forwards a clean stop
+    const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      close(fd);
+    }
+    std::vector<char*> args;
+    for (auto& a : c.argv) args.push_back(a.data());
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    std::fprintf(stderr, "kairos-launch: cannot execute %s: %s\n", args[0], std::strerror(errno));
+    _exit(127);
+  }
+  c.pid = pid;
+  c.running = true;
+  return pid;
+}
+
+void signal_all(std::vector<Child>& children, int sig) {
+  for (auto& c : children)
+    if (c.running) kill(c.pid, sig);
+}
+
+void reap(std::vector<Child>& children) {
+  int status = 0;
+  pid_t pid;
+  while ((pid = waitpid(-1, &status, WNOHANG)) > 0)
+    for (auto& c : children)
+      if (c.pid == pid) {
+        c.running = false;
+        c.status = status;
+      }
+}
+
+bool any_running(const std::vector<Child>& children) {
+  for (const auto& c : children)
+    if (c.running) return true;
+  return false;
+}
+
+// Waits up to `grace` for every child, then SIGKILLs the rest.
+void stop_all(std::vector<Child>& children, int sig, std::chrono::milliseconds grace) {
+  signal_all(children, sig);
+  const auto end = Clock::now() + grace;
+  while (any_running(children) && Clock::now() < end) {
+    reap(children);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (any_running(children)) {
+    signal_all(children, SIGKILL);
+    while (any_running(children)) {
+      reap(children);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+}
+
+struct LaunchOptions {
+  std::string scenario, out, mode = "lockstep", transport = "default", bin_dir, sweep;
+  std::vector<std::string> sets;
+  double scale = 1.0;
+  int domain = 0;
+  unsigned long long run_id = 0;
+  double startup_timeout = 30, step_timeout = 10, max_wall = 0;
+  bool no_plots = false, quiet = false;
+};
+
+struct RunResult {
+  int code = 0;
+  nlohmann::json summary;
+};
+
+RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, const std::string& resolved, double scale,
+                     const std::string& dir, unsigned long long run_id) {
+  fs::create_directories(fs::path(dir) / "logs");
+  const std::string scenario_file = (fs::path(dir) / "scenario.resolved.yaml").string();
+  kairos::sim::write_atomically(scenario_file, resolved);
+  fs::remove(fs::path(dir) / "summary.json");
+  const std::string bin = o.bin_dir.empty() ? self_dir() : o.bin_dir;
+  char scale_text[32];
+  std::snprintf(scale_text, sizeof scale_text, "%.17g", scale);
+  auto common = [&](std::vector<std::string> argv) {
+    for (const std::string& a :
+         {std::string("--scenario"), scenario_file, std::string("--run-dir"), dir, std::string("--domain"),
+          std::to_string(o.domain), std::string("--run-id"), std::to_string(run_id), std::string("--scale"),
+          std::string(scale_text), std::string("--mode"), o.mode, std::string("--transport"), o.transport,
+          std::string("--startup-timeout"), std::to_string(o.startup_timeout), std::string("--step-timeout"),
+          std::to_string(o.step_timeout)})
+      argv.push_back(a);
+    return argv;
+  };
+  std::vector<Child> children;
+  children.push_back({"kairos-plant", common({bin + "/kairos-plant"})});
+  children.push_back({"kairos-leader", common({bin + "/kairos-leader"})});
+  if (!scenario.attacks.empty()) children.push_back({"kairos-attacker", common({bin + "/kairos-attacker"})});
+  for (int i = 1; i <= scenario.followers_count(); ++i)
+    children.push_back({"kairos-agent-" + std::to_string(i), common({bin + "/kairos-agent", "--id", std::to_string(i)})});
+  for (const auto& c : children)
+    if (access(c.argv[0].c_str(), X_OK) != 0)
+      throw std::runtime_error("cannot find " + c.argv[0] + " (build every target, or pass --bin-dir)");
+
+  const auto t0 = Clock::now();
+  const double t0_unix = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  for (auto& c : children) spawn(c, (fs::path(dir) / "logs" / (c.name + ".log")).string());
+  if (!o.quiet)
+    std::fprintf(stderr, "kairos-launch: run %llu, %zu processes (%s, %s), logs in %s/logs\n", run_id, children.size(),
+                 o.mode.c_str(), o.transport.c_str(), dir.c_str());
+
+  const double wall_limit = o.max_wall > 0 ? o.max_wall
+                                           : o.startup_timeout + 60.0 +
+                                                 (o.mode == "realtime" ? 2.0 * scenario.time.horizon : 30.0 * scenario.time.horizon);
+  std::string failure;
+  int code = 0;
+  bool interrupted = false;
+  Child& plant = children.front();
+  while (any_running(children)) {
+    reap(children);
+    if (g_signal.load() && !interrupted) {
+      interrupted = true;
+      std::fprintf(stderr, "kairos-launch: interrupted; stopping every process cleanly\n");
+      stop_all(children, SIGTERM, std::chrono::milliseconds(5000));
+      code = 130;
+      break;
+    }
+    // A process other than the plant ending badly, or the plant ending badly: stop the rest.
+    for (auto& c : children)
+      if (!c.running && !c.succeeded() && failure.empty()) {
+        failure = c.name + " (pid " + std::to_string(c.pid) + ") " + c.describe();
+        std::fprintf(stderr, "kairos-launch: %s; stopping the run (see %s/logs/%s.log)\n", failure.c_str(), dir.c_str(),
+                     c.name.c_str());
+        stop_all(children, SIGTERM, std::chrono::milliseconds(3000));
+        code = 1;
+      }
+    if (!plant.running && plant.succeeded()) {
+      // The run is over: the others finish on the stop tick; give them a moment.
+      const auto end = Clock::now() + std::chrono::milliseconds(static_cast<long>(o.step_timeout * 1000) + 2000);
+      while (any_running(children) && Clock::now() < end) {
+        reap(children);
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      for (auto& c : children)
+        if (c.running) failure = c.name + " did not exit after the run and was killed";
+      stop_all(children, SIGKILL, std::chrono::milliseconds(0));
+      for (auto& c : children)
+        if (!c.succeeded() && failure.empty()) failure = c.name + " " + c.describe();
+      if (!failure.empty()) code = 1;
+      break;
+    }
+    if (std::chrono::duration<double>(Clock::now() - t0).count() > wall_limit) {
+      failure = "the run exceeded its wall-time limit of " + std::to_string(wall_limit) + " s";
+      std::fprintf(stderr, "kairos-launch: %s; stopping every process\n", failure.c_str());
+      stop_all(children, SIGTERM, std::chrono::milliseconds(3000));
+      code = 1;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+
+  RunResult r;
+  r.code = code;
+  const auto summary_path = fs::path(dir) / "summary.json";
+  if (fs::exists(summary_path)) {
+    std::ifstream in(summary_path);
+    r.summary = nlohmann::json::parse(in, nullptr, false);
+  }
+  if (r.summary.is_discarded() || r.summary.is_null()) r.summary = nlohmann::json::object();
+  r.summary["mode"] = o.mode;
+  r.summary["transport"] = o.transport;
+  r.summary["launch_wall_time_s"] = wall;
+  if (r.summary.contains("first_step_unix_s"))
+    r.summary["launch_to_first_step_s"] = r.summary["first_step_unix_s"].get<double>() - t0_unix;
+  auto procs = nlohmann::json::array();
+  for (const auto& c : children)
+    procs.push_back({{"name", c.name}, {"pid", c.pid}, {"exit_status", c.describe()}, {"ok", c.succeeded()}});
+  r.summary["processes"] = procs;
+  if (!failure.empty()) {
+    r.summary["failure"] = failure;
+    r.summary["verdict"] = "FAILED: " + failure;
+  }
+  if (interrupted) r.summary["verdict"] = "INTERRUPTED by the user";
+  kairos::sim::write_atomically(summary_path.string(), r.summary.dump(2) + "\n");
+  if (code == 0 && !o.no_plots) {
+    const auto p = kairos::sim::draw_plots("run", dir);
+    if (!p.ok) std::fprintf(stderr, "kairos-launch: %s\n", p.message.c_str());
+  }
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "kairos-launch: runs a Kairos scenario distributed, one process per agent (kairos-plant, kairos-leader,\n"
+      "kairos-attacker when the scenario has attacks, kairos-agent --id i for every follower), all on this host,\n"
+      "talking only over Fast DDS. It watches them: when one dies unexpectedly the rest are stopped, the run\n"
+      "directory says which and why, and the exit status is 1. Ctrl-C stops every process cleanly (exit 130).\n"
+      "The run directory is the one kairos-sim writes (telemetry.csv, summary.json, figures) plus logs/ with\n"
+      "one log per process, and summary.json adds mode, transport and processes (name, pid, exit status).\n"
+      "Two runs at once do not see each other: each has its own run id (a DDS partition)."};
+  LaunchOptions o;
+  app.add_option("--scenario", o.scenario, "scenario YAML file")->required();
+  app.add_option("--out", o.out, "run directory (with --sweep, one per scale under it)")->required();
+  auto* sc = app.add_option("--scale", o.scale, "initial formation-error scaling S")->check(CLI::NonNegativeNumber);
+  app.add_option("--sweep", o.sweep, "comma-separated scales, one distributed run each")->excludes(sc);
+  app.add_option("--mode", o.mode, "lockstep (deterministic, equals kairos-sim) or realtime (paced at 1/Ts)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))->capture_default_str();
+  app.add_option("--transport", o.transport, "Fast DDS profile: default, udp, discovery-client, or an XML file")
+      ->capture_default_str();
+  app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--run-id", o.run_id, "run id (default: random)");
+  app.add_option("--set", o.sets, "override a scenario field, key=value (repeatable)");
+  app.add_option("--startup-timeout", o.startup_timeout, "seconds for every peer to appear")->capture_default_str();
+  app.add_option("--step-timeout", o.step_timeout, "seconds a process waits for a peer within a step")->capture_default_str();
+  app.add_option("--max-wall", o.max_wall, "seconds the whole run may take (default: from the horizon)");
+  app.add_option("--bin-dir", o.bin_dir, "where the kairos-* executables are (default: next to kairos-launch)");
+  app.add_flag("--no-plots", o.no_plots, "do not draw figures");
+  app.add_flag("--quiet,-q", o.quiet, "print only the results");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  try {
+    std::vector<kairos::Override> ov;
+    for (const auto& s : o.sets) ov.push_back(kairos::parse_override(s));
+    const auto scenario = kairos::load_scenario(o.scenario, ov);
+    const std::string resolved = kairos::resolved_scenario_yaml(o.scenario, ov);
+    std::vector<double> scales{o.scale};
+    if (!o.sweep.empty()) {
+      scales.clear();
+      std::stringstream ss(o.sweep);
+      for (std::string item; std::getline(ss, item, ',');) scales.push_back(std::stod(item));
+    }
+    std::mt19937_64 rng(std::random_device{}());
+    int worst = 0;
+    std::vector<nlohmann::json> results;
+    for (double s : scales) {
+      char name[32];
+      std::snprintf(name, sizeof name, "scale-%g", s);
+      const std::string dir = o.sweep.empty() ? o.out : (fs::path(o.out) / name).string();
+      unsigned long long id = o.run_id ? o.run_id : (rng() >> 1) | 1ULL;
+      if (o.run_id && !o.sweep.empty()) id = o.run_id + results.size();
+      auto r = launch_one(o, scenario, resolved, s, dir, id);
+      if (r.code != 0) worst = r.code;
+      results.push_back(r.summary);
+      if (r.code == 130) break;
+    }
+    std::fputs(kairos::sim::summary_table(results).c_str(), stdout);
+    if (!o.sweep.empty()) {
+      kairos::sim::write_atomically((fs::path(o.out) / "sweep.json").string(), nlohmann::json(results).dump(2) + "\n");
+      kairos::sim::write_atomically((fs::path(o.out) / "sweep.md").string(), kairos::sim::summary_table(results));
+      if (!o.no_plots && worst == 0) kairos::sim::draw_plots("sweep", o.out);
+    }
+    std::printf("results: %s\n", fs::absolute(o.out).c_str());
+    return worst;
+  } catch (const kairos::ScenarioError& e) {
+    std::fprintf(stderr, "kairos-launch: bad scenario: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "kairos-launch: error: %s\n", e.what());
+    return 1;
+  }
+}
