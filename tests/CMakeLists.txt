@@ -57,12 +57,13 @@ add_test(NAME it.discovery_graph.directed_ring5
 add_test(NAME it.process_faults COMMAND ${PYTHON3} ${IT}/test_process_faults.py ${IT_ARGS} --domain 16)
 add_test(NAME it.concurrent_runs COMMAND ${PYTHON3} ${IT}/test_concurrent_runs.py ${IT_ARGS} --domain 17)
 add_test(NAME it.echo COMMAND ${PYTHON3} ${IT}/test_echo.py ${IT_ARGS} --domain 18)
+add_test(NAME it.lost_sample_recovery COMMAND ${PYTHON3} ${IT}/test_lost_sample_recovery.py ${IT_ARGS} --domain 20)
 add_test(NAME it.realtime_100hz COMMAND ${PYTHON3} ${IT}/test_realtime.py ${IT_ARGS} --domain 19)
 set_tests_properties(
   it.lockstep_equals_sim.paper.s0.5 it.lockstep_equals_sim.paper.s1 it.lockstep_equals_sim.paper.s1.5
   it.lockstep_equals_sim.paper.s2 it.lockstep_equals_sim.paper.s2.5 it.lockstep_equals_sim.baseline
   it.lockstep_equals_sim.baseline_udp it.lockstep_equals_sim.directed_ring5 it.discovery_graph.paper
-  it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo
+  it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo it.lost_sample_recovery
   PROPERTIES TIMEOUT 300 LABELS integration)
 # Timing-sensitive: alone on the machine.
 set_tests_properties(it.realtime_100hz PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS integration)

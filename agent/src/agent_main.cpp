@@ -12,6 +12,8 @@
 // uses their latest status otherwise.
 #include <spdlog/spdlog.h>
 
+#include <optional>
+
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
 #include "kairos/agent/deadline.hpp"
@@ -31,8 +33,8 @@ namespace {
 
 class AgentProcess {
  public:
-  AgentProcess(const ProcessOptions& o, const Scenario& s, int id)
-      : o_(o), s_(s), id_(id), index_(id - 1), realtime_(o.mode == "realtime"),
+  AgentProcess(const ProcessOptions& o, const Scenario& s, int id, long drop_command_at)
+      : o_(o), s_(s), id_(id), index_(id - 1), drop_command_at_(drop_command_at), realtime_(o.mode == "realtime"),
         participant_(participant_options(o, "kairos-agent-" + std::to_string(id))),
         controller_(s, index_, agent::design_deadline(s)) {
     const auto kind = realtime_ ? TopicKind::Latest : TopicKind::Stream;
@@ -94,9 +96,19 @@ class AgentProcess {
   bool step(long& k) {
     const double timeout = k == 0 ? o_.startup_timeout_s : o_.step_timeout_s;
     // Own state(k).
+    // In lockstep, a repeated state(k-1) means the plant lost something of
+    // step k-1: send this agent's status and command of that step again.
+    auto own_state = [&] {
+      const bool here = state_->poll(k);
+      if (state_->take_repeat() && last_status_ && last_command_) {
+        status_->write(*last_status_);
+        command_->write(*last_command_);
+      }
+      return here;
+    };
     bool got = realtime_ ? participant_.wait_until([&] { return state_->poll_latest() || state_->latest_step() >= k; },
                                                    after(timeout), &stop_requested())
-                         : participant_.wait_until([&] { return state_->poll(k); }, after(timeout), &stop_requested());
+                         : participant_.wait_until(own_state, after(timeout), &stop_requested());
     if (!got) {
       if (stop_requested()) return false;
       throw PeerTimeout("agent " + std::to_string(id_) + ", step " + std::to_string(k) + ": no state from kairos-plant within " +
@@ -106,7 +118,8 @@ class AgentProcess {
     const msg::State& st = realtime_ ? *state_->latest() : state_->get();
     const Vec x = to_vec(st.x());
     const double t = st.stamp().t();
-    status_->write(to_message(controller_.status(x), o_.run_id, k, t));
+    last_status_ = to_message(controller_.status(x), o_.run_id, k, t);
+    status_->write(*last_status_);
 
     // Neighbours' status(k) and the leader's x0(k).
     auto complete = [&] {
@@ -116,7 +129,13 @@ class AgentProcess {
       return all;
     };
     const double wait = realtime_ ? 0.5 * s_.time.dt : timeout;
-    if (!participant_.wait_until(complete, after(wait), &stop_requested())) {
+    bool done = participant_.wait_until(complete, after(realtime_ ? wait : 0.1), &stop_requested());
+    // Lockstep: a neighbour may have lost this status; repeat it while waiting.
+    for (const auto deadline = after(wait); !done && !realtime_ && Clock::now() < deadline && !stop_requested();) {
+      status_->write(*last_status_);
+      done = participant_.wait_until(complete, std::min(deadline, after(0.1)), &stop_requested());
+    }
+    if (!done) {
       if (stop_requested()) return false;
       if (!realtime_) {
         std::string who;
@@ -148,7 +167,13 @@ class AgentProcess {
     c.weights(to_std(out.weights));
     c.residual(out.residual);
     c.sigma_min(out.sigma_min);
-    command_->write(c);
+    if (k == drop_command_at_) {
+      spdlog::warn("test: not sending cmd({}) the first time", k);
+      drop_command_at_ = -1;
+    } else {
+      command_->write(c);
+    }
+    last_command_ = std::move(c);
     return true;
   }
 
@@ -167,6 +192,7 @@ class AgentProcess {
   const ProcessOptions& o_;
   const Scenario& s_;
   int id_, index_;
+  long drop_command_at_;
   bool realtime_;
   Participant participant_;
   agent::FollowerController controller_;
@@ -177,6 +203,8 @@ class AgentProcess {
   std::unique_ptr<Writer<msg::Command>> command_;
   std::unique_ptr<Writer<msg::Report>> report_;
   int listeners_ = 0;
+  std::optional<msg::Status> last_status_;
+  std::optional<msg::Command> last_command_;
 };
 
 }  // namespace
@@ -184,17 +212,23 @@ class AgentProcess {
 int main(int argc, char** argv) {
   ProcessOptions o;
   int id = 0;
+  long drop_command_at = -1;
   return process_main(
       "kairos-agent: one follower's IRL controller on the bus. It reads its own state, its neighbours'\n"
       "status and (if pinned) the leader, and publishes its status and its bounded command.",
-      argc, argv, o, [&](CLI::App& app) { app.add_option("--id", id, "follower id (1..N)")->required()->check(CLI::PositiveNumber); },
+      argc, argv, o,
+      [&](CLI::App& app) {
+        app.add_option("--id", id, "follower id (1..N)")->required()->check(CLI::PositiveNumber);
+        app.add_option("--test-drop-command", drop_command_at,
+                       "testing: do not send the command of this step the first time (the plant must recover)");
+      },
       [&] {
         spdlog::set_pattern("[%H:%M:%S.%e] [kairos-agent " + std::to_string(id) + "] [%l] %v");
         const Scenario s = load_process_scenario(o);
         if (id > s.followers_count())
           throw ScenarioError(o.scenario, "followers", "--id " + std::to_string(id) + " names no follower (the scenario has " +
                                                          std::to_string(s.followers_count()) + ")");
-        AgentProcess a(o, s, id);
+        AgentProcess a(o, s, id, drop_command_at);
         return a.run();
       });
 }

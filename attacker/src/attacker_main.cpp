@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
                 while (clock->take(c)) {
                   if (c.stamp().run_id() != o.run_id) continue;
                   if (c.action() == msg::CLOCK_STOP) stop = true;
-                  else if (c.stamp().step() >= next) k = c.stamp().step(), got = true;
+                  else if (c.stamp().step() >= next - 1) k = c.stamp().step(), got = true;  // a repeated tick is answered again
                 }
                 return got || stop;
               },

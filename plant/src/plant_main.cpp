@@ -36,6 +36,8 @@ using namespace kairos::dds;
 
 namespace {
 
+constexpr auto kRepeatAfter = std::chrono::milliseconds(100);
+
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return std::nan("");
   std::sort(v.begin(), v.end());
@@ -94,6 +96,7 @@ class PlantProcess {
     long dropped = 0;
     for (int i = 0; i < N_; ++i) dropped += commands_[static_cast<std::size_t>(i)].rejected();
     drops["commands_rejected"] = dropped;
+    drops["step_repeats"] = repeats_;
     summary["messages"] = drops;
     if (realtime_) summary["realtime"] = realtime_figures();
     if (!ok) {
@@ -189,7 +192,20 @@ class PlantProcess {
         for (auto& a : attacks_) all = a.poll(k) && all;
         return all;
       };
-      if (!participant_.wait_until(complete, after(k == 0 ? o_.startup_timeout_s : o_.step_timeout_s), &stop_requested())) {
+      // Recovery from a lost sample (Fast DDS can drop the first samples to a
+      // just-matched reader): every kRepeatAfter without completion the plant
+      // sends clock(k) and state(k) again, and every peer answers a repeated
+      // step by sending its step-k messages again. Duplicates are ignored.
+      const auto deadline = after(o_.step_timeout_s);
+      bool done = false;
+      while (!(done = participant_.wait_until(complete, std::min(deadline, Clock::now() + kRepeatAfter), &stop_requested())) &&
+             Clock::now() < deadline && !stop_requested()) {
+        ++repeats_;
+        if (repeats_ <= 5) spdlog::warn("step {}: still waiting, sending clock and states again", k);
+        publish_clock(k, msg::CLOCK_STEP);
+        publish_states(k, t);
+      }
+      if (!done) {
         if (stop_requested()) return false;
         std::string who;
         for (int i = 0; i < N_; ++i) {
@@ -329,6 +345,7 @@ class PlantProcess {
   double startup_s_ = 0, first_step_unix_s_ = 0;
   std::vector<double> latency_ms_, age_steps_;
   long stale_commands_ = 0, missing_commands_ = 0, overruns_ = 0;
+  long repeats_ = 0;
 };
 
 }  // namespace

@@ -3,7 +3,9 @@
 // reader holds: older steps are stale and dropped, later steps are kept for
 // later, and a sample for `step` is used only if `check` accepts it (an empty
 // string); otherwise it is dropped, counted by reason and logged (at most a
-// few times per reason).
+// few times per reason). A sample repeating the last accepted step is a
+// request to repeat (the lockstep protocol's recovery from a lost sample):
+// `take_repeat()` reports it once.
 #include <spdlog/spdlog.h>
 
 #include <map>
@@ -27,6 +29,10 @@ class Inbox {
     M m;
     while (reader_->take(m)) {
       const long k = m.stamp().step();
+      if (current_ && k == current_step_ && k < step) {
+        repeat_ = true;
+        continue;
+      }
       if (k < step) {
         ++stale_;
         continue;
@@ -78,6 +84,13 @@ class Inbox {
     return got;
   }
 
+  /// True (once) when the last accepted step was sent again since the last call.
+  bool take_repeat() {
+    const bool r = repeat_;
+    repeat_ = false;
+    return r;
+  }
+
   Reader<M>& reader() { return *reader_; }
   long rejected() const { return rejected_; }
   long stale() const { return stale_; }
@@ -95,6 +108,7 @@ class Inbox {
   std::optional<M> current_;
   long current_step_ = -1;
   long rejected_ = 0, stale_ = 0;
+  bool repeat_ = false;
   std::map<std::string, long> reasons_;
 };
 

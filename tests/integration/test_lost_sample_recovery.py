@@ -1,0 +1,41 @@
+"""Lockstep recovers from a lost sample: agent 2 withholds its command of step
+100 once; the plant notices the stall, repeats the step, the agent answers
+the repeat, and the run still equals kairos-sim value for value. The
+processes are started by hand here (no launcher), as a user spreading a run
+over hosts would."""
+import os
+import subprocess
+
+from kairos_it import args, assert_no_leftovers, compare_telemetry, fail, new_run_id, run_processes, run_sim, summary
+
+a = args()
+sim_dir = os.path.join(a.work, "recovery-sim")
+run_sim(a, "paper-baseline.yaml", sim_dir)
+run_id = new_run_id()
+run_dir = os.path.join(a.work, "recovery")
+os.makedirs(run_dir, exist_ok=True)
+common = ["--scenario", os.path.join(a.scenarios, "paper-baseline.yaml"), "--run-dir", run_dir, "--run-id", str(run_id),
+          "--domain", str(a.domain), "--step-timeout", "5"]
+procs = []
+try:
+    for name, extra in [("kairos-plant", []), ("kairos-leader", []), ("kairos-attacker", []),
+                        *[("kairos-agent", ["--id", str(i)]) for i in (1, 3, 4)],
+                        ("kairos-agent", ["--id", "2", "--test-drop-command", "100"])]:
+        log = open(os.path.join(run_dir, f"{name}{'-' + extra[1] if extra else ''}.log"), "w")
+        procs.append(subprocess.Popen([os.path.join(a.bin, name), *common, *extra], stdout=log, stderr=log))
+    codes = [p.wait(timeout=120) for p in procs]
+finally:
+    for p in procs:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+assert_no_leftovers(run_id)
+if any(codes):
+    fail(f"exit codes {codes}")
+s = summary(run_dir)
+if s["messages"]["step_repeats"] < 1:
+    fail("the plant never repeated a step: the drop did not happen or was not noticed")
+diff = compare_telemetry(os.path.join(sim_dir, "telemetry.csv"), os.path.join(run_dir, "telemetry.csv"))
+if diff:
+    fail("telemetry differs: " + diff)
+print(f"OK: recovered with {s['messages']['step_repeats']} repeat(s); telemetry identical to kairos-sim")
