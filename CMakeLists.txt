@@ -42,6 +42,11 @@ add_subdirectory(agent)
 add_subdirectory(sim)
 add_subdirectory(tools)
 
+option(KAIROS_BUILD_BENCH "Build the benchmarks (bench/)" ON)
+if(KAIROS_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
 if(KAIROS_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -1,0 +1,242 @@
+// kairos-floor: the transport floor of a Kairos lockstep run. The same
+// processes (plant, leader, attacker, one per agent), the same topics and
+// subscriptions, the same message types and sizes and the same step pattern
+// (plant -> agents -> neighbours -> plant) over the same transport profile,
+// but no control code, no validation, no integration, no telemetry. A run's
+// steps/s divided by the floor's is how close Kairos is to Fast DDS itself.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "kairos.h"
+#include "kairosPubSubTypes.h"
+#include "kairos/dds/messages.hpp"
+#include "kairos/dds/process.hpp"
+#include "kairos/dds/topics.hpp"
+
+namespace msg = kairos::msg;
+using namespace kairos;
+using namespace kairos::dds;
+
+namespace {
+
+constexpr auto kRepeatAfter = std::chrono::milliseconds(100);
+
+template <class M>
+bool take_step(Reader<M>& r, long step, std::optional<M>& slot, bool* repeat = nullptr) {
+  M m;
+  while (r.take(m)) {
+    if (m.stamp().step() == step) slot = m;
+    else if (repeat && m.stamp().step() == step - 1) *repeat = true;
+  }
+  return slot.has_value();
+}
+
+int plant(const ProcessOptions& o, const Scenario& s, long steps) {
+  Participant p(participant_options(o, "floor-plant"));
+  const int N = s.followers_count();
+  auto clock = p.writer<msg::Clock, msg::ClockPubSubType>(topics::clock(), TopicKind::Stream);
+  std::vector<std::unique_ptr<Writer<msg::State>>> states;
+  std::vector<std::unique_ptr<Reader<msg::Command>>> cmds;
+  std::vector<std::unique_ptr<Reader<msg::Attack>>> attacks;
+  for (int i = 1; i <= N; ++i) {
+    states.push_back(p.writer<msg::State, msg::StatePubSubType>(topics::plant_state(i), TopicKind::Stream));
+    cmds.push_back(p.reader<msg::Command, msg::CommandPubSubType>(topics::agent_command(i), TopicKind::Stream));
+    if (!s.attacks.empty()) attacks.push_back(p.reader<msg::Attack, msg::AttackPubSubType>(topics::attack(i), TopicKind::Stream));
+  }
+  auto leader = p.reader<msg::LeaderState, msg::LeaderStatePubSubType>(topics::leader_state(), TopicKind::Stream);
+  const auto t_start = Clock::now();
+  if (!p.wait_until(
+          [&] {
+            for (auto& c : cmds) if (c->matched() < 1) return false;
+            for (auto& a : attacks) if (a->matched() < 1) return false;
+            for (auto& w : states) if (w->matched() < 1) return false;
+            return leader->matched() >= 1 && clock->matched() >= 1 + (attacks.empty() ? 0 : 1);
+          },
+          after(o.startup_timeout_s), &stop_requested()))
+    throw PeerTimeout("floor plant: peers missing at startup");
+  const double discovery_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  msg::State st;
+  st.x(std::vector<double>(static_cast<std::size_t>(s.n), 0.0));
+  msg::Clock c;
+  c.steps(steps);
+  std::vector<double> tick_ms;
+  tick_ms.reserve(static_cast<std::size_t>(steps + 1));
+  long repeats = 0;
+  const auto t0 = Clock::now();
+  for (long k = 0; k <= steps; ++k) {
+    const auto tk = Clock::now();
+    auto send = [&] {
+      c.stamp(stamp(o.run_id, k, static_cast<double>(k) * s.time.dt));
+      c.action(msg::CLOCK_STEP);
+      clock->write(c);
+      for (int i = 0; i < N; ++i) {
+        st.stamp(stamp(o.run_id, k, static_cast<double>(k) * s.time.dt));
+        st.follower(static_cast<uint16_t>(i + 1));
+        states[static_cast<std::size_t>(i)]->write(st);
+      }
+    };
+    send();
+    std::vector<std::optional<msg::Command>> got(static_cast<std::size_t>(N));
+    std::vector<std::optional<msg::Attack>> got_a(attacks.size());
+    std::optional<msg::LeaderState> got_l;
+    auto complete = [&] {
+      bool all = take_step(*leader, k, got_l);
+      for (std::size_t i = 0; i < cmds.size(); ++i) all = take_step(*cmds[i], k, got[i]) && all;
+      for (std::size_t i = 0; i < attacks.size(); ++i) all = take_step(*attacks[i], k, got_a[i]) && all;
+      return all;
+    };
+    const auto deadline = after(o.step_timeout_s);
+    while (!p.wait_until(complete, std::min(deadline, Clock::now() + kRepeatAfter), &stop_requested())) {
+      if (Clock::now() >= deadline || stop_requested()) throw PeerTimeout("floor plant: step " + std::to_string(k) + " timed out");
+      ++repeats;
+      send();
+    }
+    tick_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - tk).count());
+  }
+  const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
+  c.action(msg::CLOCK_STOP);
+  clock->write(c);
+  std::sort(tick_ms.begin(), tick_ms.end());
+  nlohmann::json j{{"steps", steps},
+                   {"seconds", secs},
+                   {"steps_per_second", static_cast<double>(steps + 1) / secs},
+                   {"tick_ms_p50", tick_ms[tick_ms.size() / 2]},
+                   {"tick_ms_p99", tick_ms[tick_ms.size() * 99 / 100]},
+                   {"discovery_s", discovery_s},
+                   {"repeats", repeats}};
+  std::printf("%s\n", j.dump().c_str());
+  std::fflush(stdout);
+  return kExitOk;
+}
+
+// The leader and the attacker answer each tick.
+template <class M, class P>
+int ticker(const ProcessOptions& o, const Scenario& s, long steps, bool attacker) {
+  Participant p(participant_options(o, attacker ? "floor-attacker" : "floor-leader"));
+  auto clock = p.reader<msg::Clock, msg::ClockPubSubType>(topics::clock(), TopicKind::Stream);
+  std::vector<std::unique_ptr<Writer<M>>> out;
+  const int count = attacker ? s.followers_count() : 1;
+  for (int i = 1; i <= count; ++i)
+    out.push_back(p.template writer<M, P>(attacker ? topics::attack(i) : topics::leader_state(), TopicKind::Stream));
+  M m;
+  if constexpr (std::is_same_v<M, msg::Attack>) m.u(std::vector<double>(static_cast<std::size_t>(s.m), 0.0));
+  else m.x(std::vector<double>(static_cast<std::size_t>(s.n), 0.0));
+  msg::Clock c;
+  for (;;) {
+    bool stop = false, got = false;
+    long k = -1;
+    if (!p.wait_until(
+            [&] {
+              while (clock->take(c)) {
+                if (c.action() == msg::CLOCK_STOP) stop = true;
+                else k = std::max(k, static_cast<long>(c.stamp().step())), got = true;
+              }
+              return got || stop;
+            },
+            after(o.startup_timeout_s), &stop_requested()))
+      return kExitPeerTimeout;
+    if (stop) return kExitOk;
+    for (int i = 0; i < count; ++i) {
+      m.stamp(stamp(o.run_id, k, 0.0));
+      if constexpr (std::is_same_v<M, msg::Attack>) m.follower(static_cast<uint16_t>(i + 1));
+      out[static_cast<std::size_t>(i)]->write(m);
+    }
+    if (k >= steps) {
+      for (auto& w : out) w->wait_acknowledged(std::chrono::seconds(2));
+      return kExitOk;
+    }
+  }
+}
+
+int run_agent(const ProcessOptions& o, const Scenario& s, long steps, int id) {
+  Participant p(participant_options(o, "floor-agent-" + std::to_string(id)));
+  const int index = id - 1;
+  auto state = p.reader<msg::State, msg::StatePubSubType>(topics::plant_state(id), TopicKind::Stream);
+  std::vector<std::unique_ptr<Reader<msg::Status>>> nbs;
+  for (int j : s.graph.neighbours(index))
+    nbs.push_back(p.reader<msg::Status, msg::StatusPubSubType>(topics::agent_status(j + 1), TopicKind::Stream));
+  std::unique_ptr<Reader<msg::LeaderState>> leader;
+  if (s.graph.b(index) > 0) leader = p.reader<msg::LeaderState, msg::LeaderStatePubSubType>(topics::leader_state(), TopicKind::Stream);
+  auto status = p.writer<msg::Status, msg::StatusPubSubType>(topics::agent_status(id), TopicKind::Stream);
+  int listeners = 0;
+  for (int i = 0; i < s.followers_count(); ++i)
+    if (s.graph.a(i, index) > 0) ++listeners;
+  if (!p.wait_until(
+          [&] {
+            for (auto& n : nbs) if (n->matched() < 1) return false;
+            return state->matched() >= 1 && (!leader || leader->matched() >= 1) && status->matched() >= listeners;
+          },
+          after(o.startup_timeout_s), &stop_requested()))
+    return kExitPeerTimeout;
+  auto cmd = p.writer<msg::Command, msg::CommandPubSubType>(topics::agent_command(id), TopicKind::Stream);
+  msg::Status sm;
+  sm.follower(static_cast<uint16_t>(id));
+  sm.shifted_state(std::vector<double>(static_cast<std::size_t>(s.n), 0.0));
+  sm.input_diagonal(std::vector<double>(static_cast<std::size_t>(s.m), 1.0));
+  sm.disturbance_diagonal(std::vector<double>(static_cast<std::size_t>(s.m), 1.0));
+  sm.last_command(std::vector<double>(static_cast<std::size_t>(s.m), 0.0));
+  msg::Command cm;
+  cm.follower(static_cast<uint16_t>(id));
+  cm.u(std::vector<double>(static_cast<std::size_t>(s.m), 0.0));
+  cm.chi(std::vector<double>(static_cast<std::size_t>(s.n), 0.0));
+  cm.weights(std::vector<double>(static_cast<std::size_t>(s.critic.size()), 0.0));
+  for (long k = 0; k <= steps; ++k) {
+    std::optional<msg::State> st;
+    bool repeat = false;
+    if (!p.wait_until(
+            [&] {
+              const bool here = take_step(*state, k, st, &repeat);
+              if (repeat && k > 0) status->write(sm), cmd->write(cm), repeat = false;
+              return here;
+            },
+            after(k == 0 ? o.startup_timeout_s : o.step_timeout_s), &stop_requested()))
+      return kExitPeerTimeout;
+    sm.stamp(stamp(o.run_id, k, 0.0));
+    status->write(sm);
+    std::vector<std::optional<msg::Status>> got(nbs.size());
+    std::optional<msg::LeaderState> got_l;
+    auto complete = [&] {
+      bool all = !leader || take_step(*leader, k, got_l);
+      for (std::size_t q = 0; q < nbs.size(); ++q) all = take_step(*nbs[q], k, got[q]) && all;
+      return all;
+    };
+    const auto deadline = after(o.step_timeout_s);
+    while (!p.wait_until(complete, std::min(deadline, Clock::now() + kRepeatAfter), &stop_requested())) {
+      if (Clock::now() >= deadline || stop_requested()) return kExitPeerTimeout;
+      status->write(sm);
+    }
+    cm.stamp(stamp(o.run_id, k, 0.0));
+    cmd->write(cm);
+  }
+  cmd->wait_acknowledged(std::chrono::seconds(2));
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ProcessOptions o;
+  std::string role;
+  int id = 0;
+  long steps = 1000;
+  return process_main(
+      "kairos-floor: the transport floor of a Kairos lockstep run (same processes, topics, sizes and step\n"
+      "pattern, no control code). The plant prints one JSON line with steps/s and tick percentiles.",
+      argc, argv, o,
+      [&](CLI::App& app) {
+        app.add_option("--role", role, "plant, leader, attacker or agent")->required()->check(CLI::IsMember({"plant", "leader", "attacker", "agent"}));
+        app.add_option("--id", id, "agent id (role agent)");
+        app.add_option("--steps", steps, "steps to run")->capture_default_str();
+      },
+      [&] {
+        spdlog::set_pattern("[floor-" + role + "] %v");
+        const Scenario s = load_process_scenario(o);
+        if (role == "plant") return plant(o, s, steps);
+        if (role == "leader") return ticker<msg::LeaderState, msg::LeaderStatePubSubType>(o, s, steps, false);
+        if (role == "attacker") return ticker<msg::Attack, msg::AttackPubSubType>(o, s, steps, true);
+        return run_agent(o, s, steps, id);
+      });
+}

@@ -1,0 +1,279 @@
+#!/usr/bin/env python3
+"""Kairos benchmark suite. Writes OUT/bench.json and OUT/bench.md.
+
+    run.py --bin BUILD/bin --out DIR [--quick] [--long]
+
+  micro     Google Benchmark: one agent step (learning, replay stack of 80),
+            one plant step, scenario load, 60 s kairos-sim runs
+  floor     lockstep steps/s of Kairos against kairos-floor (same processes,
+            topics, sizes and step pattern, no control code), measured back
+            to back, for the paper scenario and 4/8/16/32 followers on ring
+            and random graphs, shared memory and UDP
+  realtime  command latency and age, missed steps at 100 Hz and 1 kHz
+  memory    RSS of every process during the 100 Hz run, and its slope
+            (--long: a 10-minute 100 Hz run)
+
+--quick runs each part briefly (to check that the suite works, e.g. in CI).
+Figures are measured on a shared machine: read them as ratios within one run.
+"""
+import argparse
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SCEN = os.path.join(HERE, "..", "deploy", "scenarios")
+
+
+def sh(cmd, timeout, **kw):
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, **kw)
+    if r.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} exited {r.returncode}:\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}")
+    return r.stdout
+
+
+def micro(a, out):
+    path = os.path.join(out, "micro.json")
+    cmd = [os.path.join(a.bin, "kairos-micro-bench"), f"--benchmark_out={path}", "--benchmark_out_format=json"]
+    if a.quick:
+        cmd += ["--benchmark_min_time=0.01", "--benchmark_filter=AgentStep|PlantStep|ScenarioLoad|Sim60s_Baseline"]
+    sh(cmd, timeout=900)
+    res = json.load(open(path))
+    return {b["name"]: {"real_time": b["real_time"], "unit": b["time_unit"],
+                        **{k: v for k, v in b.items() if k in ("replay_samples", "learning", "steps")}}
+            for b in res["benchmarks"]}
+
+
+def children_of_run(run_id):
+    pids = {}
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            argv = open(f"/proc/{pid}/cmdline", "rb").read().split(b"\0")
+        except OSError:
+            continue
+        if b"--run-id" in argv and argv[argv.index(b"--run-id") + 1] == str(run_id).encode():
+            name = os.path.basename(argv[0].decode())
+            if b"--id" in argv:
+                name += "-" + argv[argv.index(b"--id") + 1].decode()
+            if b"--role" in argv:
+                name += "-" + argv[argv.index(b"--role") + 1].decode()
+            pids[int(pid)] = name
+    return pids
+
+
+def rss_kb(pid):
+    try:
+        for line in open(f"/proc/{pid}/status"):
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    except OSError:
+        return None
+
+
+def kill_run(run_id):
+    for pid in children_of_run(run_id):
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except OSError:
+            pass
+
+
+def launch(a, scenario, out, extra, timeout, sample_rss=False):
+    run_id = random.randrange(1, 2**62)
+    cmd = [os.path.join(a.bin, "kairos-launch"), "--scenario", scenario, "--out", out, "--run-id", str(run_id),
+           "--domain", str(a.domain), "--no-plots", "-q", *extra]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    samples = {}
+    t0 = time.time()
+    try:
+        while p.poll() is None:
+            if sample_rss:
+                for pid, name in children_of_run(run_id).items():
+                    if "launch" in name:
+                        continue
+                    kb = rss_kb(pid)
+                    if kb:
+                        samples.setdefault(name, []).append((time.time() - t0, kb))
+            if time.time() - t0 > timeout:
+                raise RuntimeError(f"{scenario}: no result within {timeout} s")
+            time.sleep(0.5 if sample_rss else 0.05)
+        log = p.stdout.read()
+        if p.returncode != 0:
+            raise RuntimeError(f"kairos-launch exited {p.returncode}: {log[-2000:]}")
+    finally:
+        if p.poll() is None:
+            p.kill()
+        kill_run(run_id)
+    return json.load(open(os.path.join(out, "summary.json"))), samples
+
+
+def floor(a, scenario, steps, transport, timeout):
+    """Runs kairos-floor with the scenario's process set; returns the plant's JSON."""
+    sc = sh([os.path.join(a.bin, "kairos-sim"), "--scenario", scenario, "--out", os.path.join(a.out, "tmp-floor-sim"),
+             "--no-plots", "-q", "--set", "time.horizon=0.01"], timeout=60)
+    summary = json.load(open(os.path.join(a.out, "tmp-floor-sim", "summary.json")))
+    n = len(summary["agents"])
+    has_attacker = "attacks:" in open(scenario).read()
+    run_id = random.randrange(1, 2**62)
+    common = ["--scenario", scenario, "--run-id", str(run_id), "--domain", str(a.domain), "--transport", transport,
+              "--steps", str(steps), "--run-dir", a.out]
+    exe = os.path.join(a.bin, "kairos-floor")
+    procs = [subprocess.Popen([exe, "--role", "plant", *common], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)]
+    roles = [["--role", "leader"]] + ([["--role", "attacker"]] if has_attacker else []) + \
+            [["--role", "agent", "--id", str(i)] for i in range(1, n + 1)]
+    for r in roles:
+        procs.append(subprocess.Popen([exe, *r, *common], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    try:
+        out, _ = procs[0].communicate(timeout=timeout)
+        for p in procs[1:]:
+            p.wait(timeout=15)
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+        kill_run(run_id)
+    if procs[0].returncode != 0:
+        raise RuntimeError(f"kairos-floor plant exited {procs[0].returncode}")
+    res = json.loads(out.strip().splitlines()[-1])
+    res["processes"] = len(procs)
+    return res
+
+
+def slope_kb_per_min(points, skip_s=3.0):
+    pts = [(t, kb) for t, kb in points if t >= skip_s]
+    if len(pts) < 3:
+        return None
+    n = len(pts)
+    mt = sum(t for t, _ in pts) / n
+    mk = sum(k for _, k in pts) / n
+    den = sum((t - mt) ** 2 for t, _ in pts)
+    return 60.0 * sum((t - mt) * (k - mk) for t, k in pts) / den if den else None
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--bin", required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--long", action="store_true", help="also a 10-minute real-time run for memory growth")
+    p.add_argument("--domain", type=int, default=60)
+    p.add_argument("--skip", default="", help="comma-separated parts to skip: micro,floor,realtime")
+    a = p.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+    skip = set(filter(None, a.skip.split(",")))
+    result = {"quick": a.quick, "machine": {"cores": os.cpu_count()}, "started": time.strftime("%Y-%m-%d %H:%M:%S")}
+
+    if "micro" not in skip:
+        print("micro benchmarks ...", flush=True)
+        result["micro"] = micro(a, a.out)
+
+    if "floor" not in skip:
+        cases = [("paper", os.path.join(SCEN, "paper-baseline.yaml"), 4)]
+        sizes = [4] if a.quick else [4, 8, 16, 32]
+        graphs = ["ring"] if a.quick else ["ring", "random"]
+        for n in sizes:
+            for g in graphs:
+                path = os.path.join(a.out, f"scenario-{g}{n}.yaml")
+                sh([sys.executable, os.path.join(HERE, "make_scenario.py"), str(n), g, path, "--horizon", "100"], timeout=30)
+                cases.append((f"{g}{n}", path, n))
+        transports = ["default"] if a.quick else ["default", "udp"]
+        rows = []
+        for name, path, n in cases:
+            steps = 200 if a.quick else max(300, 6000 // n)
+            for tr in transports:
+                print(f"lockstep {name} {tr}: {steps} steps ...", flush=True)
+                fl = floor(a, path, steps, tr, timeout=600)
+                ks, _ = launch(a, path, os.path.join(a.out, f"run-{name}-{tr}"),
+                               ["--transport", tr, "--set", f"time.horizon={steps * 0.01:g}"], timeout=900)
+                rows.append({"case": name, "followers": n, "processes": fl["processes"], "transport": tr, "steps": steps,
+                             "floor_steps_per_s": fl["steps_per_second"], "floor_tick_ms_p50": fl["tick_ms_p50"],
+                             "floor_tick_ms_p99": fl["tick_ms_p99"], "floor_discovery_s": fl["discovery_s"],
+                             "kairos_steps_per_s": ks["steps_per_second"],
+                             "ratio": ks["steps_per_second"] / fl["steps_per_second"],
+                             "kairos_first_step_s": ks.get("launch_to_first_step_s"),
+                             "kairos_repeats": ks.get("messages", {}).get("step_repeats")})
+        result["lockstep"] = rows
+
+    if "realtime" not in skip:
+        rt = []
+        horizon = 3 if a.quick else 30
+        for hz, dt in ((100, 0.01), (1000, 0.001)):
+            print(f"real time {hz} Hz for {horizon} s ...", flush=True)
+            s, samples = launch(a, os.path.join(SCEN, "paper-baseline.yaml"), os.path.join(a.out, f"realtime-{hz}"),
+                                ["--mode", "realtime", "--set", f"time.dt={dt}", "--set", f"time.horizon={horizon}"],
+                                timeout=horizon * 3 + 60, sample_rss=(hz == 100))
+            r = s["realtime"]
+            row = {"rate_hz": hz, "seconds": horizon, "steps": s["steps"],
+                   "latency_ms": r["command_latency_ms"], "age_steps": r["command_age_steps"],
+                   "stale_command_steps": r["stale_command_steps"], "missing_command_steps": r["missing_command_steps"],
+                   "overrun_steps": r["overrun_steps"], "verdict": s["verdict"]}
+            if samples:
+                row["rss_kb"] = {name: {"max": max(k for _, k in pts), "slope_kb_per_min": slope_kb_per_min(pts)}
+                                 for name, pts in sorted(samples.items())}
+            rt.append(row)
+        result["realtime"] = rt
+        if a.long:
+            print("real time 100 Hz for 600 s (memory growth) ...", flush=True)
+            s, samples = launch(a, os.path.join(SCEN, "paper-baseline.yaml"), os.path.join(a.out, "realtime-long"),
+                                ["--mode", "realtime", "--set", "time.horizon=600"], timeout=800, sample_rss=True)
+            result["memory_long"] = {"seconds": 600, "verdict": s["verdict"], "realtime": s["realtime"],
+                                     "rss_kb": {name: {"first": pts[0][1], "max": max(k for _, k in pts), "last": pts[-1][1],
+                                                       "slope_kb_per_min": slope_kb_per_min(pts, 30.0)}
+                                                for name, pts in sorted(samples.items())}}
+
+    json.dump(result, open(os.path.join(a.out, "bench.json"), "w"), indent=2)
+    md = markdown(result)
+    open(os.path.join(a.out, "bench.md"), "w").write(md)
+    print(md)
+    print(f"results: {a.out}/bench.json, {a.out}/bench.md")
+
+
+def markdown(r):
+    L = [f"# Kairos benchmarks ({r['started']}, {r['machine']['cores']} cores{', quick' if r['quick'] else ''})", ""]
+    if "micro" in r:
+        L += ["| micro benchmark | time |", "|---|---|"]
+        for k, v in r["micro"].items():
+            L.append(f"| {k} | {v['real_time']:.3f} {v['unit']} |")
+        L.append("")
+    if "lockstep" in r:
+        L += ["| case | followers | processes | transport | floor steps/s | Kairos steps/s | Kairos / floor | floor tick p50/p99 [ms] | first step [s] |",
+              "|---|---|---|---|---|---|---|---|---|"]
+        for x in r["lockstep"]:
+            L.append(f"| {x['case']} | {x['followers']} | {x['processes']} | {x['transport']} | {x['floor_steps_per_s']:.0f} | "
+                     f"{x['kairos_steps_per_s']:.0f} | {x['ratio']:.2f} | {x['floor_tick_ms_p50']:.2f} / {x['floor_tick_ms_p99']:.2f} | "
+                     f"{x['kairos_first_step_s']:.2f} |")
+        L.append("")
+    if "realtime" in r:
+        L += ["| real time | steps | latency p50 / p99 / max [ms] | age p99 / max [steps] | stale | missing | overruns |",
+              "|---|---|---|---|---|---|---|"]
+        for x in r["realtime"]:
+            lat, age = x["latency_ms"], x["age_steps"]
+            L.append(f"| {x['rate_hz']} Hz, {x['seconds']} s | {x['steps']} | {lat['p50']:.3f} / {lat['p99']:.3f} / {lat['max']:.3f} | "
+                     f"{age['p99']:.0f} / {age['max']:.0f} | {x['stale_command_steps']} | {x['missing_command_steps']} | {x['overrun_steps']} |")
+        L.append("")
+        for x in r["realtime"]:
+            if "rss_kb" in x:
+                L += [f"| process ({x['rate_hz']} Hz run) | max RSS [MB] | slope [kB/min] |", "|---|---|---|"]
+                for name, v in x["rss_kb"].items():
+                    sl = v["slope_kb_per_min"]
+                    L.append(f"| {name} | {v['max'] / 1024:.1f} | {'n/a' if sl is None else f'{sl:.1f}'} |")
+                L.append("")
+    if "memory_long" in r:
+        m = r["memory_long"]
+        L += [f"| process (600 s at 100 Hz) | first / max / last RSS [MB] | slope after 30 s [kB/min] |", "|---|---|---|"]
+        for name, v in m["rss_kb"].items():
+            sl = v["slope_kb_per_min"]
+            L.append(f"| {name} | {v['first'] / 1024:.1f} / {v['max'] / 1024:.1f} / {v['last'] / 1024:.1f} | "
+                     f"{'n/a' if sl is None else f'{sl:.2f}'} |")
+        L.append("")
+    return "\n".join(L)
+
+
+if __name__ == "__main__":
+    main()
