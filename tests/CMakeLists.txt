@@ -8,6 +8,7 @@ add_executable(kairos_unit_tests
   test_learning.cpp
   test_scenario.cpp
   test_simulation.cpp
+  test_telemetry.cpp
 )
 target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core GTest::gtest_main kairos_warnings)
 target_compile_definitions(kairos_unit_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
@@ -67,3 +68,11 @@ set_tests_properties(
   PROPERTIES TIMEOUT 300 LABELS integration)
 # Timing-sensitive: alone on the machine.
 set_tests_properties(it.realtime_100hz PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS integration)
+
+# The benchmark suite, briefly: checks that it runs end to end; asserts no speed.
+if(KAIROS_BUILD_BENCH)
+  add_test(NAME bench.quick
+    COMMAND ${PYTHON3} ${KAIROS_SOURCE_DIR}/bench/run.py --bin ${CMAKE_BINARY_DIR}/bin
+            --out ${CMAKE_CURRENT_BINARY_DIR}/bench-quick --quick --domain 21)
+  set_tests_properties(bench.quick PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS bench)
+endif()

@@ -296,19 +296,12 @@ int main(int argc, char** argv) {
     for (const auto& s : o.sets) ov.push_back(kairos::parse_override(s));
     const auto scenario = kairos::load_scenario(o.scenario, ov);
     const std::string resolved = kairos::resolved_scenario_yaml(o.scenario, ov);
-    std::vector<double> scales{o.scale};
-    if (!o.sweep.empty()) {
-      scales.clear();
-      std::stringstream ss(o.sweep);
-      for (std::string item; std::getline(ss, item, ',');) scales.push_back(std::stod(item));
-    }
+    const std::vector<double> scales = o.sweep.empty() ? std::vector<double>{o.scale} : kairos::sim::parse_scales(o.sweep);
     std::mt19937_64 rng(std::random_device{}());
     int worst = 0;
     std::vector<nlohmann::json> results;
     for (double s : scales) {
-      char name[32];
-      std::snprintf(name, sizeof name, "scale-%g", s);
-      const std::string dir = o.sweep.empty() ? o.out : (fs::path(o.out) / name).string();
+      const std::string dir = o.sweep.empty() ? o.out : (fs::path(o.out) / kairos::sim::scale_dir_name(s)).string();
       unsigned long long id = o.run_id ? o.run_id : (rng() >> 1) | 1ULL;
       if (o.run_id && !o.sweep.empty()) id = o.run_id + results.size();
       auto r = launch_one(o, scenario, resolved, s, dir, id);
@@ -324,6 +317,9 @@ int main(int argc, char** argv) {
     }
     std::printf("results: %s\n", fs::absolute(o.out).c_str());
     return worst;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "kairos-launch: %s\n", e.what());
+    return 2;
   } catch (const kairos::ScenarioError& e) {
     std::fprintf(stderr, "kairos-launch: bad scenario: %s\n", e.what());
     return 1;

@@ -8,6 +8,7 @@ add_library(kairos_dds
   src/messages.cpp
   src/process.cpp
   src/discovery.cpp
+  src/clock_follower.cpp
 )
 target_include_directories(kairos_dds PUBLIC include)
 target_link_libraries(kairos_dds PUBLIC kairos_idl kairos_agent_core kairos_common CLI11::CLI11 PRIVATE kairos_warnings)

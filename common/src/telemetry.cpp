@@ -1,10 +1,33 @@
 #include "kairos/telemetry.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
 
 namespace kairos {
+
+StreamingHistogram::StreamingHistogram(double resolution, double range)
+    : resolution_(resolution), bins_(static_cast<std::size_t>(std::ceil(range / resolution)) + 1, 0) {}
+
+void StreamingHistogram::add(double v) {
+  if (!(v >= 0)) v = 0;
+  const auto bin = std::min(bins_.size() - 1, static_cast<std::size_t>(v / resolution_));
+  ++bins_[bin];
+  ++count_;
+  max_ = std::max(max_, v);
+}
+
+double StreamingHistogram::quantile(double q) const {
+  if (count_ == 0) return std::nan("");
+  const long target = static_cast<long>(std::ceil(q * static_cast<double>(count_)));
+  long seen = 0;
+  for (std::size_t b = 0; b < bins_.size(); ++b) {
+    seen += bins_[b];
+    if (seen >= std::max(1L, target)) return b + 1 == bins_.size() ? max_ : std::min(max_, static_cast<double>(b) * resolution_);
+  }
+  return max_;
+}
 
 std::vector<std::string> telemetry_header(int followers, int n, int m, int basis) {
   std::vector<std::string> h{"t"};
@@ -77,9 +100,7 @@ void TelemetryWriter::flush() {
   if (std::fflush(file_) != 0) throw std::runtime_error("flush failed: " + path_);
 }
 
-RunStatistics::RunStatistics(const Scenario& s) : scenario_(s), dt_(s.time.dt) {
-  chi_trace_.reserve(static_cast<std::size_t>(s.time.steps() + 1));
-}
+RunStatistics::RunStatistics(const Scenario& s) : scenario_(s), dt_(s.time.dt) {}
 
 void RunStatistics::add(const StepRecord& r) {
   double chi2 = 0.0, e2 = 0.0;
@@ -109,7 +130,6 @@ void RunStatistics::add(const StepRecord& r) {
   if (steps_ == 0) chi_initial_ = chi;
   chi_final_ = chi;
   e_final_ = std::sqrt(e2);
-  chi_trace_.push_back(chi);
   if (!(chi <= scenario_.deadline.residual_radius)) last_outside_ = r.t;
   last_t_ = r.t;
   ++steps_;

@@ -38,15 +38,6 @@ namespace {
 
 constexpr auto kRepeatAfter = std::chrono::milliseconds(100);
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const auto hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
-
 class PlantProcess {
  public:
   PlantProcess(const ProcessOptions& o, const Scenario& s)
@@ -235,11 +226,13 @@ class PlantProcess {
     const long steps = s_.time.steps();
     const auto period = std::chrono::nanoseconds(static_cast<long long>(std::llround(s_.time.dt * 1e9)));
     auto tick = Clock::now();
-    std::vector<Clock::time_point> sent(static_cast<std::size_t>(steps + 1));
+    // When state(k) left, for the recent steps a command can still answer.
+    constexpr long kRing = 4096;
+    std::vector<Clock::time_point> sent(kRing);
     for (long k = 0; k <= steps; ++k) {
       if (stop_requested()) return false;
       const double t = world_.time();
-      sent[static_cast<std::size_t>(k)] = Clock::now();
+      sent[static_cast<std::size_t>(k % kRing)] = Clock::now();
       publish_clock(k, msg::CLOCK_STEP);
       publish_states(k, t);
       const auto deadline = tick + period;
@@ -249,8 +242,8 @@ class PlantProcess {
               const long before = commands_[i].latest_step();
               if (commands_[i].poll_latest() && commands_[i].latest_step() != before) {
                 const long j = commands_[i].latest_step();
-                if (j >= 0 && j <= k)
-                  latency_ms_.push_back(std::chrono::duration<double, std::milli>(Clock::now() - sent[static_cast<std::size_t>(j)]).count());
+                if (j >= 0 && j <= k && k - j < kRing)
+                  latency_ms_.add(std::chrono::duration<double, std::milli>(Clock::now() - sent[static_cast<std::size_t>(j % kRing)]).count());
               }
             }
             for (auto& a : attacks_) a.poll_latest();
@@ -264,7 +257,7 @@ class PlantProcess {
         if (c.latest()) {
           cmds.push_back(&*c.latest());
           const long age = k - c.latest_step();
-          age_steps_.push_back(static_cast<double>(age));
+          age_steps_.add(static_cast<double>(age));
           if (age > 0) ++stale_commands_;
         } else {
           cmds.push_back(nullptr);
@@ -290,13 +283,12 @@ class PlantProcess {
   nlohmann::json realtime_figures() const {
     nlohmann::json j;
     j["rate_hz"] = 1.0 / s_.time.dt;
-    j["command_latency_ms"] = {{"p50", percentile(latency_ms_, 0.5)},
-                               {"p99", percentile(latency_ms_, 0.99)},
-                               {"max", latency_ms_.empty() ? 0.0 : *std::max_element(latency_ms_.begin(), latency_ms_.end())},
-                               {"samples", latency_ms_.size()}};
-    j["command_age_steps"] = {{"p50", percentile(age_steps_, 0.5)},
-                              {"p99", percentile(age_steps_, 0.99)},
-                              {"max", age_steps_.empty() ? 0.0 : *std::max_element(age_steps_.begin(), age_steps_.end())}};
+    j["command_latency_ms"] = {{"p50", latency_ms_.quantile(0.5)},
+                               {"p99", latency_ms_.quantile(0.99)},
+                               {"max", latency_ms_.max()},
+                               {"samples", latency_ms_.count()},
+                               {"resolution", 0.01}};
+    j["command_age_steps"] = {{"p50", age_steps_.quantile(0.5)}, {"p99", age_steps_.quantile(0.99)}, {"max", age_steps_.max()}};
     j["stale_command_steps"] = stale_commands_;    // follower-steps that applied an older command
     j["missing_command_steps"] = missing_commands_;  // follower-steps with no command yet (zero applied)
     j["overrun_steps"] = overruns_;                // periods the plant itself missed
@@ -343,7 +335,8 @@ class PlantProcess {
   std::vector<std::unique_ptr<Reader<msg::Report>>> reports_;
   long steps_done_ = 0;
   double startup_s_ = 0, first_step_unix_s_ = 0;
-  std::vector<double> latency_ms_, age_steps_;
+  StreamingHistogram latency_ms_{0.01, 200.0};  // ms
+  StreamingHistogram age_steps_{1.0, 1000.0};   // steps
   long stale_commands_ = 0, missing_commands_ = 0, overruns_ = 0;
   long repeats_ = 0;
 };

@@ -17,31 +17,6 @@ using kairos::Override;
 
 namespace {
 
-std::vector<double> parse_scales(const std::string& text) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  for (std::string item; std::getline(ss, item, ',');) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(item, &used);
-    } catch (...) {
-      used = 0;
-    }
-    if (used != item.size() || !std::isfinite(v) || v < 0)
-      throw CLI::ValidationError("--sweep", "'" + item + "' is not a scale >= 0");
-    out.push_back(v);
-  }
-  if (out.empty()) throw CLI::ValidationError("--sweep", "needs at least one scale");
-  return out;
-}
-
-std::string scale_dir_name(double s) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "scale-%g", s);
-  return buf;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -81,12 +56,12 @@ int main(int argc, char** argv) {
     for (const auto& s : sets) overrides.push_back(kairos::parse_override(s));
     const kairos::Scenario scenario = kairos::load_scenario(scenario_path, overrides);
     const std::string resolved = kairos::resolved_scenario_yaml(scenario_path, overrides);
-    std::vector<double> scales = sweep.empty() ? std::vector<double>{scale} : parse_scales(sweep);
+    std::vector<double> scales = sweep.empty() ? std::vector<double>{scale} : kairos::sim::parse_scales(sweep);
 
     std::vector<nlohmann::json> runs;
     for (double s : scales) {
       kairos::sim::RunOptions o;
-      o.out_dir = sweep.empty() ? out_dir : (fs::path(out_dir) / scale_dir_name(s)).string();
+      o.out_dir = sweep.empty() ? out_dir : (fs::path(out_dir) / kairos::sim::scale_dir_name(s)).string();
       o.resolved_yaml = resolved;
       if (!quiet)
         o.progress = [s](double f) {
@@ -118,6 +93,9 @@ int main(int argc, char** argv) {
       for (const auto& r : runs)
         if (!r["deadline_met"].get<bool>()) return 3;
     return 0;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "kairos-sim: %s\n", e.what());
+    return 2;
   } catch (const kairos::ScenarioError& e) {
     std::fprintf(stderr, "kairos-sim: bad scenario: %s\n", e.what());
     return 1;

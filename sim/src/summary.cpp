@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 #include <fstream>
 #include <stdexcept>
 
@@ -41,6 +42,31 @@ std::string cell(const nlohmann::json& j, const char* key, const char* f) {
   return b;
 }
 }  // namespace
+
+std::vector<double> parse_scales(const std::string& text) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(item, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (item.empty() || used != item.size() || !std::isfinite(v) || v < 0)
+      throw std::invalid_argument("--sweep: '" + item + "' is not a scale >= 0 (expected e.g. 0.5,1,1.5)");
+    out.push_back(v);
+  }
+  if (out.empty()) throw std::invalid_argument("--sweep: needs at least one scale");
+  return out;
+}
+
+std::string scale_dir_name(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "scale-%g", s);
+  return buf;
+}
 
 std::string summary_table(const std::vector<nlohmann::json>& runs) {
   std::string t =

@@ -13,6 +13,25 @@
 
 namespace kairos {
 
+/// Percentiles of a stream of non-negative values in constant memory: bins of
+/// `resolution` up to `range`, one overflow bin (reported as the maximum).
+class StreamingHistogram {
+ public:
+  StreamingHistogram(double resolution, double range);
+  void add(double v);
+  long count() const { return count_; }
+  double max() const { return max_; }
+  /// The q-quantile (0..1): the lower edge of its bin (exact for integer data
+  /// with resolution 1); NaN when empty.
+  double quantile(double q) const;
+
+ private:
+  double resolution_;
+  std::vector<long> bins_;
+  long count_ = 0;
+  double max_ = 0.0;
+};
+
 struct FollowerRecord {
   Vec x;            ///< x_i(k)
   Vec command;      ///< u_ci(k)
@@ -58,7 +77,8 @@ class TelemetryWriter {
   long rows_ = 0;
 };
 
-/// The signal figures of summary.json, accumulated step by step.
+/// The signal figures of summary.json, accumulated step by step in constant
+/// memory (a run of any length).
 class RunStatistics {
  public:
   RunStatistics(const Scenario& scenario);
@@ -74,7 +94,6 @@ class RunStatistics {
   long nonfinite_values() const { return nonfinite_; }
   /// True when every step's command had |u_l| < u_bar_l.
   bool command_bound_held() const { return bound_held_; }
-  const std::vector<double>& chi_norm_trace() const { return chi_trace_; }
 
  private:
   const Scenario& scenario_;
@@ -85,7 +104,6 @@ class RunStatistics {
   std::optional<double> last_outside_;  ///< time of the last step with ||chi|| > radius
   double last_t_ = 0.0;
   double dt_ = 0.0;
-  std::vector<double> chi_trace_;
 };
 
 }  // namespace kairos

@@ -27,6 +27,11 @@ nlohmann::json build_summary(const Scenario& scenario, double scale, const agent
 /// entry time, deadline met, max|u_c|, final ||e||, critics, verdict.
 std::string summary_table(const std::vector<nlohmann::json>& runs);
 
+/// "0.5,1,2" -> {0.5, 1, 2}; throws std::invalid_argument naming a bad item.
+std::vector<double> parse_scales(const std::string& text);
+/// The run directory of one scale in a sweep: "scale-<s>".
+std::string scale_dir_name(double scale);
+
 /// Writes `text` to `path` through a temporary file and a rename.
 void write_atomically(const std::string& path, const std::string& text);
 

@@ -37,7 +37,7 @@ class Inbox {
         ++stale_;
         continue;
       }
-      if (future_.size() < kMaxBuffered) future_.emplace(k, m);  // keep the first per step
+      if (future_.size() < kMaxBuffered) future_.emplace(k, std::move(m));  // keep the first per step; no copy
     }
     while (!future_.empty() && future_.begin()->first < step) future_.erase(future_.begin()), ++stale_;
     if (current_ && current_step_ == step) return true;
@@ -77,7 +77,7 @@ class Inbox {
         reject(why);
         continue;
       }
-      current_ = m;
+      current_ = std::move(m);
       current_step_ = k;
       got = true;
     }
