@@ -8,6 +8,8 @@ add_library(kairos_agent_core
   src/critic_update.cpp
   src/deadline.cpp
   src/follower.cpp
+  src/off_policy.cpp
+  src/certification.cpp
 )
 target_include_directories(kairos_agent_core PUBLIC include)
 target_link_libraries(kairos_agent_core PUBLIC kairos_common PRIVATE kairos_warnings)

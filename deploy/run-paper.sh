@@ -3,6 +3,7 @@
 # follower, plus the plant, the leader and the attacker, talking only over
 # Fast DDS), at the five initial-error scalings s = 0.5, 1, 1.5, 2, 2.5, with
 # summaries and figures:
+#   runs/paper-learned/   certified off-policy learning from the admissible critic
 #   runs/paper-baseline/  the admissible fixed-weight critic (learning off)
 #   runs/paper/           the paper as written (learning on, literal update law)
 # Each run is lockstep, so its telemetry equals kairos-sim's value for value.
@@ -17,7 +18,7 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
   cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=Release
 fi
 cmake --build "$build" -j"$(nproc)" --target kairos-launch kairos-plant kairos-leader kairos-agent kairos-attacker kairos-sim kairos-echo
-for scenario in paper-baseline paper; do
+for scenario in paper-learned paper-baseline paper; do
   echo
   echo "== $scenario: 5 distributed runs =="
   "$build/bin/kairos-launch" --scenario "$here/deploy/scenarios/$scenario.yaml" \

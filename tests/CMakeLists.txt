@@ -9,6 +9,7 @@ add_executable(kairos_unit_tests
   test_scenario.cpp
   test_simulation.cpp
   test_telemetry.cpp
+  test_certified_learning.cpp
 )
 target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core GTest::gtest_main kairos_warnings)
 target_compile_definitions(kairos_unit_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")

@@ -51,6 +51,8 @@ json to_json(const msg::Command& m, const std::string& t) {
   j["weights"] = vec(m.weights());
   j["residual"] = num(m.residual());
   j["sigma_min"] = num(m.sigma_min());
+  j["handovers_accepted"] = m.handovers_accepted();
+  j["handovers_rejected"] = m.handovers_rejected();
   return j;
 }
 json to_json(const msg::Attack& m, const std::string& t) { auto j = head(m.stamp(), t); j["follower"] = m.follower(); j["u"] = vec(m.u()); return j; }

@@ -167,6 +167,8 @@ class AgentProcess {
     c.weights(to_std(out.weights));
     c.residual(out.residual);
     c.sigma_min(out.sigma_min);
+    c.handovers_accepted(static_cast<int32_t>(out.handovers_accepted));
+    c.handovers_rejected(static_cast<int32_t>(out.handovers_rejected));
     if (k == drop_command_at_) {
       spdlog::warn("test: not sending cmd({}) the first time", k);
       drop_command_at_ = -1;

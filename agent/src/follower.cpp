@@ -1,10 +1,12 @@
 #include "kairos/agent/follower.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 
 #include "kairos/agent/policy.hpp"
+#include "kairos/agent/certification.hpp"
 #include "kairos/graph.hpp"
 #include "kairos/input_model.hpp"
 
@@ -24,7 +26,9 @@ FollowerController::FollowerController(const Scenario& s, int index, const Deadl
       initial_weights_(s.critic.initial_weights),
       last_command_(Vec::Zero(s.m)),
       learning_(s.learning.enabled),
-      replay_period_steps_(std::llround(s.learning.replay.period / s.time.dt)) {
+      replay_period_steps_(std::llround(s.learning.replay.period / s.time.dt)),
+      learner_(s.critic.initial_weights),
+      certification_period_steps_(std::llround(s.learning.certification.period / s.time.dt)) {
   if (index < 0 || index >= s.followers_count()) throw std::out_of_range("FollowerController: bad follower index");
 }
 
@@ -80,6 +84,14 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
              gamma * gamma * varpi_j.cwiseAbs2().dot(scenario_.cost.t_neighbour);
   }
 
+  if (scenario_.learning.method == LearningSpec::Method::CertifiedOffPolicy) {
+    out.weights = weights_;
+    off_policy_step(k, t, out.chi, out.command, kappa * gi, nbs, out);
+    if (!out.command.allFinite()) throw std::runtime_error("follower " + std::to_string(index_ + 1) + ": non-finite command");
+    last_command_ = out.command;
+    return out;
+  }
+
   // 3. Bellman window and replay
   window_.push(phi_, r_hat);
   out.weights = weights_;
@@ -113,10 +125,164 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
   return out;
 }
 
+TargetPolicy FollowerController::target_policy() const {
+  // The policy of the certified critic (the one in charge).
+  return [this](const Vec& chi, const Vec& gain) {
+    Vec phi;
+    Mat jac;
+    basis_.evaluate(chi, phi, jac);
+    return saturated_policy(scenario_.control.u_bar, scenario_.control.r, velocity_channel_matrix(gain),
+                            jac.transpose() * weights_);
+  };
+}
+
+void FollowerController::reevaluate_samples() {
+  samples_.clear();
+  const auto pi = target_policy();
+  for (const auto& w : windows_)
+    samples_.push_back(off_policy_sample(basis_, w, scenario_.time.dt, pi, penalty_, scenario_.control.u_bar,
+                                         scenario_.control.r));
+}
+
+void FollowerController::off_policy_step(long k, double t, const Vec& chi, const Vec& command, const Vec& gain,
+                                         const std::vector<NeighbourStatus>& nbs, FollowerOutput& out) {
+  const auto& L = scenario_.learning;
+  const auto& g = scenario_.graph;
+  const auto& nb_ids = g.neighbours(index_);
+  // Complete step k-1 now that the neighbours' commands u_j(k-1) are known.
+  if (pending_) {
+    Vec drive = Vec::Zero(scenario_.n);
+    if (L.compensate_neighbours && previous_neighbour_gains_.size() == nbs.size())
+      for (std::size_t q = 0; q < nbs.size(); ++q)
+        drive.tail(scenario_.m) -= g.a(index_, nb_ids[q]) * previous_neighbour_gains_[q].cwiseProduct(nbs[q].last_command);
+    pending_->neighbour_drive = drive;
+    window_points_.push_back(std::move(*pending_));
+    pending_.reset();
+    const auto w_steps = static_cast<std::size_t>(window_.window_steps());
+    while (window_points_.size() > w_steps + 1) window_points_.pop_front();
+    const long kp = k - 1;
+    const double tp = static_cast<double>(kp) * scenario_.time.dt;
+    if (window_points_.size() == w_steps + 1 && tp >= L.replay.start - 1e-12 && tp <= L.replay.stop + 1e-12 &&
+        kp % replay_period_steps_ == 0) {
+      windows_.emplace_back(window_points_.begin(), window_points_.end());
+      samples_.push_back(off_policy_sample(basis_, windows_.back(), scenario_.time.dt, target_policy(), penalty_,
+                                           scenario_.control.u_bar, scenario_.control.r));
+      if (static_cast<int>(windows_.size()) > L.replay.capacity) {
+        windows_.erase(windows_.begin());
+        samples_.erase(samples_.begin());
+      }
+      if (static_cast<int>(samples_.size()) >= basis_.size()) {
+        Mat psi(basis_.size(), static_cast<Eigen::Index>(samples_.size()));
+        for (std::size_t q = 0; q < samples_.size(); ++q)
+          psi.col(static_cast<Eigen::Index>(q)) = samples_[q].delta_psi / regressor_norm(samples_[q].delta_psi);
+        sigma_min_ = Eigen::JacobiSVD<Mat>(psi).singularValues()(basis_.size() - 1);
+        if (!informativity_time_ && sigma_min_ > L.replay.informativity_threshold) informativity_time_ = tp;
+      }
+    }
+  }
+  pending_ = WindowPoint{chi, command, gain, Vec()};
+  previous_neighbour_gains_.clear();
+  for (const auto& n : nbs) previous_neighbour_gains_.push_back(n.input_diagonal);
+  recent_chi_.push_back(chi);
+  while (recent_chi_.size() > static_cast<std::size_t>(std::llround(L.certification.recent / scenario_.time.dt)))
+    recent_chi_.pop_front();
+
+  out.sigma_min = sigma_min_;
+  out.residual = samples_.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                  : bellman_residual(learner_, samples_.back().delta_psi, samples_.back().rho);
+  // The learner: the two-power update on the off-policy residuals.
+  if (learning_ && !samples_.empty()) {
+    objective_.clear();
+    for (const auto& smp : samples_) objective_.add(smp.delta_psi, smp.rho, L.k1_replay, L.k2_replay);
+    alpha_c_ = alpha_for_current_stack();
+    const double h = alpha_c_ * scenario_.time.dt;
+    Vec next = L.integrator.scheme == CriticIntegratorSpec::Scheme::Proximal
+                   ? proximal_update(objective_, learner_, h, L.integrator.newton_iterations)
+                   : euler_update(objective_, learner_, h);
+    if (!next.allFinite() || next.norm() > L.health.max_weight_norm) {
+      ++health_.rejected_updates;
+      next = weights_;  // restart the learner from the certified critic
+    }
+    learner_ = next;
+    // Hand-overs only from a full replay stack: a fit to a few windows passes
+    // any residual check and says nothing about the rest of the region.
+    if (k > 0 && k % certification_period_steps_ == 0 && static_cast<int>(samples_.size()) >= L.replay.capacity)
+      try_handover(t);
+  }
+  out.alpha_c = learning_ ? alpha_c_ : 0.0;
+  out.handovers_accepted = handovers_.accepted;
+  out.handovers_rejected = handovers_.rejected;
+}
+
+void FollowerController::try_handover(double t) {
+  const auto& C = scenario_.learning.certification;
+  Certificate cert;
+  if (C.enabled) {
+    std::vector<Vec> probes;
+    for (const auto& w : windows_) probes.push_back(w.front().chi);
+    probes.insert(probes.end(), recent_chi_.begin(), recent_chi_.end());
+    // And the operating region itself: fixed pseudo-random directions (the
+    // same in every run) at radii up to r_Omega.
+    std::uint64_t seed = 0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(index_ + 1);
+    auto next = [&seed] {
+      seed ^= seed << 13;
+      seed ^= seed >> 7;
+      seed ^= seed << 17;
+      return static_cast<double>(seed % 2000001) / 1000000.0 - 1.0;
+    };
+    for (int d = 0; d < 48; ++d) {
+      Vec dir(scenario_.n);
+      for (int c = 0; c < scenario_.n; ++c) dir(c) = next() * scenario_.critic.normalisation(c);
+      if (dir.norm() == 0) continue;
+      dir.normalize();
+      for (double r : {0.1, 0.25, 0.5, 1.0}) probes.push_back(r * scenario_.deadline.operating_radius * dir);
+    }
+    const std::vector<Vec> recent(recent_chi_.begin(), recent_chi_.end());
+    // Trust: how far the candidate's policy would move the commands on the recent closed loop.
+    const Vec gain = window_points_.empty() ? Vec(scenario_.graph.kappa(index_) * Vec::Ones(scenario_.m))
+                                            : window_points_.back().input_gain;
+    auto change = [&](const Vec& w) {
+      double worst = 0.0;
+      Vec phi;
+      Mat jac;
+      for (const auto& chi : recent) {
+        basis_.evaluate(chi, phi, jac);
+        const Mat G = velocity_channel_matrix(gain);
+        const Vec a = saturated_policy(scenario_.control.u_bar, scenario_.control.r, G, jac.transpose() * w);
+        const Vec b = saturated_policy(scenario_.control.u_bar, scenario_.control.r, G, jac.transpose() * weights_);
+        worst = std::max(worst, ((a - b).cwiseAbs().cwiseQuotient(scenario_.control.u_bar)).maxCoeff());
+      }
+      return worst;
+    };
+    cert = certify(basis_, learner_, samples_, probes, recent, window_.window_steps(),
+                   {C.radius_min, C.residual_tolerance, C.decrease_fraction, C.policy_trust}, change);
+  } else {
+    cert.accepted = learner_.allFinite();
+    if (!cert.accepted) cert.reason = "non-finite weights";
+  }
+  if (cert.accepted) {
+    weights_ = learner_;
+    ++handovers_.accepted;
+    handovers_.accepted_at.push_back(t);
+    reevaluate_samples();  // the data stay valid; the target policy changed
+    return;
+  }
+  ++handovers_.rejected;
+  handovers_.last_reason = cert.reason;
+  std::string key;
+  for (char c : cert.reason) {
+    if (c == ':' || c == '(') break;
+    key += c;
+  }
+  ++handovers_.rejections[key];
+}
+
 double FollowerController::alpha_for_current_stack() {
   const auto& integ = scenario_.learning.integrator;
   if (integ.alpha) return std::min(*integ.alpha, integ.alpha_cap);
-  gain_ = critic_gain(design_, scenario_.learning, sigma_min_, replay_.size());
+  const int stack = scenario_.learning.method == LearningSpec::Method::CertifiedOffPolicy ? static_cast<int>(samples_.size())
+                                                                                          : replay_.size();
+  gain_ = critic_gain(design_, scenario_.learning, sigma_min_, stack);
   return std::min(gain_.alpha_required, integ.alpha_cap);
 }
 

@@ -511,6 +511,23 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
     auto l = top.map("learning");
     auto& L = s.learning;
     L.enabled = l.boolean("enabled", true);
+    using LM = LearningSpec::Method;
+    L.method = l.choice<LM>("method", {{"paper", LM::Paper}, {"certified_off_policy", LM::CertifiedOffPolicy}}, LM::Paper);
+    L.compensate_neighbours = l.boolean("compensate_neighbours", true);
+    {
+      auto c = l.map("certification");
+      L.certification.enabled = c.boolean("enabled", true);
+      L.certification.period = positive(c, "period", 1.0);
+      steps_of(c, "period", L.certification.period, s.time.dt);
+      L.certification.radius_min = nonnegative(c, "radius_min", 1.0);
+      L.certification.residual_tolerance = positive(c, "residual_tolerance", 0.2);
+      L.certification.decrease_fraction = c.number("decrease_fraction", 0.9);
+      require(c, "decrease_fraction", L.certification.decrease_fraction >= 0 && L.certification.decrease_fraction <= 1,
+              "a number in [0, 1]", L.certification.decrease_fraction);
+      L.certification.recent = positive(c, "recent", 2.0);
+      L.certification.policy_trust = positive(c, "policy_trust", 0.1);
+      c.done();
+    }
     L.window = positive(l, "window", 0.25);
     steps_of(l, "window", L.window, s.time.dt);
     L.gamma1 = l.number("gamma1", 0.65);

@@ -42,6 +42,7 @@ std::vector<std::string> telemetry_header(int followers, int n, int m, int basis
     for (int c = 0; c < basis; ++c) h.push_back("W" + id + "_" + std::to_string(c));
     h.push_back("residual" + id);
     h.push_back("sigma" + id);
+    h.push_back("handovers" + id);
   }
   return h;
 }
@@ -90,6 +91,8 @@ void TelemetryWriter::write(const StepRecord& r) {
     append_number(line_, f.residual);
     line_ += ',';
     append_number(line_, f.sigma_min);
+    line_ += ',';
+    line_ += std::to_string(f.handovers);
   }
   line_ += '\n';
   if (std::fputs(line_.c_str(), file_) < 0) throw std::runtime_error("write failed: " + path_);

@@ -160,6 +160,7 @@ class PlantProcess {
       f.weights = c ? to_vec(c->weights()) : Vec::Constant(s_.critic.size(), std::nan(""));
       f.residual = c ? c->residual() : std::nan("");
       f.sigma_min = c ? c->sigma_min() : std::nan("");
+      f.handovers = c ? c->handovers_accepted() : 0;
     }
     return rec;
   }

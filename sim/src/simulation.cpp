@@ -38,6 +38,7 @@ StepRecord Simulation::step(long k) {
     f.weights = std::move(out.weights);
     f.residual = out.residual;
     f.sigma_min = out.sigma_min;
+    f.handovers = out.handovers_accepted;
   }
   return rec;
 }

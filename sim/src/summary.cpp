@@ -95,6 +95,12 @@ nlohmann::json agent_report(const Scenario& s, const agent::FollowerController& 
   aj["weights_final"] = to_json(a.weights());
   const double w0 = a.initial_weights().norm();
   aj["weights_relative_change"] = w0 > 0 ? (a.weights() - a.initial_weights()).norm() / w0 : 0.0;
+  const auto& ho = a.handovers();
+  aj["updates_accepted"] = ho.accepted;
+  aj["updates_rejected"] = ho.rejected;
+  aj["rejections_by_reason"] = ho.rejections;
+  aj["last_rejection"] = ho.last_reason;
+  aj["accepted_at_s"] = ho.accepted_at;
   const auto& h = a.health();
   aj["critic_health"] =
       h.healthy ? nlohmann::json("healthy")

@@ -134,8 +134,22 @@ struct HealthSpec {
   Fallback fallback = Fallback::LastHealthy;
 };
 
+struct CertificationSpec {
+  bool enabled = true;             ///< false: every candidate is handed over (ablation only)
+  double period = 1.0;             ///< s between hand-over attempts
+  double radius_min = 1.0;         ///< ||chi|| below which the bowl and decrease checks do not apply
+  double residual_tolerance = 0.2; ///< rms(delta/mu) <= this * rms(rho/mu)
+  double decrease_fraction = 0.9;  ///< share of recent windows along which V must fall
+  double recent = 2.0;             ///< s of closed-loop history the decrease check reads
+  double policy_trust = 0.1;       ///< max |u_new - u_now| / u_bar on that history
+};
+
 struct LearningSpec {
+  enum class Method { Paper, CertifiedOffPolicy };
   bool enabled = true;
+  Method method = Method::Paper;
+  bool compensate_neighbours = true;  ///< off-policy: remove the neighbours' inputs too
+  CertificationSpec certification;
   double window = 0.25;  ///< T_i
   double gamma1 = 0.65, gamma2 = 1.70;
   double k1 = 1.20, k2 = 0.18, k1_replay = 1.20, k2_replay = 0.18;

@@ -41,6 +41,7 @@ struct FollowerRecord {
   Vec weights;      ///< W_i,k
   double residual = 0.0;
   double sigma_min = 0.0;
+  long handovers = 0;  ///< certified hand-overs accepted so far
 };
 
 struct StepRecord {
@@ -51,7 +52,7 @@ struct StepRecord {
 };
 
 /// Column names: t, leader x0_*, then per follower i: x_i_*, uc_i_*, ua_i_*,
-/// w_i_* (disturbance), chi_i_*, W_i_*, residual_i, sigma_i.
+/// w_i_* (disturbance), chi_i_*, W_i_*, residual_i, sigma_i, handovers_i.
 std::vector<std::string> telemetry_header(int followers, int n, int m, int basis);
 
 /// Appends `value` in shortest round-trip form.

@@ -15,11 +15,15 @@
 //      (W_k -> W_{k+1}); the critic-health monitor rejects a non-finite or
 //      exploding result and falls back (scenario learning.health);
 //   5. returns u_hat(k), which the plant holds over [t_k, t_{k+1}).
+#include <deque>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "kairos/agent/bellman.hpp"
+#include "kairos/agent/certification.hpp"
+#include "kairos/agent/off_policy.hpp"
 #include "kairos/agent/cost.hpp"
 #include "kairos/agent/critic.hpp"
 #include "kairos/agent/critic_update.hpp"
@@ -55,6 +59,16 @@ struct FollowerOutput {
   double residual = 0.0;   ///< delta_i(k); NaN until the window is full
   double sigma_min = 0.0;  ///< varsigma_i after this step's replay offer
   double alpha_c = 0.0;    ///< the gain this step's update used (0 when not learning)
+  long handovers_accepted = 0;  ///< certified hand-overs so far (certified_off_policy)
+  long handovers_rejected = 0;
+};
+
+/// The record of certified hand-overs of one agent.
+struct HandoverRecord {
+  long accepted = 0, rejected = 0;
+  std::map<std::string, long> rejections;  ///< by reason (numbers stripped)
+  std::string last_reason;
+  std::vector<double> accepted_at;         ///< times of accepted hand-overs
 };
 
 class FollowerController {
@@ -81,8 +95,15 @@ class FollowerController {
   double alpha_c() const { return alpha_c_; }
   const CriticGain& last_gain() const { return gain_; }
   bool learning() const { return learning_; }
+  const HandoverRecord& handovers() const { return handovers_; }
 
  private:
+  // certified_off_policy (docs/learning.md)
+  void off_policy_step(long k, double t, const Vec& chi, const Vec& command, const Vec& gain,
+                       const std::vector<NeighbourStatus>& nbs, FollowerOutput& out);
+  TargetPolicy target_policy() const;
+  void reevaluate_samples();
+  void try_handover(double t);
   double alpha_for_current_stack();
   void offer_replay(double t);
   void update_critic(double t, const Vec& delta_phi, double rho, bool window_full);
@@ -106,6 +127,17 @@ class FollowerController {
   double sigma_min_ = 0.0;
   double alpha_c_ = 0.0;
   CriticGain gain_;
+
+  // certified_off_policy state
+  Vec learner_;                                    ///< W being learned (the value of the certified policy)
+  std::deque<WindowPoint> window_points_;          ///< the last T_i + Ts of completed steps
+  std::vector<std::vector<WindowPoint>> windows_;  ///< replay windows, at most M (oldest dropped)
+  std::vector<OffPolicySample> samples_;           ///< the windows evaluated for the certified policy
+  std::deque<Vec> recent_chi_;                     ///< closed-loop chi for the decrease check
+  std::optional<WindowPoint> pending_;             ///< step k-1, waiting for the neighbours' u(k-1)
+  std::vector<Vec> previous_neighbour_gains_;
+  HandoverRecord handovers_;
+  long certification_period_steps_ = 100;
 };
 
 }  // namespace kairos::agent

@@ -1,0 +1,165 @@
+// Certified off-policy learning: the exploration-compensated residual is
+// exact on a linear-quadratic problem, certification rejects what it must,
+// and with certification on learning never ends worse than the policy it
+// started from.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "kairos/agent/certification.hpp"
+#include "kairos/agent/off_policy.hpp"
+#include "kairos/agent/bellman.hpp"
+#include "kairos/rk4.hpp"
+#include "kairos/sim/simulation.hpp"
+#include "kairos/sim/summary.hpp"
+
+using namespace kairos;
+using namespace kairos::agent;
+
+namespace {
+
+// A double integrator p' = v, v' = g u + n(t) under the target policy
+// pi = -kp p - kv v, cost p^2 + v^2 + U(pi) with u_bar = 1e4 (so U(pi) = r pi^2
+// to ~1e-9). Its value is x^T P x with P from the Lyapunov equation.
+struct Lq {
+  double g = 2.0, kp = 1.0, kv = 1.5, r = 1.0, ubar = 1e4, dt = 1e-3;
+  CriticBasis basis = make_basis();
+  static CriticBasis make_basis() {
+    CriticSpec s;
+    s.basis = CriticSpec::Basis::Quadratic;
+    s.normalisation = Vec::Ones(2);
+    s.initial_weights = Vec::Zero(3);
+    return CriticBasis(s);
+  }
+  Mat value_matrix() const {
+    const double a = g * kp, b = g * kv;
+    const double q11 = 1 + r * kp * kp, q12 = r * kp * kv, q22 = 1 + r * kv * kv;
+    const double p12 = q11 / (2 * a), p22 = (2 * p12 + q22) / (2 * b), p11 = a * p22 + b * p12 - q12;
+    Mat p(2, 2);
+    p << p11, p12, p12, p22;
+    return p;
+  }
+  TargetPolicy target() const {
+    return [this](const Vec& chi, const Vec&) { return Vec::Constant(1, -kp * chi(0) - kv * chi(1)); };
+  }
+  StatePenalty penalty() const { return {Vec::Ones(2), 0.0, 1, 1, 0.65, 1.35}; }
+  // One window of 250 steps under the behaviour u = pi + excitation, with a neighbour drive n.
+  std::vector<WindowPoint> window(Vec x, double t0, double excitation, double drive) const {
+    std::vector<WindowPoint> pts;
+    for (int k = 0; k <= 250; ++k) {
+      const double t = t0 + k * dt;
+      const double u = -kp * x(0) - kv * x(1) + excitation * (std::sin(3 * t) + 0.6 * std::cos(7 * t));
+      const double n = drive * std::sin(2 * t);
+      pts.push_back({x, Vec::Constant(1, u), Vec::Constant(1, g), Vec{{0.0, n}}});
+      x = rk4_step([&](double, const Vec& s) { return Vec{{s(1), g * u + n}}; }, t, x, dt);
+    }
+    return pts;
+  }
+};
+
+}  // namespace
+
+TEST(OffPolicyResidual, IsExactOnALinearQuadraticProblemWithKnownExcitation) {
+  Lq lq;
+  const Vec w_star = lq.basis.weights_of_quadratic_form(lq.value_matrix());
+  for (int trial = 0; trial < 10; ++trial) {
+    const Vec x0{{std::cos(trial) * 2.0, std::sin(1.7 * trial) * 1.5}};
+    const auto pts = lq.window(x0, 0.3 * trial, 0.8, 0.5);
+    const auto s = off_policy_sample(lq.basis, pts, lq.dt, lq.target(), lq.penalty(), Vec::Constant(1, lq.ubar),
+                                     Vec::Constant(1, lq.r));
+    const double delta = bellman_residual(w_star, s.delta_psi, s.rho);
+    EXPECT_LT(std::abs(delta), 2e-3 * std::abs(s.rho)) << "trial " << trial << ": delta " << delta << ", rho " << s.rho;
+    // The same data with the excitation and the neighbour drive ignored (the
+    // on-policy residual) is far from zero: the compensation is what makes it exact.
+    std::vector<WindowPoint> naive = pts;
+    for (auto& p : naive) {
+      p.command = lq.target()(p.chi, p.input_gain);
+      p.neighbour_drive.setZero();
+    }
+    const auto n = off_policy_sample(lq.basis, naive, lq.dt, lq.target(), lq.penalty(), Vec::Constant(1, lq.ubar),
+                                     Vec::Constant(1, lq.r));
+    EXPECT_GT(std::abs(bellman_residual(w_star, n.delta_psi, n.rho)), 20 * std::abs(delta) + 1e-3);
+  }
+}
+
+TEST(Certification, AcceptsTheTrueValueAndRejectsWhatIsNotABowlOrDoesNotFit) {
+  Lq lq;
+  const Mat p = lq.value_matrix();
+  const Vec w_star = lq.basis.weights_of_quadratic_form(p);
+  std::vector<OffPolicySample> stack;
+  std::vector<Vec> probes;
+  for (int k = 0; k < 12; ++k) {
+    const auto pts = lq.window(Vec{{2.0 * std::cos(k), 1.5 * std::sin(2.0 * k)}}, 0.1 * k, 0.8, 0.3);
+    stack.push_back(off_policy_sample(lq.basis, pts, lq.dt, lq.target(), lq.penalty(), Vec::Constant(1, lq.ubar),
+                                      Vec::Constant(1, lq.r)));
+    probes.push_back(pts.front().chi);
+  }
+  // The recent closed loop under pi from (3, -1).
+  std::vector<Vec> recent;
+  Vec x{{3.0, -1.0}};
+  for (int k = 0; k < 2000; ++k) {
+    recent.push_back(x);
+    x = rk4_step([&](double, const Vec& s) { return Vec{{s(1), lq.g * (-lq.kp * s(0) - lq.kv * s(1))}}; }, 0, x, lq.dt);
+  }
+  const CertificationLimits lim{0.1, 0.05, 0.9, 0.25};
+  const auto ok = certify(lq.basis, w_star, stack, probes, recent, 250, lim);
+  EXPECT_TRUE(ok.accepted) << ok.reason;
+  EXPECT_LT(ok.residual_ratio, 0.01);
+
+  // An indefinite quadratic (a saddle) is not a bowl.
+  Mat saddle = p;
+  saddle(1, 1) = -p(1, 1);
+  const auto no_bowl = certify(lq.basis, lq.basis.weights_of_quadratic_form(saddle), stack, probes, recent, 250, lim);
+  EXPECT_FALSE(no_bowl.accepted);
+  EXPECT_NE(no_bowl.reason.find("not a bowl"), std::string::npos) << no_bowl.reason;
+
+  // A bowl of the wrong size fits the Bellman data badly.
+  const auto misfit = certify(lq.basis, 3.0 * w_star, stack, probes, recent, 250, lim);
+  EXPECT_FALSE(misfit.accepted);
+  EXPECT_NE(misfit.reason.find("Bellman residual too large"), std::string::npos) << misfit.reason;
+
+  // The trust region: a candidate whose policy would move the commands too far.
+  const auto far = certify(lq.basis, w_star, stack, probes, recent, 250, lim, [](const Vec&) { return 0.9; });
+  EXPECT_FALSE(far.accepted);
+  EXPECT_NE(far.reason.find("trust region"), std::string::npos);
+}
+
+namespace {
+nlohmann::json run(const std::vector<Override>& ov, double scale) {
+  const Scenario s = load_scenario(KAIROS_SOURCE_DIR "/deploy/scenarios/paper-learned.yaml", ov);
+  sim::Simulation sim(s, scale);
+  RunStatistics st(s);
+  sim.run([&](const StepRecord& r) { st.add(r); });
+  std::vector<nlohmann::json> reports;
+  for (const auto& a : sim.controllers()) reports.push_back(sim::agent_report(s, a));
+  return sim::build_summary(s, scale, sim.design(), st, reports, 0.0);
+}
+}  // namespace
+
+// With certification on, no configuration of the ablation ends worse than the
+// same configuration with learning off (the admissible policy it started from,
+// with the same exploration): entry time and final formation error.
+class CertifiedNeverWorse : public ::testing::TestWithParam<std::tuple<int, double>> {};
+
+TEST_P(CertifiedNeverWorse, ThanThePolicyItStartedFrom) {
+  const std::vector<std::vector<std::string>> configs = {
+      {},
+      {"learning.excitation.kind=sines", "learning.excitation.amplitude=0.05",
+       "learning.excitation.frequencies=[1.3, 2.9, 4.7]", "learning.excitation.stop=8.0", "cost.lambda_x=0"},
+      {"learning.compensate_neighbours=false"}};
+  const auto [c, scale] = GetParam();
+  std::vector<Override> ov;
+  for (const auto& x : configs[static_cast<std::size_t>(c)]) ov.push_back(parse_override(x));
+  const auto learned = run(ov, scale);
+  ov.push_back(parse_override("learning.enabled=false"));
+  const auto fixed = run(ov, scale);
+  ASSERT_TRUE(fixed["deadline_met"].get<bool>());
+  EXPECT_TRUE(learned["deadline_met"].get<bool>()) << learned["verdict"];
+  EXPECT_LE(learned["entry_time_s"].get<double>(), fixed["entry_time_s"].get<double>() + 0.011);
+  EXPECT_LE(learned["formation_error_final"].get<double>(), 1.01 * fixed["formation_error_final"].get<double>() + 1e-9);
+  EXPECT_TRUE(learned["critics_healthy"].get<bool>());
+  EXPECT_EQ(learned["nonfinite_values"].get<long>(), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Ablation, CertifiedNeverWorse,
+                         ::testing::Combine(::testing::Values(0, 1, 2), ::testing::Values(0.5, 1.0, 1.5, 2.0, 2.5)));
