@@ -46,6 +46,8 @@ foreach(scale 0.5 1 1.5 2 2.5)
   add_test(NAME it.lockstep_equals_sim.paper.s${scale}
     COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 11 --scenario paper.yaml --scale ${scale})
 endforeach()
+add_test(NAME it.lockstep_equals_sim.learned
+  COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 22 --scenario paper-learned.yaml --scale 0.5)
 add_test(NAME it.lockstep_equals_sim.baseline
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 12 --scenario paper-baseline.yaml)
 add_test(NAME it.lockstep_equals_sim.baseline_udp
@@ -63,7 +65,7 @@ add_test(NAME it.lost_sample_recovery COMMAND ${PYTHON3} ${IT}/test_lost_sample_
 add_test(NAME it.realtime_100hz COMMAND ${PYTHON3} ${IT}/test_realtime.py ${IT_ARGS} --domain 19)
 set_tests_properties(
   it.lockstep_equals_sim.paper.s0.5 it.lockstep_equals_sim.paper.s1 it.lockstep_equals_sim.paper.s1.5
-  it.lockstep_equals_sim.paper.s2 it.lockstep_equals_sim.paper.s2.5 it.lockstep_equals_sim.baseline
+  it.lockstep_equals_sim.paper.s2 it.lockstep_equals_sim.paper.s2.5 it.lockstep_equals_sim.baseline it.lockstep_equals_sim.learned
   it.lockstep_equals_sim.baseline_udp it.lockstep_equals_sim.directed_ring5 it.discovery_graph.paper
   it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo it.lost_sample_recovery
   PROPERTIES TIMEOUT 300 LABELS integration)

@@ -184,7 +184,7 @@ learning:
     scheme: proximal      # implicit (proximal) step of the critic gradient flow
     alpha: auto           # alpha_c from T_W and the measured sigma_min ...
     alpha_cap: 1.0e4      # ... but never above this
-    newton_iterations: 12
+    newton_iterations: 3  # warm-started every step; 3 give the same runs as 12, 4x faster
   excitation:
     kind: none
   health:
