@@ -69,6 +69,16 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
         z(l) += ex.amplitude * std::sin(ex.frequencies(q) * t + static_cast<double>(index_ + l + q));
   out.command = saturate(scenario_.control.u_bar, z);
 
+  // The off-policy learner evaluates its own running cost from the stored windows.
+  if (scenario_.learning.method == LearningSpec::Method::CertifiedOffPolicy) {
+    out.weights = weights_;
+    off_policy_step(k, t, out.chi, out.command, kappa * gi, nbs, out);
+    if (!out.command.allFinite()) throw std::runtime_error("follower " + std::to_string(index_ + 1) + ": non-finite command");
+    last_command_ = out.command;
+    return out;
+  }
+
+  // The paper's running cost r_hat(k) with the adversarial terms.
   const double gamma = scenario_.cost.attenuation;
   Mat Bi(scenario_.n, 2 * scenario_.m);
   Bi << velocity_channel_matrix(kappa * di), velocity_channel_matrix(kappa * gi);
@@ -82,14 +92,6 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
     const Vec varpi_j = adversary_estimate(gamma, scenario_.cost.t_neighbour, Bij, grad);
     r_hat += saturated_utility(nbs[q].last_command, scenario_.control.u_bar, scenario_.control.r_neighbour) -
              gamma * gamma * varpi_j.cwiseAbs2().dot(scenario_.cost.t_neighbour);
-  }
-
-  if (scenario_.learning.method == LearningSpec::Method::CertifiedOffPolicy) {
-    out.weights = weights_;
-    off_policy_step(k, t, out.chi, out.command, kappa * gi, nbs, out);
-    if (!out.command.allFinite()) throw std::runtime_error("follower " + std::to_string(index_ + 1) + ": non-finite command");
-    last_command_ = out.command;
-    return out;
   }
 
   // 3. Bellman window and replay
