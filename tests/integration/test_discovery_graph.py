@@ -16,7 +16,7 @@ def extra(p):
 
 
 a = args(extra)
-adjacency, pinning = yaml_free_graph.graph_of(a.bin, os.path.join(a.scenarios, a.scenario))
+adjacency, pinning = yaml_free_graph.graph_of(os.path.join(a.scenarios, a.scenario))
 n = len(pinning)
 run_id = new_run_id()
 out = os.path.join(a.work, "discovery-" + os.path.splitext(a.scenario)[0])

@@ -1,11 +1,9 @@
-"""The graph of a scenario as the loader sees it, without a YAML library:
-kairos-design prints nothing of it, so ask kairos-sim for a 0-step run and
-read the resolved adjacency from the summary's design... simpler: parse the
-two lists with a tiny reader of the `graph:` block (flow-style rows)."""
+"""The graph of a scenario without a YAML library: reads the flow-style rows
+of the `graph:` block (adjacency and pinning), as the Kairos scenarios write them."""
 import re
 
 
-def graph_of(_bin, path):
+def graph_of(path):
     text = open(path).read()
     block = text[text.index("\ngraph:"):]
     adj_text = block[block.index("adjacency:"):block.index("pinning:")]

@@ -7,8 +7,6 @@
 //   H = L + B0   nonsingular  <=>  the leader is globally reachable
 //
 // Followers are indexed 0..N-1 here; the paper's follower i is index i-1.
-#include <optional>
-#include <string>
 #include <vector>
 
 #include "kairos/linalg.hpp"
