@@ -10,6 +10,7 @@ add_library(kairos_agent_core
   src/follower.cpp
   src/off_policy.cpp
   src/certification.cpp
+  src/checkpoint.cpp
 )
 target_include_directories(kairos_agent_core PUBLIC include)
 target_link_libraries(kairos_agent_core PUBLIC kairos_common PRIVATE kairos_warnings)

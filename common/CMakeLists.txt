@@ -6,6 +6,7 @@ add_library(kairos_common
   src/input_model.cpp
   src/scenario.cpp
   src/two_power.cpp
+  src/faults.cpp
   src/telemetry.cpp
 )
 target_include_directories(kairos_common PUBLIC include)

@@ -10,7 +10,7 @@ target_compile_definitions(kairos_record PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOU
 add_library(kairos_sim_core src/simulation.cpp src/run.cpp)
 target_include_directories(kairos_sim_core PUBLIC include)
 target_link_libraries(kairos_sim_core
-  PUBLIC kairos_record kairos_agent_core kairos_plant kairos_leader kairos_attacker kairos_common
+  PUBLIC kairos_record kairos_bus kairos_agent_core kairos_plant kairos_leader kairos_attacker kairos_common
   PRIVATE kairos_warnings)
 
 add_executable(kairos-sim src/kairos_sim_main.cpp)

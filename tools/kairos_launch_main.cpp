@@ -156,7 +156,7 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
   std::vector<Child> children;
   children.push_back({"kairos-plant", common({bin + "/kairos-plant"})});
   children.push_back({"kairos-leader", common({bin + "/kairos-leader"})});
-  if (!scenario.attacks.empty()) children.push_back({"kairos-attacker", common({bin + "/kairos-attacker"})});
+  if (scenario.has_attacker()) children.push_back({"kairos-attacker", common({bin + "/kairos-attacker"})});
   for (int i = 1; i <= scenario.followers_count(); ++i)
     children.push_back({"kairos-agent-" + std::to_string(i), common({bin + "/kairos-agent", "--id", std::to_string(i)})});
   for (const auto& c : children)

@@ -10,8 +10,18 @@
 // neighbour and x0(k) if pinned, runs FollowerController::step and publishes
 // cmd(k). In real-time mode it waits for neighbours at most half a step and
 // uses their latest status otherwise.
+//
+// Every input goes through its link (kairos/dds/link.hpp): checked, faulted
+// as the scenario says, and held when nothing new and valid arrived. A
+// neighbour or leader whose writer lost liveliness is not waited for; the
+// agent holds its last value. It writes a checkpoint of its learned state
+// (kairos/agent/follower.hpp) atomically to <run-dir>/checkpoints/ whenever a
+// sample is stored and every bus.checkpoint_period; with --resume it starts
+// from that checkpoint at the plant's current step.
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
+#include <fstream>
 #include <optional>
 
 #include "kairos.h"
@@ -25,6 +35,7 @@
 #include "kairos/dds/topics.hpp"
 #include "kairos/sim/summary.hpp"
 
+namespace fs = std::filesystem;
 namespace msg = kairos::msg;
 using namespace kairos;
 using namespace kairos::dds;
@@ -33,23 +44,29 @@ namespace {
 
 class AgentProcess {
  public:
-  AgentProcess(const ProcessOptions& o, const Scenario& s, int id, long drop_command_at)
-      : o_(o), s_(s), id_(id), index_(id - 1), drop_command_at_(drop_command_at), realtime_(o.mode == "realtime"),
-        participant_(participant_options(o, "kairos-agent-" + std::to_string(id))),
-        controller_(s, index_, agent::design_deadline(s)) {
+  AgentProcess(const ProcessOptions& o, const Scenario& s, int id, long drop_command_at, bool resume)
+      : o_(o), s_(s), id_(id), index_(id - 1), drop_command_at_(drop_command_at), resume_(resume),
+        realtime_(o.mode == "realtime"), participant_(participant_options(o, "kairos-agent-" + std::to_string(id))),
+        controller_(s, index_, agent::design_deadline(s)),
+        checkpoint_path_((fs::path(o.run_dir) / "checkpoints" / ("agent-" + std::to_string(id) + ".json")).string()),
+        checkpoint_period_steps_(std::max(1L, std::lround(s.bus.checkpoint_period / s.time.dt))) {
     const auto kind = realtime_ ? TopicKind::Latest : TopicKind::Stream;
     const auto run = o.run_id;
+    const double dt = s.time.dt;
     state_ = std::make_unique<Inbox<msg::State>>(
         participant_.reader<msg::State, msg::StatePubSubType>(topics::plant_state(id), kind),
-        [this, run](const msg::State& m, long k) { return check_state(m, s_, run, k, id_); });
+        LinkReceiver<msg::State>(topics::plant_state(id), LinkModel(s.faults, BusTopic::State, id, id, dt),
+                                 [this, run](const msg::State& m) { return check_state(m, s_, run, id_); }, s));
     for (int j : s.graph.neighbours(index_))
       neighbours_.emplace_back(
           participant_.reader<msg::Status, msg::StatusPubSubType>(topics::agent_status(j + 1), kind),
-          [this, run, j](const msg::Status& m, long k) { return check_status(m, s_, run, k, j + 1); });
+          LinkReceiver<msg::Status>(topics::agent_status(j + 1), LinkModel(s.faults, BusTopic::Status, j + 1, id, dt),
+                                    [this, run, j](const msg::Status& m) { return check_status(m, s_, run, j + 1); }, s));
     if (s.graph.b(index_) > 0)
       leader_ = std::make_unique<Inbox<msg::LeaderState>>(
           participant_.reader<msg::LeaderState, msg::LeaderStatePubSubType>(topics::leader_state(), kind),
-          [this, run](const msg::LeaderState& m, long k) { return check_leader(m, s_, run, k); });
+          LinkReceiver<msg::LeaderState>(topics::leader_state(), LinkModel(s.faults, BusTopic::Leader, 0, id, dt),
+                                         [this, run](const msg::LeaderState& m) { return check_leader(m, s_, run); }, s));
     status_ = participant_.writer<msg::Status, msg::StatusPubSubType>(topics::agent_status(id), kind);
     for (int i = 0; i < s.followers_count(); ++i)
       if (s.graph.a(i, index_) > 0) ++listeners_;
@@ -58,10 +75,12 @@ class AgentProcess {
   int run() {
     wire_up();
     const long steps = s_.time.steps();
-    for (long k = 0; k <= steps; ++k) {
+    long k = resume_ ? resume() : 0;
+    for (; k <= steps; ++k) {
       if (stop_requested()) return kExitInterrupted;
       if (!step(k)) return kExitInterrupted;  // in real time, k may jump to the newest state
     }
+    write_checkpoint(steps);
     publish_report();
     return kExitOk;
   }
@@ -93,11 +112,60 @@ class AgentProcess {
     report_ = participant_.writer<msg::Report, msg::ReportPubSubType>(topics::agent_report(id_), TopicKind::Report);
   }
 
+  // --resume: the plant's current step, and the learned state of the checkpoint.
+  long resume() {
+    if (!participant_.wait_until([&] { return (state_->drain(), state_->newest_offered() >= 0); }, after(o_.startup_timeout_s),
+                                 &stop_requested()))
+      throw PeerTimeout("agent " + std::to_string(id_) + " resuming: no state from kairos-plant within " +
+                        std::to_string(o_.startup_timeout_s) + " s");
+    const long k = state_->newest_offered();
+    resumed_["at_step"] = k;
+    std::ifstream in(checkpoint_path_);
+    if (!in) {
+      spdlog::warn("--resume: no checkpoint at {}; starting with the scenario's initial critic at step {}", checkpoint_path_, k);
+      resumed_["checkpoint"] = nullptr;
+      return k;
+    }
+    const auto j = nlohmann::json::parse(in, nullptr, false);
+    if (j.is_discarded()) throw std::runtime_error("--resume: " + checkpoint_path_ + " is not valid JSON (refusing to use it)");
+    const long from = j.value("step", -1L);
+    try {
+      controller_.restore(j, k == from + 1);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error("--resume: " + checkpoint_path_ + ": " + e.what());
+    }
+    last_events_ = controller_.learned_events();
+    last_checkpoint_step_ = from;
+    resumed_["checkpoint"] = checkpoint_path_;
+    resumed_["checkpoint_step"] = from;
+    resumed_["replay_samples"] = controller_.replay_stack().size();
+    resumed_["contiguous"] = k == from + 1;
+    sim::write_atomically((fs::path(checkpoint_path_).parent_path() / ("agent-" + std::to_string(id_) + ".restored.json")).string(),
+                          controller_.checkpoint(from).dump() + "\n");
+    spdlog::info("resumed from the checkpoint of step {} at step {}: {} replay samples, {} off-policy windows", from, k,
+                 controller_.replay_stack().size(), j.at("off_policy_windows").size());
+    return k;
+  }
+
+  void write_checkpoint(long k) {
+    fs::create_directories(fs::path(checkpoint_path_).parent_path());
+    sim::write_atomically(checkpoint_path_, controller_.checkpoint(k).dump() + "\n");
+    last_checkpoint_step_ = k;
+    ++checkpoints_written_;
+  }
+
+  void maybe_checkpoint(long k) {
+    const long events = controller_.learned_events();
+    if (events != last_events_ || k - last_checkpoint_step_ >= checkpoint_period_steps_) {
+      last_events_ = events;
+      write_checkpoint(k);
+    }
+  }
+
   bool step(long& k) {
-    const double timeout = k == 0 ? o_.startup_timeout_s : o_.step_timeout_s;
-    // Own state(k).
-    // In lockstep, a repeated state(k-1) means the plant lost something of
-    // step k-1: send this agent's status and command of that step again.
+    const double timeout = k == 0 || resume_ ? o_.startup_timeout_s : o_.step_timeout_s;
+    // Own state(k). In lockstep, a repeated state(k-1) means the plant lost
+    // something of step k-1: send this agent's status and command of that step again.
     auto own_state = [&] {
       const bool here = state_->poll(k);
       if (state_->take_repeat() && last_status_ && last_command_) {
@@ -106,62 +174,88 @@ class AgentProcess {
       }
       return here;
     };
-    bool got = realtime_ ? participant_.wait_until([&] { return state_->poll_latest() || state_->latest_step() >= k; },
-                                                   after(timeout), &stop_requested())
-                         : participant_.wait_until(own_state, after(timeout), &stop_requested());
+    auto have_state = [&] { return realtime_ ? (state_->drain(), state_->newest_offered() >= k) : own_state(); };
+    const auto state_deadline = after(timeout);
+    bool got = participant_.wait_until(have_state, std::min(state_deadline, after(2.0)), &stop_requested());
+    if (!got && !stop_requested() && Clock::now() < state_deadline) {
+      spdlog::warn("step {}: no state from kairos-plant for 2 s; waiting up to {} s", k, timeout);
+      got = participant_.wait_until(have_state, state_deadline, &stop_requested());
+    }
     if (!got) {
       if (stop_requested()) return false;
       throw PeerTimeout("agent " + std::to_string(id_) + ", step " + std::to_string(k) + ": no state from kairos-plant within " +
-                        std::to_string(timeout) + " s");
+                        std::to_string(timeout) + " s" + (state_->reader().alive() ? "" : " (its writer lost liveliness)"));
     }
-    if (realtime_) k = state_->latest_step();  // skip to the newest state if behind
-    const msg::State& st = realtime_ ? *state_->latest() : state_->get();
-    const Vec x = to_vec(st.x());
-    const double t = st.stamp().t();
+    resume_ = false;
+    if (realtime_) k = std::max(k, state_->newest_offered());  // skip to the newest state if behind
+    state_->resolve(k);
+    if (!state_->latest()) throw std::runtime_error("agent " + std::to_string(id_) + ": no valid state at step " + std::to_string(k));
+    const double t = static_cast<double>(k) * s_.time.dt;  // the step's time, also when the state is held
+    const Vec x = to_vec(state_->latest()->x());
     last_status_ = to_message(controller_.status(x), o_.run_id, k, t);
     status_->write(*last_status_);
 
-    // Neighbours' status(k) and the leader's x0(k).
+    // Neighbours' status(k) and the leader's x0(k): here, or their writer is gone.
     auto complete = [&] {
       bool all = true;
-      for (auto& n : neighbours_) all = (realtime_ ? (n.poll_latest(), n.latest_step() >= k) : n.poll(k)) && all;
-      if (leader_) all = (realtime_ ? (leader_->poll_latest(), leader_->latest_step() >= k) : leader_->poll(k)) && all;
+      for (auto& n : neighbours_) all = n.ready(k) && all;
+      if (leader_) all = leader_->ready(k) && all;
       return all;
     };
     const double wait = realtime_ ? 0.5 * s_.time.dt : timeout;
     bool done = participant_.wait_until(complete, after(realtime_ ? wait : 0.1), &stop_requested());
     // Lockstep: a neighbour may have lost this status; repeat it while waiting.
+    int repeats = 0;
     for (const auto deadline = after(wait); !done && !realtime_ && Clock::now() < deadline && !stop_requested();) {
       status_->write(*last_status_);
       done = participant_.wait_until(complete, std::min(deadline, after(0.1)), &stop_requested());
+      if (!done && ++repeats == 20) {
+        std::string who;
+        for (auto& n : neighbours_)
+          if (!n.ready(k)) who += " " + n.reader().topic();
+        if (leader_ && !leader_->ready(k)) who += " " + topics::leader_state();
+        spdlog::warn("step {}: still waiting after 2 s on{}", k, who);
+      }
     }
     if (!done) {
       if (stop_requested()) return false;
       if (!realtime_) {
         std::string who;
         for (auto& n : neighbours_)
-          if (!n.has(k)) who += " " + n.reader().topic();
-        if (leader_ && !leader_->has(k)) who += " " + topics::leader_state();
+          if (!n.ready(k)) who += " " + n.reader().topic();
+        if (leader_ && !leader_->ready(k)) who += " " + topics::leader_state();
         throw PeerTimeout("agent " + std::to_string(id_) + ", step " + std::to_string(k) + ": nothing within " +
                           std::to_string(wait) + " s on" + who);
       }
     }
     std::vector<agent::NeighbourStatus> nbs;
+    bool missing = false;
     for (auto& n : neighbours_) {
-      if (realtime_ && !n.latest()) return true;  // a neighbour never spoke yet: skip this step
-      nbs.push_back(from_message(realtime_ ? *n.latest() : n.get()));
+      n.resolve(k);
+      if (!n.latest()) missing = true;
+      else nbs.push_back(from_message(*n.latest()));
     }
     Vec x0 = Vec::Zero(s_.n);
     if (leader_) {
-      if (realtime_ && !leader_->latest()) return true;
-      x0 = to_vec(realtime_ ? leader_->latest()->x() : leader_->get().x());
+      leader_->resolve(k);
+      if (!leader_->latest()) missing = true;
+      else x0 = to_vec(leader_->latest()->x());
+    }
+    if (missing) {
+      // An input never heard from (its writer died before it spoke): no chi
+      // can be formed. Real time: send nothing (the plant's fallback applies);
+      // lockstep: the zero command, so that the run goes on.
+      ++steps_without_input_;
+      if (steps_without_input_ <= 3) spdlog::warn("step {}: a neighbour or the leader never sent a valid sample; no control", k);
+      if (!realtime_) {
+        last_command_ = command_message(Vec::Zero(s_.m), id_, o_.run_id, k, t);
+        command_->write(*last_command_);
+      }
+      return true;
     }
     const auto out = controller_.step(k, t, x, nbs, x0);
 
-    msg::Command c;
-    c.stamp(stamp(o_.run_id, k, t));
-    c.follower(static_cast<uint16_t>(id_));
-    c.u(to_std(out.command));
+    msg::Command c = command_message(out.command, id_, o_.run_id, k, t);
     c.saturated((out.command.cwiseAbs().array() >= s_.control.u_bar.array() * std::tanh(agent::kTanhArgumentBound)).any());
     c.chi(to_std(out.chi));
     c.weights(to_std(out.weights));
@@ -176,11 +270,24 @@ class AgentProcess {
       command_->write(c);
     }
     last_command_ = std::move(c);
+    maybe_checkpoint(k);
     return true;
   }
 
+  nlohmann::json bus_report() {
+    nlohmann::json links = nlohmann::json::array();
+    auto add = [&](const std::string& topic, const LinkCounters& c) { links.push_back(link_json(topic, c)); };
+    add(state_->reader().topic(), state_->counters());
+    for (auto& n : neighbours_) add(n.reader().topic(), n.counters());
+    if (leader_) add(leader_->reader().topic(), leader_->counters());
+    return {{"links", links}, {"steps_without_input", steps_without_input_}, {"checkpoints_written", checkpoints_written_},
+            {"checkpoint_last_step", last_checkpoint_step_}, {"resumed", resumed_.empty() ? nlohmann::json(nullptr) : resumed_}};
+  }
+
   void publish_report() {
-    const std::string text = sim::agent_report(s_, controller_).dump();
+    auto report = sim::agent_report(s_, controller_);
+    report["bus"] = bus_report();
+    const std::string text = report.dump();
     auto r = std::make_unique<msg::Report>();
     r->stamp(stamp(o_.run_id, s_.time.steps(), s_.time.horizon));
     r->follower(static_cast<uint16_t>(id_));
@@ -195,6 +302,7 @@ class AgentProcess {
   const Scenario& s_;
   int id_, index_;
   long drop_command_at_;
+  bool resume_;
   bool realtime_;
   Participant participant_;
   agent::FollowerController controller_;
@@ -207,6 +315,10 @@ class AgentProcess {
   int listeners_ = 0;
   std::optional<msg::Status> last_status_;
   std::optional<msg::Command> last_command_;
+  std::string checkpoint_path_;
+  long checkpoint_period_steps_;
+  long last_checkpoint_step_ = -1, last_events_ = -1, checkpoints_written_ = 0, steps_without_input_ = 0;
+  nlohmann::json resumed_ = nlohmann::json::object();
 };
 
 }  // namespace
@@ -215,6 +327,7 @@ int main(int argc, char** argv) {
   ProcessOptions o;
   int id = 0;
   long drop_command_at = -1;
+  bool resume = false;
   return process_main(
       "kairos-agent: one follower's IRL controller on the bus. It reads its own state, its neighbours'\n"
       "status and (if pinned) the leader, and publishes its status and its bounded command.",
@@ -223,6 +336,9 @@ int main(int argc, char** argv) {
         app.add_option("--id", id, "follower id (1..N)")->required()->check(CLI::PositiveNumber);
         app.add_option("--test-drop-command", drop_command_at,
                        "testing: do not send the command of this step the first time (the plant must recover)");
+        app.add_flag("--resume", resume,
+                     "restart after a crash: join at the plant's current step with the learned state of\n"
+                     "<run-dir>/checkpoints/agent-<id>.json (a missing checkpoint starts from the scenario's critic)");
       },
       [&] {
         spdlog::set_pattern("[%H:%M:%S.%e] [kairos-agent " + std::to_string(id) + "] [%l] %v");
@@ -230,7 +346,7 @@ int main(int argc, char** argv) {
         if (id > s.followers_count())
           throw ScenarioError(o.scenario, "followers", "--id " + std::to_string(id) + " names no follower (the scenario has " +
                                                          std::to_string(s.followers_count()) + ")");
-        AgentProcess a(o, s, id, drop_command_at);
+        AgentProcess a(o, s, id, drop_command_at, resume);
         return a.run();
       });
 }

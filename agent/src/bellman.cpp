@@ -32,4 +32,14 @@ double BellmanWindow::integral() const {
   return s * dt_;
 }
 
+void BellmanWindow::restore(const Mat& phi, const Vec& cost, int head, int count) {
+  if (phi.rows() != phi_.rows() || phi.cols() != phi_.cols() || cost.size() != cost_.size() || head < 0 ||
+      head > window_steps_ || count < 0 || count > window_steps_ + 1)
+    throw std::invalid_argument("Bellman window of a different size (another scenario?)");
+  phi_ = phi;
+  cost_ = cost;
+  head_ = head;
+  count_ = count;
+}
+
 }  // namespace kairos::agent

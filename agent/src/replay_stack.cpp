@@ -1,5 +1,7 @@
 #include "kairos/agent/replay_stack.hpp"
 
+#include <stdexcept>
+
 #include <cmath>
 
 namespace kairos::agent {
@@ -23,7 +25,8 @@ bool ReplayStack::offer(ReplaySample sample) {
   if (size() < capacity_) {
     gram_ += psi * psi.transpose();
     samples_.push_back(std::move(sample));
-    return true;
+    ++stored_;
+      return true;
   }
   switch (selection_) {
     case ReplaySpec::Selection::First:
@@ -32,6 +35,7 @@ bool ReplayStack::offer(ReplaySample sample) {
       samples_.erase(samples_.begin());
       samples_.push_back(std::move(sample));
       rebuild_gram();
+      ++stored_;
       return true;
     }
     case ReplaySpec::Selection::Informative: {
@@ -50,10 +54,19 @@ bool ReplayStack::offer(ReplaySample sample) {
       if (best_k < 0) return false;
       samples_[static_cast<std::size_t>(best_k)] = std::move(sample);
       rebuild_gram();
+      ++stored_;
       return true;
     }
   }
   return false;
+}
+
+void ReplayStack::restore(std::vector<ReplaySample> samples) {
+  if (static_cast<int>(samples.size()) > capacity_) throw std::invalid_argument("replay stack: more samples than the capacity");
+  for (const auto& smp : samples)
+    if (smp.delta_phi.size() != basis_size_) throw std::invalid_argument("replay stack: a sample of another basis size");
+  samples_ = std::move(samples);
+  rebuild_gram();
 }
 
 void ReplayStack::rebuild_gram() {

@@ -1,8 +1,15 @@
-// kairos-attacker: the adversary's actuator channel. On each clock tick k of
-// the plant it publishes u_ai(k) on kairos/attack/<i> for every follower
-// (zero where no scheduled attack is active), which the plant adds to the
-// secure command (eq. input_decomposition).
+// kairos-attacker: the adversary of a Kairos run. On each clock tick k of the
+// plant it
+//   - publishes u_ai(k) on kairos/attack/<i> for every follower (zero where no
+//     scheduled attack is active), which the plant adds to the secure command
+//     (eq. input_decomposition), when the scenario has attacks;
+//   - spoofs (faults.events with kind: spoof): publishes a forged status or
+//     command of step k+1 on the victim's own topic, so that it reaches the
+//     readers before the true one exists. With DDS-Security off nothing stops
+//     it; the readers count "conflicting writers" when the true sample differs.
 #include <spdlog/spdlog.h>
+
+#include <map>
 
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
@@ -19,29 +26,51 @@ using namespace kairos::dds;
 int main(int argc, char** argv) {
   ProcessOptions o;
   return process_main(
-      "kairos-attacker: actuator-channel FDI of a Kairos run; on each clock tick k it publishes u_ai(k).", argc, argv,
-      o, nullptr, [&] {
+      "kairos-attacker: actuator-channel FDI and spoofing of a Kairos run; on each clock tick k it publishes\n"
+      "u_ai(k) and, where the scenario spoofs, forged samples of step k+1 on the victims' topics.",
+      argc, argv, o, nullptr, [&] {
         spdlog::set_pattern("[%H:%M:%S.%e] [kairos-attacker] [%l] %v");
         const Scenario s = load_process_scenario(o);
         Participant p(participant_options(o, "kairos-attacker"));
         const auto kind = o.mode == "realtime" ? TopicKind::Latest : TopicKind::Stream;
         std::vector<std::unique_ptr<Writer<msg::Attack>>> out;
-        for (int i = 1; i <= s.followers_count(); ++i)
-          out.push_back(p.writer<msg::Attack, msg::AttackPubSubType>(topics::attack(i), kind));
+        if (!s.attacks.empty())
+          for (int i = 1; i <= s.followers_count(); ++i)
+            out.push_back(p.writer<msg::Attack, msg::AttackPubSubType>(topics::attack(i), kind));
+        // Spoofing writers, one per victim topic.
+        std::map<int, std::unique_ptr<Writer<msg::Status>>> forged_status;
+        std::map<int, std::unique_ptr<Writer<msg::Command>>> forged_command;
+        for (const auto& sp : s.faults.spoof) {
+          if (sp.topic == BusTopic::Status && !forged_status.count(sp.victim))
+            forged_status[sp.victim] = p.writer<msg::Status, msg::StatusPubSubType>(topics::agent_status(sp.victim), kind);
+          if (sp.topic == BusTopic::Command && !forged_command.count(sp.victim))
+            forged_command[sp.victim] = p.writer<msg::Command, msg::CommandPubSubType>(topics::agent_command(sp.victim), kind);
+        }
         const attacker::Attacker adversary(s);
+        attacker::Spoofer spoofer(s);
+        long forged = 0;
         msg::Attack a;
-        return follow_clock(
+        const int code = follow_clock(
             p, o, s.time.steps(),
             [&](long k, double t) {
-              for (int i = 0; i < s.followers_count(); ++i) {
+              const long next = k + 1;
+              const double t_next = static_cast<double>(next) * s.time.dt;
+              for (auto& [victim, w] : forged_status)
+                if (auto st = spoofer.forged_status(victim, next)) w->write(to_message(*st, o.run_id, next, t_next)), ++forged;
+              for (auto& [victim, w] : forged_command)
+                if (auto u = spoofer.forged_command(victim, next))
+                  w->write(command_message(*u, victim, o.run_id, next, t_next)), ++forged;
+              for (std::size_t i = 0; i < out.size(); ++i) {
                 a.stamp(stamp(o.run_id, k, t));
                 a.follower(static_cast<uint16_t>(i + 1));
-                a.u(to_std(adversary.injection(i, t)));
-                out[static_cast<std::size_t>(i)]->write(a);
+                a.u(to_std(adversary.injection(static_cast<int>(i), t)));
+                out[i]->write(a);
               }
             },
             [&] {
               for (auto& w : out) w->wait_acknowledged(std::chrono::milliseconds(static_cast<long>(o.step_timeout_s * 1000)));
             });
+        if (forged > 0) spdlog::info("published {} forged samples", forged);
+        return code;
       });
 }

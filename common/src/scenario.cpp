@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -333,6 +335,223 @@ LeaderSpec read_leader(MapReader r, int n, int m) {
   return l;
 }
 
+
+// --- attacks ---------------------------------------------------------------
+
+// The u_c columns of follower `follower` in a telemetry.csv (one row a step).
+void load_recording(AttackSpec& a, MapReader& r, int m) {
+  std::ifstream in(a.file);
+  if (!in) r.fail("file", "cannot open the recorded run '" + a.file + "'");
+  std::string line;
+  if (!std::getline(in, line)) r.fail("file", "'" + a.file + "' is empty (expected a telemetry.csv)");
+  std::vector<std::string> header;
+  {
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) header.push_back(c);
+  }
+  std::vector<std::size_t> cols;
+  for (int c = 0; c < m; ++c) {
+    const std::string name = "uc" + std::to_string(a.follower) + "_" + std::to_string(c);
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) r.fail("follower", "'" + a.file + "' has no column " + name + " (is it a telemetry.csv of a run with that follower?)");
+    cols.push_back(static_cast<std::size_t>(it - header.begin()));
+  }
+  std::vector<double> times;
+  for (long row = 2; std::getline(in, line); ++row) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (cells.size() != header.size())
+      r.fail("file", "'" + a.file + "' line " + std::to_string(row) + " has " + std::to_string(cells.size()) + " cells, the header " + std::to_string(header.size()));
+    Vec u(m);
+    for (int c = 0; c < m; ++c) {
+      char* end = nullptr;
+      u(c) = std::strtod(cells[cols[static_cast<std::size_t>(c)]].c_str(), &end);
+      if (!std::isfinite(u(c))) r.fail("file", "'" + a.file + "' line " + std::to_string(row) + ": a recorded command is not a finite number");
+    }
+    times.push_back(std::strtod(cells[0].c_str(), nullptr));
+    a.recording.push_back(std::move(u));
+  }
+  if (a.recording.size() < 2) r.fail("file", "'" + a.file + "' holds fewer than two steps");
+  a.recording_dt = times[1] - times[0];
+  if (!(a.recording_dt > 0)) r.fail("file", "'" + a.file + "': the time column does not increase");
+}
+
+AttackSpec read_attack(const YAML::Node& node, const std::string& path, const std::string& file, int N, int m, double dt) {
+  YAML::Node copy = YAML::Clone(node);
+  MapReader a(copy, path, file);
+  AttackSpec as;
+  as.target = static_cast<int>(a.integer("target"));
+  if (as.target < 1 || as.target > N)
+    a.fail("target", "expected a follower id in 1.." + std::to_string(N) + ", got " + std::to_string(as.target));
+  using S = AttackSpec::Shape;
+  as.shape = a.choice<S>("shape", {{"decaying_sinusoids", S::DecayingSinusoids}, {"constant", S::Constant},
+                                    {"ramp", S::Ramp}, {"random", S::Random}, {"replay", S::Replay}},
+                         S::DecayingSinusoids);
+  if (as.shape == S::DecayingSinusoids) {
+    copy.remove("target");
+    as.signal = read_signal(MapReader(copy, path, file), m);
+    as.start = as.signal.start;
+    as.stop = as.signal.stop;
+    return as;
+  }
+  as.start = nonnegative(a, "start", 0.0);
+  if (a.has("stop")) {
+    as.stop = a.number("stop");
+    require(a, "stop", as.stop > as.start, "a time after start", as.stop);
+  } else {
+    a.raw("stop");
+  }
+  switch (as.shape) {
+    case S::Constant: as.value = a.vector("value", m); break;
+    case S::Ramp:
+      as.value = a.vector("value", m, Vec::Zero(m));
+      as.slope = a.vector("slope", m);
+      break;
+    case S::Random: {
+      as.amplitude = a.vector("amplitude", m);
+      for (Eigen::Index c = 0; c < m; ++c)
+        if (as.amplitude(c) < 0) a.fail("amplitude[" + std::to_string(c) + "]", "expected a number >= 0, got " + std::to_string(as.amplitude(c)));
+      const long seed = a.integer("seed", 1);
+      require(a, "seed", seed >= 0, "an integer >= 0", static_cast<double>(seed));
+      as.seed = static_cast<std::uint64_t>(seed);
+      break;
+    }
+    case S::Replay: {
+      as.file = a.text("file");
+      if (!as.file.empty() && as.file[0] != '/') {
+        const auto slash = file.find_last_of('/');
+        if (slash != std::string::npos) as.file = file.substr(0, slash + 1) + as.file;
+      }
+      as.follower = static_cast<int>(a.integer("follower", as.target));
+      require(a, "follower", as.follower >= 1, "a follower id >= 1", as.follower);
+      as.delay = nonnegative(a, "delay", 0.0);
+      as.gain = a.number("gain", 1.0);
+      load_recording(as, a, m);
+      if (std::abs(as.recording_dt - dt) > 1e-9)
+        a.fail("file", "the recorded run has a step of " + std::to_string(as.recording_dt) + " s, this scenario " + std::to_string(dt) + " s");
+      break;
+    }
+    default: break;
+  }
+  a.done();
+  return as;
+}
+
+// --- bus and faults --------------------------------------------------------
+
+BusTopic read_topic(MapReader& r, const std::string& key, const std::vector<BusTopic>& allowed) {
+  std::vector<std::pair<std::string, BusTopic>> options;
+  for (BusTopic t : allowed) options.push_back({topic_name(t), t});
+  return r.choice<BusTopic>(key, options, std::nullopt);
+}
+
+int follower_id(MapReader& r, const std::string& key, int N, std::optional<long> def) {
+  const long id = r.integer(key, def);
+  if (def && id == *def) return static_cast<int>(id);
+  if (id < 1 || id > N) r.fail(key, "expected a follower id in 1.." + std::to_string(N) + ", got " + std::to_string(id));
+  return static_cast<int>(id);
+}
+
+void read_fault_event(const YAML::Node& node, const std::string& path, const std::string& file, Scenario& s) {
+  MapReader e(node, path, file);
+  if (!node.IsMap()) e.fail("", "expected a fault mapping {kind, ...}, got " + describe(node));
+  const int N = s.followers_count();
+  const std::string kind = e.text("kind");
+  auto window = [&](double& start, double& duration) {
+    start = e.number("start");
+    require(e, "start", start >= s.time.dt - 1e-12, "a time >= time.dt (step 0 is always fault-free, so every reader has a value to hold)", start);
+    duration = positive(e, "duration");
+    if (start >= s.time.horizon) e.fail("start", "the fault starts at or after the horizon (" + std::to_string(s.time.horizon) + " s)");
+  };
+  if (kind == "kill") {
+    ProcessFault p;
+    using P = ProcessFault::Process;
+    p.process = e.choice<P>("process", {{"agent", P::Agent}, {"leader", P::Leader}, {"attacker", P::Attacker}}, std::nullopt);
+    if (p.process == P::Agent) p.agent = follower_id(e, "agent", N, std::nullopt);
+    else if (e.has("agent")) e.fail("agent", "only meaningful with process: agent");
+    else e.raw("agent");
+    p.at = positive(e, "at");
+    if (p.at >= s.time.horizon) e.fail("at", "the kill is at or after the horizon (" + std::to_string(s.time.horizon) + " s)");
+    if (e.has("restart_after")) p.restart_after = positive(e, "restart_after");
+    else e.raw("restart_after");
+    for (const auto& q : s.faults.process)
+      if (q.name() == p.name()) e.fail("process", p.name() + " already has a kill event; one per process");
+    s.faults.process.push_back(p);
+  } else if (kind == "spoof") {
+    SpoofSpec sp;
+    sp.topic = read_topic(e, "topic", {BusTopic::Status, BusTopic::Command});
+    sp.victim = follower_id(e, "victim", N, std::nullopt);
+    window(sp.start, sp.duration);
+    sp.bias = e.vector("bias", sp.topic == BusTopic::Status ? s.n : s.m);
+    if (sp.topic == BusTopic::Command)
+      for (Eigen::Index c = 0; c < s.m; ++c)
+        if (!(std::abs(sp.bias(c)) < s.control.u_bar(c)))
+          e.fail("bias[" + std::to_string(c) + "]", "a forged command must lie inside (-u_bar, u_bar) to pass validation, got " + std::to_string(sp.bias(c)));
+    s.faults.spoof.push_back(sp);
+  } else {
+    BusFault f;
+    using K = BusFault::Kind;
+    const std::vector<std::pair<std::string, K>> kinds{{"drop", K::Drop}, {"delay", K::Delay}, {"duplicate", K::Duplicate},
+                                                       {"reorder", K::Reorder}, {"freeze", K::Freeze}, {"corrupt", K::Corrupt}};
+    bool found = false;
+    for (const auto& [name, k] : kinds)
+      if (name == kind) f.kind = k, found = true;
+    if (!found)
+      e.fail("kind", "expected one of drop, delay, duplicate, reorder, freeze, corrupt, kill, spoof, got '" + kind + "'");
+    f.topic = read_topic(e, "topic", {BusTopic::State, BusTopic::Leader, BusTopic::Status, BusTopic::Command, BusTopic::Attack});
+    if (f.topic == BusTopic::Attack && s.attacks.empty()) e.fail("topic", "the scenario has no attacks, so no attack topic");
+    if (f.topic == BusTopic::Leader) {
+      if (e.has("source")) e.fail("source", "the leader topic has no source follower");
+      e.raw("source");
+    } else {
+      f.source = follower_id(e, "source", N, 0L);
+    }
+    if (f.topic == BusTopic::Status || f.topic == BusTopic::Leader) {
+      f.reader = follower_id(e, "reader", N, 0L);
+      if (f.reader != 0 && f.topic == BusTopic::Status && f.source != 0 && !(s.graph.a(f.reader - 1, f.source - 1) > 0))
+        e.fail("reader", "follower " + std::to_string(f.reader) + " does not read the status of follower " + std::to_string(f.source) + " (a_ij = 0)");
+      if (f.reader != 0 && f.topic == BusTopic::Leader && !(s.graph.b(f.reader - 1) > 0))
+        e.fail("reader", "follower " + std::to_string(f.reader) + " is not pinned, so it does not read the leader");
+    } else if (e.has("reader")) {
+      e.fail("reader", std::string("only status and leader links have a choice of reader (") + topic_name(f.topic) +
+                           (f.topic == BusTopic::State ? " is read by its own agent)" : " is read by the plant)"));
+    } else {
+      e.raw("reader");
+    }
+    window(f.start, f.duration);
+    const bool probabilistic = f.kind == K::Drop || f.kind == K::Duplicate || f.kind == K::Corrupt;
+    if (probabilistic) {
+      f.probability = e.number("probability", 1.0);
+      require(e, "probability", f.probability >= 0 && f.probability <= 1, "a probability in [0, 1]", f.probability);
+    } else if (e.has("probability")) {
+      e.fail("probability", std::string("only meaningful for drop, duplicate and corrupt, not ") + kind);
+    } else {
+      e.raw("probability");
+    }
+    if (f.kind == K::Delay) {
+      f.delay_steps = static_cast<int>(e.integer("steps"));
+      require(e, "steps", f.delay_steps >= 1 && f.delay_steps <= 1000, "an integer in 1..1000", f.delay_steps);
+    } else if (e.has("steps")) {
+      e.fail("steps", "only meaningful for delay");
+    } else {
+      e.raw("steps");
+    }
+    if (f.kind == K::Corrupt) {
+      using C = BusFault::Corruption;
+      f.corruption = e.choice<C>("value", {{"nan", C::NaN}, {"inf", C::PosInf}, {"-inf", C::NegInf}, {"out_of_range", C::OutOfRange},
+                                           {"wrong_step", C::WrongStep}, {"wrong_source", C::WrongSource}, {"wrong_run", C::WrongRun}},
+                                 C::NaN);
+    } else if (e.has("value")) {
+      e.fail("value", "only meaningful for corrupt");
+    } else {
+      e.raw("value");
+    }
+    s.faults.bus.push_back(f);
+  }
+  e.done();
+}
+
 Scenario parse(const YAML::Node& root, const std::string& file) {
   if (!root.IsMap()) throw ScenarioError(file, "", "expected a YAML mapping at the top, got " + describe(root));
   MapReader top(root, "", file);
@@ -441,15 +660,7 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
       for (std::size_t k = 0; k < list.size(); ++k) {
         const std::string path = "attacks[" + std::to_string(k) + "]";
         if (!list[k].IsMap()) throw ScenarioError(file, path, "expected an attack mapping, got " + describe(list[k]));
-        YAML::Node copy = YAML::Clone(list[k]);
-        MapReader a(copy, path, file);
-        AttackSpec as;
-        as.target = static_cast<int>(a.integer("target"));
-        if (as.target < 1 || as.target > N)
-          a.fail("target", "expected a follower id in 1.." + std::to_string(N) + ", got " + std::to_string(as.target));
-        copy.remove("target");
-        as.signal = read_signal(MapReader(copy, path, file), m);
-        s.attacks.push_back(std::move(as));
+        s.attacks.push_back(read_attack(list[k], path, file, N, m, s.time.dt));
       }
     }
   }
@@ -615,6 +826,36 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
     d.done();
   }
 
+  {
+    auto b = top.map("bus");
+    s.bus.state_bound = positive(b, "state_bound", 1e6);
+    using SA = BusSpec::SilentAgent;
+    s.bus.silent_agent = b.choice<SA>("silent_agent", {{"zero", SA::Zero}, {"hold_last", SA::HoldLast}}, SA::Zero);
+    s.bus.hold_limit = positive(b, "hold_limit", 1.0);
+    s.bus.checkpoint_period = positive(b, "checkpoint_period", 0.5);
+    b.done();
+    for (int i = 0; i < N; ++i)
+      if ((s.scaled_initial_state(i, 1.0).cwiseAbs().array() > s.bus.state_bound).any())
+        b.fail("state_bound", "follower " + std::to_string(i + 1) + " starts outside the bound " + std::to_string(s.bus.state_bound));
+  }
+  {
+    auto f = top.map("faults");
+    const long seed = f.integer("seed", 1);
+    require(f, "seed", seed >= 0, "an integer >= 0", static_cast<double>(seed));
+    s.faults.seed = static_cast<std::uint64_t>(seed);
+    const auto events = f.raw("events");
+    if (events.IsDefined() && !events.IsNull()) {
+      if (!events.IsSequence()) f.fail("events", "expected a list of fault events, got " + describe(events));
+      if (events.size() > 1000) f.fail("events", std::to_string(events.size()) + " events is more than the limit of 1000");
+      for (std::size_t k = 0; k < events.size(); ++k)
+        read_fault_event(events[k], "faults.events[" + std::to_string(k) + "]", file, s);
+      for (std::size_t k = 0; k < s.faults.process.size(); ++k)
+        if (s.faults.process[k].process == ProcessFault::Process::Attacker && !s.has_attacker())
+          f.fail("events", "a kill of kairos-attacker, but the scenario has no attacker (no attacks, no spoofing)");
+    }
+    f.done();
+  }
+
   // Cross-field checks.
   if (s.critic.basis != CriticSpec::Basis::Quadratic && s.critic.centres.cols() != n)
     throw ScenarioError(file, "critic.centres", "each centre needs n = " + std::to_string(n) + " coordinates");
@@ -686,6 +927,17 @@ std::string read_file(const std::string& path) {
 
 }  // namespace
 
+const char* attack_shape_name(AttackSpec::Shape s) {
+  switch (s) {
+    case AttackSpec::Shape::DecayingSinusoids: return "decaying_sinusoids";
+    case AttackSpec::Shape::Constant: return "constant";
+    case AttackSpec::Shape::Ramp: return "ramp";
+    case AttackSpec::Shape::Random: return "random";
+    case AttackSpec::Shape::Replay: return "replay";
+  }
+  return "?";
+}
+
 long TimeSpec::steps() const { return static_cast<long>(std::llround(horizon / dt)); }
 
 int CriticSpec::size() const { return static_cast<int>(initial_weights.size()); }
@@ -720,8 +972,18 @@ Scenario load_scenario(const std::string& path, const std::vector<Override>& ove
 }
 
 std::string resolved_scenario_yaml(const std::string& path, const std::vector<Override>& overrides) {
+  YAML::Node tree = load_tree(read_file(path), path, overrides);
+  // A recorded run named relative to the scenario stays findable from the run directory.
+  const auto slash = path.find_last_of('/');
+  if (tree.IsMap() && tree["attacks"].IsSequence())
+    for (auto a : tree["attacks"])
+      if (a.IsMap() && a["file"].IsScalar()) {
+        const std::string f = a["file"].Scalar();
+        if (!f.empty() && f[0] != '/')
+          a["file"] = (std::filesystem::absolute(slash == std::string::npos ? f : path.substr(0, slash + 1) + f)).lexically_normal().string();
+      }
   YAML::Emitter out;
-  out << load_tree(read_file(path), path, overrides);
+  out << tree;
   return std::string("# Resolved from ") + path + " with " + std::to_string(overrides.size()) +
          " override(s); fields not written take their documented defaults.\n" + out.c_str() + "\n";
 }

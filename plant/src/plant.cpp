@@ -28,6 +28,40 @@ Vec drift(const DriftSpec& d, int index, double t, const Vec& x) {
   return f;
 }
 
+Vec silent_agent_command(const BusSpec& bus, int m, const Vec* last, long last_step, long k, double dt) {
+  if (bus.silent_agent == BusSpec::SilentAgent::HoldLast && last &&
+      static_cast<double>(k - last_step) * dt <= bus.hold_limit + 1e-12)
+    return *last;
+  return Vec::Zero(m);
+}
+
+void SilenceLog::note(int index, long k, bool silent, bool liveliness_lost) {
+  auto& a = agents_[static_cast<std::size_t>(index)];
+  if (!silent) {
+    a.open = false;
+    return;
+  }
+  ++a.steps;
+  if (!a.open) a.spans.push_back({k, k, false}), a.open = true;
+  a.spans.back().to = k;
+  if (liveliness_lost) a.spans.back().liveliness_lost = true;
+}
+
+nlohmann::json SilenceLog::report(double dt, const BusSpec& bus) const {
+  nlohmann::json out = nlohmann::json::array();
+  for (std::size_t i = 0; i < agents_.size(); ++i) {
+    const auto& a = agents_[i];
+    if (a.steps == 0) continue;
+    nlohmann::json spans = nlohmann::json::array();
+    for (const auto& x : a.spans)
+      spans.push_back({{"from_s", static_cast<double>(x.from) * dt}, {"to_s", static_cast<double>(x.to) * dt},
+                       {"steps", x.to - x.from + 1}, {"liveliness_lost", x.liveliness_lost}});
+    out.push_back({{"agent", i + 1}, {"silent_steps", a.steps}, {"spans", spans},
+                   {"fallback", bus.silent_agent == BusSpec::SilentAgent::Zero ? "zero" : "hold_last"}});
+  }
+  return out;
+}
+
 Plant::Plant(const Scenario& scenario, double scale) : scenario_(scenario) {
   for (int i = 0; i < scenario.followers_count(); ++i) states_.push_back(scenario.scaled_initial_state(i, scale));
 }

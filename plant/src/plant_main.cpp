@@ -10,12 +10,19 @@
 // the end of each period the latest command of each agent is applied (zero-
 // order hold) and its age recorded; nothing waits.
 //
+// A command or attack goes through its link (kairos/dds/link.hpp): checked,
+// faulted as the scenario says. An agent whose command writer lost liveliness
+// (DDS) is not waited for; with no new valid command the plant applies
+// bus.silent_agent (zero, or hold the last one for at most bus.hold_limit)
+// and reports every silent span. A missing attack sample applies no attack.
+//
 // At the end it collects every agent's report and writes summary.json.
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
@@ -48,15 +55,19 @@ class PlantProcess {
     for (int i = 1; i <= N_; ++i) {
       states_.push_back(participant_.writer<msg::State, msg::StatePubSubType>(topics::plant_state(i), kind));
       commands_.emplace_back(participant_.reader<msg::Command, msg::CommandPubSubType>(topics::agent_command(i), kind),
-                             [this, run, i](const msg::Command& m, long k) { return check_command(m, s_, run, k, i); });
+                             LinkReceiver<msg::Command>(topics::agent_command(i), LinkModel(s.faults, BusTopic::Command, i, 0, s.time.dt),
+                                                        [this, run, i](const msg::Command& m) { return check_command(m, s_, run, i); }, s));
       reports_.push_back(participant_.reader<msg::Report, msg::ReportPubSubType>(topics::agent_report(i), TopicKind::Report));
-      if (has_attacker())
+      if (reads_attacks())
         attacks_.emplace_back(participant_.reader<msg::Attack, msg::AttackPubSubType>(topics::attack(i), kind),
-                              [this, run, i](const msg::Attack& m, long k) { return check_attack(m, s_, run, k, i); });
+                              LinkReceiver<msg::Attack>(topics::attack(i), LinkModel(s.faults, BusTopic::Attack, i, 0, s.time.dt),
+                                                        [this, run, i](const msg::Attack& m) { return check_attack(m, s_, run, i); }, s));
     }
+    // The plant records the true leader: its link carries no faults.
     leader_ = std::make_unique<Inbox<msg::LeaderState>>(
         participant_.reader<msg::LeaderState, msg::LeaderStatePubSubType>(topics::leader_state(), kind),
-        [this, run](const msg::LeaderState& m, long k) { return check_leader(m, s_, run, k); });
+        LinkReceiver<msg::LeaderState>(topics::leader_state(), LinkModel(FaultSpec{}, BusTopic::Leader, 0, 0, s.time.dt),
+                                       [this, run](const msg::LeaderState& m) { return check_leader(m, s_, run); }, s));
   }
 
   int run() {
@@ -82,12 +93,12 @@ class PlantProcess {
     summary["peer_wait_s"] = startup_s_;
     summary["first_step_unix_s"] = first_step_unix_s_;
     summary["steps_per_second"] = steps_done_ > 0 ? static_cast<double>(steps_done_) / loop_s : 0.0;
-    nlohmann::json drops = nlohmann::json::object();
-    long dropped = 0;
-    for (int i = 0; i < N_; ++i) dropped += commands_[static_cast<std::size_t>(i)].rejected();
-    drops["commands_rejected"] = dropped;
-    drops["step_repeats"] = repeats_;
-    summary["messages"] = drops;
+    std::map<std::string, long> plant_rejected = rejected_by_reason(commands_);
+    for (const auto& [key, v] : rejected_by_reason(attacks_)) plant_rejected[key] += v;
+    long plant_held = 0;
+    for (const auto& c : commands_) plant_held += c.counters().held;
+    summary["messages"] = sim::message_summary(plant_rejected, plant_held, reports, repeats_);
+    summary["silent_agents"] = silent_.report(s_.time.dt, s_.bus);
     if (realtime_) summary["realtime"] = realtime_figures();
     if (!ok) {
       summary["verdict"] = "INTERRUPTED at step " + std::to_string(steps_done_) + " of " + std::to_string(steps);
@@ -100,7 +111,8 @@ class PlantProcess {
   }
 
  private:
-  bool has_attacker() const { return !s_.attacks.empty(); }
+  bool has_attacker() const { return s_.has_attacker(); }
+  bool reads_attacks() const { return !s_.attacks.empty(); }
 
   void wait_for_peers() {
     auto missing = [this]() {
@@ -108,7 +120,7 @@ class PlantProcess {
       for (int i = 0; i < N_; ++i) {
         if (states_[static_cast<std::size_t>(i)]->matched() < 1) m.push_back("kairos-agent " + std::to_string(i + 1) + " (reader of " + states_[static_cast<std::size_t>(i)]->topic() + ")");
         if (commands_[static_cast<std::size_t>(i)].reader().matched() < 1) m.push_back("kairos-agent " + std::to_string(i + 1) + " (writer of " + commands_[static_cast<std::size_t>(i)].reader().topic() + ")");
-        if (has_attacker() && attacks_[static_cast<std::size_t>(i)].reader().matched() < 1) m.push_back("kairos-attacker (writer of " + attacks_[static_cast<std::size_t>(i)].reader().topic() + ")");
+        if (reads_attacks() && attacks_[static_cast<std::size_t>(i)].reader().matched() < 1) m.push_back("kairos-attacker (writer of " + attacks_[static_cast<std::size_t>(i)].reader().topic() + ")");
       }
       if (leader_->reader().matched() < 1) m.push_back("kairos-leader (writer of " + topics::leader_state() + ")");
       if (clock_->matched() < 1 + (has_attacker() ? 1 : 0)) m.push_back("kairos-leader/kairos-attacker (readers of " + topics::clock() + ")");
@@ -141,7 +153,8 @@ class PlantProcess {
     }
   }
 
-  StepRecord record(long k, double t, const std::vector<const msg::Command*>& cmds,
+  // cmds[i]: the agent's last accepted command (for chi, weights, ...), applied[i]: what the plant applies.
+  StepRecord record(long k, double t, const std::vector<const msg::Command*>& cmds, const std::vector<Vec>& applied,
                     const std::vector<const msg::Attack*>& attacks, const msg::LeaderState* leader) {
     StepRecord rec;
     rec.k = k;
@@ -150,16 +163,10 @@ class PlantProcess {
     rec.followers.resize(static_cast<std::size_t>(N_));
     for (int i = 0; i < N_; ++i) {
       auto& f = rec.followers[static_cast<std::size_t>(i)];
-      const msg::Command* c = cmds[static_cast<std::size_t>(i)];
       f.x = world_.state(i);
-      f.command = c ? to_vec(c->u()) : Vec::Zero(s_.m);
-      f.attack = attacks[static_cast<std::size_t>(i)] ? to_vec(attacks[static_cast<std::size_t>(i)]->u()) : Vec::Zero(s_.m);
       f.disturbance = world_.disturbance(i, t);
-      f.chi = c ? to_vec(c->chi()) : Vec::Constant(s_.n, std::nan(""));
-      f.weights = c ? to_vec(c->weights()) : Vec::Constant(s_.critic.size(), std::nan(""));
-      f.residual = c ? c->residual() : std::nan("");
-      f.sigma_min = c ? c->sigma_min() : std::nan("");
-      f.handovers = c ? c->handovers_accepted() : 0;
+      fill_from_command(f, cmds[static_cast<std::size_t>(i)], applied[static_cast<std::size_t>(i)],
+                        attacks[static_cast<std::size_t>(i)], s_);
     }
     return rec;
   }
@@ -178,9 +185,9 @@ class PlantProcess {
       publish_clock(k, msg::CLOCK_STEP);
       publish_states(k, t);
       auto complete = [&] {
-        bool all = leader_->poll(k);
-        for (auto& c : commands_) all = c.poll(k) && all;
-        for (auto& a : attacks_) all = a.poll(k) && all;
+        bool all = leader_->ready(k);
+        for (auto& c : commands_) all = c.ready(k) && all;
+        for (auto& a : attacks_) all = a.ready(k) && all;
         return all;
       };
       // Recovery from a lost sample (Fast DDS can drop the first samples to a
@@ -200,19 +207,15 @@ class PlantProcess {
         if (stop_requested()) return false;
         std::string who;
         for (int i = 0; i < N_; ++i) {
-          if (!commands_[static_cast<std::size_t>(i)].has(k)) who += " kairos-agent " + std::to_string(i + 1) + " (cmd),";
-          if (has_attacker() && !attacks_[static_cast<std::size_t>(i)].has(k)) who += " kairos-attacker (attack/" + std::to_string(i + 1) + "),";
+          if (!commands_[static_cast<std::size_t>(i)].ready(k)) who += " kairos-agent " + std::to_string(i + 1) + " (cmd),";
+          if (reads_attacks() && !attacks_[static_cast<std::size_t>(i)].ready(k)) who += " kairos-attacker (attack/" + std::to_string(i + 1) + "),";
         }
-        if (!leader_->has(k)) who += " kairos-leader (state),";
+        if (!leader_->ready(k)) who += " kairos-leader (state),";
         who.pop_back();
         throw PeerTimeout("step " + std::to_string(k) + " (t = " + std::to_string(t) + " s): no message within " +
                           std::to_string(o_.step_timeout_s) + " s from" + who);
       }
-      std::vector<const msg::Command*> cmds;
-      std::vector<const msg::Attack*> atk(static_cast<std::size_t>(N_), nullptr);
-      for (auto& c : commands_) cmds.push_back(&c.get());
-      for (std::size_t i = 0; i < attacks_.size(); ++i) atk[i] = &attacks_[i].get();
-      const StepRecord rec = record(k, t, cmds, atk, &leader_->get());
+      const StepRecord rec = decide(k, t);
       telemetry.write(rec);
       stats.add(rec);
       steps_done_ = k;
@@ -220,6 +223,36 @@ class PlantProcess {
       advance(rec);
     }
     return true;
+  }
+
+  // Step k's inputs: every link resolved, the silent-agent fallback applied.
+  StepRecord decide(long k, double t) {
+    leader_->resolve(k);
+    std::vector<const msg::Command*> cmds;
+    std::vector<Vec> applied;
+    for (int i = 0; i < N_; ++i) {
+      auto& c = commands_[static_cast<std::size_t>(i)];
+      const bool fresh = c.resolve(k);
+      cmds.push_back(c.latest() ? &*c.latest() : nullptr);
+      // Real time: a command a period late is not silence; it is held up to
+      // bus.hold_limit, after which the scenario's fallback applies.
+      BusSpec bus = s_.bus;
+      if (realtime_) bus.silent_agent = BusSpec::SilentAgent::HoldLast;
+      bool silent = !fresh;
+      if (fresh) {
+        applied.push_back(to_vec(c.latest()->u()));
+      } else {
+        const Vec last = c.latest() ? to_vec(c.latest()->u()) : Vec();
+        applied.push_back(plant::silent_agent_command(bus, s_.m, c.latest() ? &last : nullptr, c.latest_step(), k, s_.time.dt));
+        if (realtime_) silent = !c.latest() || static_cast<double>(k - c.latest_step()) * s_.time.dt > s_.bus.hold_limit;
+        if (realtime_ && silent && s_.bus.silent_agent == BusSpec::SilentAgent::Zero) applied.back().setZero();
+      }
+      silent_.note(i, k, silent, !c.reader().alive());
+    }
+    std::vector<const msg::Attack*> atk(static_cast<std::size_t>(N_), nullptr);
+    for (std::size_t i = 0; i < attacks_.size(); ++i)
+      if (attacks_[i].resolve(k)) atk[i] = &*attacks_[i].latest();
+    return record(k, t, cmds, applied, atk, leader_->latest() ? &*leader_->latest() : nullptr);
   }
 
   bool run_realtime(TelemetryWriter& telemetry, RunStatistics& stats) {
@@ -239,33 +272,27 @@ class PlantProcess {
       participant_.wait_until(
           [&] {
             for (std::size_t i = 0; i < commands_.size(); ++i) {
-              const long before = commands_[i].latest_step();
-              if (commands_[i].poll_latest() && commands_[i].latest_step() != before) {
-                const long j = commands_[i].latest_step();
-                if (j >= 0 && j <= k && k - j < kRing)
-                  latency_ms_.add(std::chrono::duration<double, std::milli>(Clock::now() - sent[static_cast<std::size_t>(j % kRing)]).count());
-              }
+              const long before = commands_[i].newest_offered();
+              commands_[i].drain();
+              const long j = commands_[i].newest_offered();
+              if (j != before && j >= 0 && j <= k && k - j < kRing)
+                latency_ms_.add(std::chrono::duration<double, std::milli>(Clock::now() - sent[static_cast<std::size_t>(j % kRing)]).count());
             }
-            for (auto& a : attacks_) a.poll_latest();
-            leader_->poll_latest();
+            for (auto& a : attacks_) a.drain();
+            leader_->drain();
             return false;  // poll until the end of the period
           },
           deadline, &stop_requested());
-      std::vector<const msg::Command*> cmds;
-      std::vector<const msg::Attack*> atk(static_cast<std::size_t>(N_), nullptr);
+      const StepRecord rec = decide(k, t);
       for (auto& c : commands_) {
         if (c.latest()) {
-          cmds.push_back(&*c.latest());
           const long age = k - c.latest_step();
           age_steps_.add(static_cast<double>(age));
           if (age > 0) ++stale_commands_;
         } else {
-          cmds.push_back(nullptr);
           ++missing_commands_;
         }
       }
-      for (std::size_t i = 0; i < attacks_.size(); ++i) atk[i] = attacks_[i].latest() ? &*attacks_[i].latest() : nullptr;
-      const StepRecord rec = record(k, t, cmds, atk, leader_->latest() ? &*leader_->latest() : nullptr);
       telemetry.write(rec);
       stats.add(rec);
       steps_done_ = k;
@@ -339,6 +366,7 @@ class PlantProcess {
   StreamingHistogram age_steps_{1.0, 1000.0};   // steps
   long stale_commands_ = 0, missing_commands_ = 0, overruns_ = 0;
   long repeats_ = 0;
+  plant::SilenceLog silent_{N_};
 };
 
 }  // namespace

@@ -23,10 +23,10 @@ nlohmann::json run_to_directory(const Scenario& s, double scale, const RunOption
   });
   telemetry.flush();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::vector<nlohmann::json> reports;
-  for (const auto& a : sim.controllers()) reports.push_back(agent_report(s, a));
-  auto summary = build_summary(s, scale, sim.design(), stats, reports, wall);
+  auto summary = build_summary(s, scale, sim.design(), stats, sim.agent_reports(), wall);
   summary["mode"] = "in-process";
+  summary["messages"] = sim.messages();
+  summary["silent_agents"] = sim.silent_agents();
   write_atomically((fs::path(o.out_dir) / "summary.json").string(), summary.dump(2) + "\n");
   return summary;
 }

@@ -114,6 +114,22 @@ nlohmann::json agent_report(const Scenario& s, const agent::FollowerController& 
   return aj;
 }
 
+nlohmann::json message_summary(const std::map<std::string, long>& plant_rejected, long plant_held,
+                               const std::vector<nlohmann::json>& reports, long step_repeats) {
+  std::map<std::string, long> by_reason = plant_rejected;
+  long held = plant_held;
+  for (const auto& r : reports) {
+    if (!r.contains("bus")) continue;
+    for (const auto& l : r["bus"]["links"]) {
+      for (const auto& [k, v] : l["rejected"].items()) by_reason[k] += v.get<long>();
+      held += l["held"].get<long>();
+    }
+  }
+  long total = 0;
+  for (const auto& [k, v] : by_reason) total += v;
+  return {{"rejected", total}, {"rejected_by_reason", by_reason}, {"held_steps", held}, {"step_repeats", step_repeats}};
+}
+
 nlohmann::json build_summary(const Scenario& s, double scale, const agent::DeadlineDesign& d, const RunStatistics& st,
                              const std::vector<nlohmann::json>& agent_reports, double wall) {
   nlohmann::json j;

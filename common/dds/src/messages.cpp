@@ -1,15 +1,39 @@
 #include "kairos/dds/messages.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace kairos::dds {
 namespace {
 
 std::string finite_of_size(const std::vector<double>& v, std::size_t size, const char* what) {
   if (v.size() != size)
-    return std::string(what) + " has " + std::to_string(v.size()) + " entries, expected " + std::to_string(size);
+    return std::string("wrong size: ") + what + " has " + std::to_string(v.size()) + " entries, expected " + std::to_string(size);
   for (std::size_t k = 0; k < v.size(); ++k)
-    if (!std::isfinite(v[k])) return std::string(what) + "[" + std::to_string(k) + "] is not finite";
+    if (!std::isfinite(v[k])) return std::string("not finite: ") + what + "[" + std::to_string(k) + "] is " + std::to_string(v[k]);
+  return {};
+}
+
+std::string within(const std::vector<double>& v, double bound, const char* what) {
+  for (std::size_t k = 0; k < v.size(); ++k)
+    if (!(std::abs(v[k]) <= bound))
+      return std::string("out of range: ") + what + "[" + std::to_string(k) + "] = " + std::to_string(v[k]) +
+             " exceeds the bus bound " + std::to_string(bound);
+  return {};
+}
+
+std::string inside_u_bar(const std::vector<double>& u, const Scenario& s, const char* what) {
+  if (u.size() != static_cast<std::size_t>(s.m)) return {};
+  for (std::size_t l = 0; l < u.size(); ++l)
+    if (!(std::abs(u[l]) < s.control.u_bar(static_cast<Eigen::Index>(l))))
+      return std::string("out of range: ") + what + "[" + std::to_string(l) + "] = " + std::to_string(u[l]) +
+             " is outside (-u_bar, u_bar)";
+  return {};
+}
+
+std::string positive_entries(const std::vector<double>& v, const char* what) {
+  for (std::size_t k = 0; k < v.size(); ++k)
+    if (!(v[k] > 0)) return std::string("out of range: ") + what + "[" + std::to_string(k) + "] = " + std::to_string(v[k]) + " is not > 0";
   return {};
 }
 
@@ -20,8 +44,31 @@ std::string first_error(std::initializer_list<std::string> errors) {
 }
 
 std::string check_source(int got, int expected) {
-  if (got != expected) return "source follower " + std::to_string(got) + ", expected " + std::to_string(expected);
+  if (got != expected) return "wrong source: follower " + std::to_string(got) + ", expected " + std::to_string(expected);
   return {};
+}
+
+void corrupt_vector(std::vector<double>& v, BusFault::Corruption c, double bound) {
+  if (v.empty()) return;
+  switch (c) {
+    case BusFault::Corruption::NaN: v[0] = std::numeric_limits<double>::quiet_NaN(); break;
+    case BusFault::Corruption::PosInf: v[0] = std::numeric_limits<double>::infinity(); break;
+    case BusFault::Corruption::NegInf: v[0] = -std::numeric_limits<double>::infinity(); break;
+    case BusFault::Corruption::OutOfRange: v[0] = 10.0 * bound; break;
+    default: break;
+  }
+}
+
+void corrupt_stamp(kairos::msg::StepStamp& st, BusFault::Corruption c, const Scenario& s) {
+  if (c == BusFault::Corruption::WrongStep) {  // a sample from three steps ahead
+    st.step(st.step() + 3);
+    st.t(static_cast<double>(st.step()) * s.time.dt);
+  }
+  if (c == BusFault::Corruption::WrongRun) st.run_id(st.run_id() ^ 0x5A5AULL);
+}
+
+uint16_t other_follower(uint16_t f, const Scenario& s) {
+  return static_cast<uint16_t>(f % s.followers_count() + 1 == f ? f + 1 : f % s.followers_count() + 1);
 }
 
 }  // namespace
@@ -39,50 +86,76 @@ kairos::msg::StepStamp stamp(unsigned long long run_id, long step, double t) {
   return s;
 }
 
-std::string check_stamp(const kairos::msg::StepStamp& s, unsigned long long run_id, long step) {
-  if (s.run_id() != run_id) return "run id " + std::to_string(s.run_id()) + ", expected " + std::to_string(run_id);
-  if (s.step() != step) return "step " + std::to_string(s.step()) + ", expected " + std::to_string(step);
-  if (!std::isfinite(s.t())) return "time is not finite";
+std::string reason_key(const std::string& why) {
+  const auto colon = why.find(": ");
+  return colon == std::string::npos ? why : why.substr(0, colon);
+}
+
+std::string check_stamp(const kairos::msg::StepStamp& st, const Scenario& s, unsigned long long run_id) {
+  if (st.run_id() != run_id) return "wrong run: run id " + std::to_string(st.run_id()) + ", expected " + std::to_string(run_id);
+  if (st.step() < 0 || st.step() > s.time.steps()) return "bad stamp: step " + std::to_string(st.step()) + " is outside the run";
+  const double expected = static_cast<double>(st.step()) * s.time.dt;
+  if (!std::isfinite(st.t()) || std::abs(st.t() - expected) > 1e-9 * std::max(1.0, expected))
+    return "bad stamp: t = " + std::to_string(st.t()) + " does not match step " + std::to_string(st.step());
   return {};
 }
 
-std::string check_state(const kairos::msg::State& m, const Scenario& s, unsigned long long run_id, long step, int f) {
-  return first_error({check_stamp(m.stamp(), run_id, step), check_source(m.follower(), f),
-                      finite_of_size(m.x(), static_cast<std::size_t>(s.n), "x")});
+std::string check_state(const kairos::msg::State& m, const Scenario& s, unsigned long long run_id, int f) {
+  return first_error({check_stamp(m.stamp(), s, run_id), check_source(m.follower(), f),
+                      finite_of_size(m.x(), static_cast<std::size_t>(s.n), "x"), within(m.x(), s.bus.state_bound, "x")});
 }
 
-std::string check_leader(const kairos::msg::LeaderState& m, const Scenario& s, unsigned long long run_id, long step) {
-  return first_error({check_stamp(m.stamp(), run_id, step), finite_of_size(m.x(), static_cast<std::size_t>(s.n), "x0")});
+std::string check_leader(const kairos::msg::LeaderState& m, const Scenario& s, unsigned long long run_id) {
+  return first_error({check_stamp(m.stamp(), s, run_id), finite_of_size(m.x(), static_cast<std::size_t>(s.n), "x0"),
+                      within(m.x(), s.bus.state_bound, "x0")});
 }
 
-std::string check_status(const kairos::msg::Status& m, const Scenario& s, unsigned long long run_id, long step, int f) {
+std::string check_status(const kairos::msg::Status& m, const Scenario& s, unsigned long long run_id, int f) {
   const auto n = static_cast<std::size_t>(s.n), mm = static_cast<std::size_t>(s.m);
-  std::string bound;
-  if (m.last_command().size() == mm)
-    for (std::size_t l = 0; l < mm; ++l)
-      if (!(std::abs(m.last_command()[l]) < s.control.u_bar(static_cast<Eigen::Index>(l))))
-        bound = "last_command[" + std::to_string(l) + "] is outside (-u_bar, u_bar)";
-  return first_error({check_stamp(m.stamp(), run_id, step), check_source(m.follower(), f),
+  return first_error({check_stamp(m.stamp(), s, run_id), check_source(m.follower(), f),
                       finite_of_size(m.shifted_state(), n, "shifted_state"),
                       finite_of_size(m.input_diagonal(), mm, "input_diagonal"),
                       finite_of_size(m.disturbance_diagonal(), mm, "disturbance_diagonal"),
-                      finite_of_size(m.last_command(), mm, "last_command"), bound});
+                      finite_of_size(m.last_command(), mm, "last_command"),
+                      within(m.shifted_state(), s.bus.state_bound, "shifted_state"),
+                      positive_entries(m.input_diagonal(), "input_diagonal"),
+                      inside_u_bar(m.last_command(), s, "last_command")});
 }
 
-std::string check_command(const kairos::msg::Command& m, const Scenario& s, unsigned long long run_id, long step, int f) {
-  const auto mm = static_cast<std::size_t>(s.m);
-  std::string bound;
-  if (m.u().size() == mm)
-    for (std::size_t l = 0; l < mm; ++l)
-      if (!(std::abs(m.u()[l]) < s.control.u_bar(static_cast<Eigen::Index>(l))))
-        bound = "u[" + std::to_string(l) + "] is outside (-u_bar, u_bar)";
-  return first_error({check_stamp(m.stamp(), run_id, step), check_source(m.follower(), f),
-                      finite_of_size(m.u(), mm, "u"), bound});
+std::string check_command(const kairos::msg::Command& m, const Scenario& s, unsigned long long run_id, int f) {
+  return first_error({check_stamp(m.stamp(), s, run_id), check_source(m.follower(), f),
+                      finite_of_size(m.u(), static_cast<std::size_t>(s.m), "u"), inside_u_bar(m.u(), s, "u")});
 }
 
-std::string check_attack(const kairos::msg::Attack& m, const Scenario& s, unsigned long long run_id, long step, int f) {
-  return first_error({check_stamp(m.stamp(), run_id, step), check_source(m.follower(), f),
-                      finite_of_size(m.u(), static_cast<std::size_t>(s.m), "u")});
+std::string check_attack(const kairos::msg::Attack& m, const Scenario& s, unsigned long long run_id, int f) {
+  return first_error({check_stamp(m.stamp(), s, run_id), check_source(m.follower(), f),
+                      finite_of_size(m.u(), static_cast<std::size_t>(s.m), "u_a")});
+}
+
+void corrupt(kairos::msg::State& m, BusFault::Corruption c, const Scenario& s) {
+  corrupt_vector(m.x(), c, s.bus.state_bound);
+  corrupt_stamp(m.stamp(), c, s);
+  if (c == BusFault::Corruption::WrongSource) m.follower(other_follower(m.follower(), s));
+}
+void corrupt(kairos::msg::LeaderState& m, BusFault::Corruption c, const Scenario& s) {
+  corrupt_vector(m.x(), c, s.bus.state_bound);
+  corrupt_stamp(m.stamp(), c, s);
+}
+void corrupt(kairos::msg::Status& m, BusFault::Corruption c, const Scenario& s) {
+  corrupt_vector(m.shifted_state(), c, s.bus.state_bound);
+  corrupt_stamp(m.stamp(), c, s);
+  if (c == BusFault::Corruption::WrongSource) m.follower(other_follower(m.follower(), s));
+}
+void corrupt(kairos::msg::Command& m, BusFault::Corruption c, const Scenario& s) {
+  corrupt_vector(m.u(), c, s.control.u_bar.maxCoeff());
+  corrupt_stamp(m.stamp(), c, s);
+  if (c == BusFault::Corruption::WrongSource) m.follower(other_follower(m.follower(), s));
+}
+void corrupt(kairos::msg::Attack& m, BusFault::Corruption c, const Scenario& s) {
+  // An attack signal has no physical bound on the bus; out_of_range makes it non-finite.
+  corrupt_vector(m.u(), c == BusFault::Corruption::OutOfRange ? BusFault::Corruption::PosInf : c, 0.0);
+  corrupt_stamp(m.stamp(), c, s);
+  if (c == BusFault::Corruption::WrongSource) m.follower(other_follower(m.follower(), s));
 }
 
 kairos::msg::Status to_message(const agent::NeighbourStatus& st, unsigned long long run_id, long step, double t) {
@@ -99,6 +172,34 @@ kairos::msg::Status to_message(const agent::NeighbourStatus& st, unsigned long l
 agent::NeighbourStatus from_message(const kairos::msg::Status& m) {
   return {m.follower(), to_vec(m.shifted_state()), to_vec(m.input_diagonal()), to_vec(m.disturbance_diagonal()),
           to_vec(m.last_command())};
+}
+
+void fill_from_command(FollowerRecord& f, const kairos::msg::Command* c, const Vec& applied, const kairos::msg::Attack* a,
+                       const Scenario& s) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto sized = [&](const std::vector<double>* v, int size) {
+    return v && static_cast<int>(v->size()) == size ? to_vec(*v) : Vec::Constant(size, nan);
+  };
+  f.command = applied;
+  f.attack = a ? to_vec(a->u()) : Vec::Zero(s.m);
+  f.chi = sized(c ? &c->chi() : nullptr, s.n);
+  f.weights = sized(c ? &c->weights() : nullptr, s.critic.size());
+  f.residual = c ? c->residual() : nan;
+  f.sigma_min = c ? c->sigma_min() : nan;
+  f.handovers = c ? c->handovers_accepted() : 0;
+}
+
+kairos::msg::Command command_message(const Vec& u, int follower, unsigned long long run_id, long step, double t) {
+  kairos::msg::Command c;
+  c.stamp(stamp(run_id, step, t));
+  c.follower(static_cast<uint16_t>(follower));
+  c.u(to_std(u));
+  c.saturated(false);
+  c.residual(std::numeric_limits<double>::quiet_NaN());
+  c.sigma_min(0.0);
+  c.handovers_accepted(0);
+  c.handovers_rejected(0);
+  return c;
 }
 
 }  // namespace kairos::dds

@@ -19,6 +19,7 @@ using eprosima::fastrtps::types::ReturnCode_t;
 void Signal::on_data_available(fdds::DataReader*) { p_.notify(); }
 void Signal::on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus&) { p_.notify(); }
 void Signal::on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus&) { p_.notify(); }
+void Signal::on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus&) { p_.notify(); }
 
 std::string profiles_file_for(const std::string& transport) {
   namespace fs = std::filesystem;
@@ -73,6 +74,12 @@ fdds::Topic* Participant::topic(const std::string& name, const std::string& type
 
 namespace {
 template <class Q>
+void live(Q& q) {
+  q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+  q.liveliness().lease_duration = eprosima::fastrtps::Duration_t(2, 0);
+  q.liveliness().announcement_period = eprosima::fastrtps::Duration_t(0, 500000000);
+}
+template <class Q>
 void apply(Q& q, TopicKind kind) {
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
@@ -80,10 +87,12 @@ void apply(Q& q, TopicKind kind) {
     case TopicKind::Stream:
       q.history().depth = 64;
       q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+      live(q);
       break;
     case TopicKind::Latest:
       q.history().depth = 1;
       q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+      live(q);
       break;
     case TopicKind::Report:
       q.history().depth = 1;

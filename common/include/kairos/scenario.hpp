@@ -2,6 +2,7 @@
 // A scenario: one YAML file that describes a whole experiment (DESIGN.md §5).
 // Every field is validated at load; unknown fields are errors. The reference
 // of every field, with its default, is docs/scenario.md.
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <stdexcept>
@@ -9,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "kairos/faults.hpp"
 #include "kairos/graph.hpp"
 #include "kairos/input_model.hpp"
 #include "kairos/linalg.hpp"
@@ -70,10 +72,27 @@ struct FollowerSpec {
   std::optional<DecayingSinusoids> disturbance;  ///< omega_i(t); none = 0
 };
 
+/// One actuator FDI signal u_ai(t) on one follower, active on [start, stop).
+/// Several attacks on one target add up (eq. input_decomposition).
 struct AttackSpec {
+  enum class Shape { DecayingSinusoids, Constant, Ramp, Random, Replay };
   int target = 0;  ///< follower id
-  DecayingSinusoids signal;  ///< u_ai(t), shape decaying_sinusoids
+  Shape shape = Shape::DecayingSinusoids;
+  double start = 0.0, stop = std::numeric_limits<double>::infinity();
+  DecayingSinusoids signal;  ///< decaying_sinusoids (the paper's)
+  Vec value;       ///< constant: u_a = value; ramp: u_a = value + slope (t - start)
+  Vec slope;       ///< ramp, per second
+  Vec amplitude;   ///< random: u_a uniform in [-amplitude, amplitude], fresh every step
+  std::uint64_t seed = 1;  ///< random: the same seed gives the same sequence
+  // replay: u_a(t) = gain * u_c,follower(t - delay) of a recorded telemetry.csv
+  std::string file;
+  int follower = 0;
+  double delay = 0.0, gain = 1.0;
+  std::vector<Vec> recording;  ///< the recorded u_c rows, one per step of that run
+  double recording_dt = 0.0;
+  bool active(double t) const { return t >= start - 1e-12 && t < stop - 1e-12; }
 };
+const char* attack_shape_name(AttackSpec::Shape s);
 
 struct ControlSpec {
   Vec u_bar;       ///< diag of U_bar, m
@@ -187,7 +206,11 @@ struct Scenario {
   CostSpec cost;
   LearningSpec learning;
   DeadlineSpec deadline;
+  BusSpec bus;
+  FaultSpec faults;
 
+  /// kairos-attacker takes part: actuator attacks or spoofing.
+  bool has_attacker() const { return !attacks.empty() || !faults.spoof.empty(); }
   int followers_count() const { return static_cast<int>(followers.size()); }
   /// x_i(0) = x0(0) + h_i + scale (x_i(0) - x0(0) - h_i).
   Vec scaled_initial_state(int index, double scale) const;

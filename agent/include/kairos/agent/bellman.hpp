@@ -23,8 +23,15 @@ class BellmanWindow {
   double integral() const;
   void clear() { count_ = 0; head_ = 0; }
 
-  // Raw contents, oldest first (for checkpoints and tests).
   int window_steps() const { return window_steps_; }
+
+  // Raw ring contents, for checkpoints.
+  const Mat& phi_ring() const { return phi_; }
+  const Vec& cost_ring() const { return cost_; }
+  int head() const { return head_; }
+  int count() const { return count_; }
+  /// Puts back a checkpointed ring; throws std::invalid_argument on a size mismatch.
+  void restore(const Mat& phi, const Vec& cost, int head, int count);
 
  private:
   int index(int age) const;  ///< slot of the sample `age` steps ago

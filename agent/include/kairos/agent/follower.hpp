@@ -15,6 +15,8 @@
 //      (W_k -> W_{k+1}); the critic-health monitor rejects a non-finite or
 //      exploding result and falls back (scenario learning.health);
 //   5. returns u_hat(k), which the plant holds over [t_k, t_{k+1}).
+#include <nlohmann/json.hpp>
+
 #include <deque>
 #include <map>
 #include <optional>
@@ -96,6 +98,21 @@ class FollowerController {
   const CriticGain& last_gain() const { return gain_; }
   bool learning() const { return learning_; }
   const HandoverRecord& handovers() const { return handovers_; }
+
+  /// Everything the controller has learned and holds: the critic (certified
+  /// and learner) weights, the replay stack, the Bellman window ring, the
+  /// off-policy windows and samples, health, hand-overs, the last command.
+  /// JSON numbers carry 17 significant digits, so a restore is exact.
+  /// `step` is the last step this state includes.
+  nlohmann::json checkpoint(long step) const;
+  /// Puts a checkpoint back. With `contiguous` false (the agent resumes at a
+  /// later step than the checkpoint's next one) the Bellman window and the
+  /// pending off-policy step are cleared: an integral across the gap would
+  /// not be a Bellman sample. Throws std::invalid_argument when the
+  /// checkpoint is of another scenario or malformed.
+  void restore(const nlohmann::json& checkpoint, bool contiguous);
+  /// Grows whenever learned data change (a replay sample stored, a hand-over).
+  long learned_events() const;
 
  private:
   // certified_off_policy (docs/learning.md)

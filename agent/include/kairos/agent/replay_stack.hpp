@@ -35,6 +35,10 @@ class ReplayStack {
   int size() const { return static_cast<int>(samples_.size()); }
   int capacity() const { return capacity_; }
   const std::vector<ReplaySample>& samples() const { return samples_; }
+  /// Puts back checkpointed samples (at most the capacity, each of size K).
+  void restore(std::vector<ReplaySample> samples);
+  /// Grows by one every time a sample is stored (checkpoint trigger).
+  long stored() const { return stored_; }
   /// varsigma = sigma_min(Psi), by SVD.
   double informativity() const;
 
@@ -46,6 +50,7 @@ class ReplayStack {
   ReplaySpec::Selection selection_;
   std::vector<ReplaySample> samples_;
   Mat gram_;  ///< Psi Psi^T, kept for the informative selection
+  long stored_ = 0;
 };
 
 }  // namespace kairos::agent

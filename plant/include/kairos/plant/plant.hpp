@@ -7,6 +7,8 @@
 // The commands u_ci and attacks u_ai are held over a step (zero-order hold);
 // the disturbance omega_i(t) is evaluated inside the step. The drift f_i and
 // omega_i live only here: no agent sees them.
+#include <nlohmann/json.hpp>
+
 #include <vector>
 
 #include "kairos/linalg.hpp"
@@ -16,6 +18,33 @@ namespace kairos::plant {
 
 /// f_i(t, x) of follower `index` (0-based) under the scenario's drift model.
 Vec drift(const DriftSpec& spec, int index, double t, const Vec& x);
+
+/// The plant's safe fallback for agent i at step k when no new valid command
+/// arrived (bus.silent_agent): zero, or the last accepted command `last` of
+/// step `last_step` while it is at most bus.hold_limit old, then zero.
+Vec silent_agent_command(const BusSpec& bus, int m, const Vec* last, long last_step, long k, double dt);
+
+/// The record of silent agents: per agent, the steps with no new valid
+/// command, as spans, and whether its writer had lost liveliness.
+class SilenceLog {
+ public:
+  explicit SilenceLog(int followers) : agents_(static_cast<std::size_t>(followers)) {}
+  void note(int index, long k, bool silent, bool liveliness_lost);
+  /// [{agent, silent_steps, fallback, spans: [{from_s, to_s, steps, liveliness_lost}]}], silent agents only.
+  nlohmann::json report(double dt, const BusSpec& bus) const;
+
+ private:
+  struct Span {
+    long from, to;
+    bool liveliness_lost;
+  };
+  struct Agent {
+    long steps = 0;
+    bool open = false;
+    std::vector<Span> spans;
+  };
+  std::vector<Agent> agents_;
+};
 
 class Plant {
  public:

@@ -7,13 +7,20 @@
 //   3. every agent computes u_ci(k) from its own state, its neighbours'
 //      status and, if pinned, x_0(k);
 //   4. the plant integrates [t_k, t_{k+1}] with u_ci(k) + u_ai(k).
+// Every sample passes through the same bus messages, checks and link model
+// (kairos/dds/link.hpp) as in the processes, with the same bus faults and
+// spoofing, so a faulty lockstep run equals its kairos-sim run. Process
+// faults (kill, restart) exist only in distributed runs.
 #include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
+#include "kairos.h"
 #include "kairos/agent/deadline.hpp"
 #include "kairos/agent/follower.hpp"
 #include "kairos/attacker/attacker.hpp"
+#include "kairos/dds/link.hpp"
 #include "kairos/leader/leader.hpp"
 #include "kairos/plant/plant.hpp"
 #include "kairos/scenario.hpp"
@@ -30,16 +37,33 @@ class Simulation {
 
   const agent::DeadlineDesign& design() const { return design_; }
   const std::vector<agent::FollowerController>& controllers() const { return agents_; }
+  /// The agents' reports as the processes publish them (with their bus counters).
+  std::vector<nlohmann::json> agent_reports() const;
+  /// summary.json's messages and silent_agents, as the plant writes them.
+  nlohmann::json messages() const;
+  nlohmann::json silent_agents() const { return silence_.report(scenario_.time.dt, scenario_.bus); }
 
  private:
   StepRecord step(long k);
+
+  struct AgentLinks {
+    dds::LinkReceiver<msg::State> state;
+    std::vector<dds::LinkReceiver<msg::Status>> neighbours;
+    std::optional<dds::LinkReceiver<msg::LeaderState>> leader;
+    long steps_without_input = 0;
+  };
 
   const Scenario& scenario_;
   agent::DeadlineDesign design_;
   plant::Plant plant_;
   leader::Leader leader_;
   attacker::Attacker attacker_;
+  attacker::Spoofer spoofer_;
   std::vector<agent::FollowerController> agents_;
+  std::vector<AgentLinks> links_;
+  std::vector<dds::LinkReceiver<msg::Command>> commands_;
+  std::vector<dds::LinkReceiver<msg::Attack>> attacks_;
+  plant::SilenceLog silence_;
 };
 
 }  // namespace kairos::sim

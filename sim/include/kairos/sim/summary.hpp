@@ -1,9 +1,9 @@
 #pragma once
 // summary.json: built the same way by kairos-sim and by the kairos-plant
 // process (which gets the agents' parts as their end-of-run reports).
+#include <map>
 #include <string>
 #include <vector>
-#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -22,6 +22,12 @@ nlohmann::json agent_report(const Scenario& scenario, const agent::FollowerContr
 nlohmann::json build_summary(const Scenario& scenario, double scale, const agent::DeadlineDesign& design,
                              const RunStatistics& stats, const std::vector<nlohmann::json>& agent_reports,
                              double wall_time_s);
+
+/// summary.json's `messages`: every refused sample by reason, summed over
+/// the plant's links (`plant_rejected`) and every agent's (their reports'
+/// bus.links), the steps readers held a value, and the plant's step repeats.
+nlohmann::json message_summary(const std::map<std::string, long>& plant_rejected, long plant_held,
+                               const std::vector<nlohmann::json>& agent_reports, long step_repeats);
 
 /// A Markdown table of run summaries, one row a run: scale, mode, ||chi(0)||,
 /// entry time, deadline met, max|u_c|, final ||e||, critics, verdict.

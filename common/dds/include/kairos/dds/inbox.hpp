@@ -1,18 +1,13 @@
 #pragma once
-// One reader's samples, sorted by step. `poll(step)` takes everything the
-// reader holds: older steps are stale and dropped, later steps are kept for
-// later, and a sample for `step` is used only if `check` accepts it (an empty
-// string); otherwise it is dropped, counted by reason and logged (at most a
-// few times per reason). A sample repeating the last accepted step is a
-// request to repeat (the lockstep protocol's recovery from a lost sample):
-// `take_repeat()` reports it once.
-#include <spdlog/spdlog.h>
-
-#include <map>
+// One reader's samples, through the receiving end of its link (link.hpp):
+// the transport adapter around LinkReceiver. `poll(k)` takes what the reader
+// holds and says whether the true sample of step k is here; `ready(k)` is
+// also true when no writer is alive any more (DDS liveliness), so lockstep
+// never waits on a dead peer; `resolve(k)` decides what the reader uses at
+// step k (the newest valid delivery, else it holds the last one).
 #include <memory>
-#include <optional>
-#include <string>
 
+#include "kairos/dds/link.hpp"
 #include "kairos/dds/participant.hpp"
 
 namespace kairos::dds {
@@ -20,96 +15,47 @@ namespace kairos::dds {
 template <class M>
 class Inbox {
  public:
-  using Check = std::function<std::string(const M&, long step)>;
+  Inbox(std::unique_ptr<Reader<M>> reader, LinkReceiver<M> link) : reader_(std::move(reader)), link_(std::move(link)) {}
 
-  Inbox(std::unique_ptr<Reader<M>> reader, Check check) : reader_(std::move(reader)), check_(std::move(check)) {}
-
-  /// Takes what the reader holds; true when a valid sample for `step` is here.
-  bool poll(long step) {
+  /// Takes what the reader holds; true when the true sample of step k is here.
+  bool poll(long k) {
+    drain();
+    return link_.has(k);
+  }
+  /// The step can be decided: its sample is here, or no writer is alive.
+  bool ready(long k) {
+    if (poll(k)) return true;
+    const bool alive = reader_->alive();
+    if (!alive && !writer_lost_) spdlog::warn("{}: no live writer (DDS liveliness lost) at step {}; not waiting for it", reader_->topic(), k);
+    if (alive && writer_lost_) spdlog::info("{}: a live writer again at step {}", reader_->topic(), k);
+    writer_lost_ = !alive;
+    return !alive;
+  }
+  /// Decides step k (see LinkReceiver::resolve); true when a new sample was accepted.
+  bool resolve(long k) {
+    drain();
+    return link_.resolve(k);
+  }
+  /// Takes what the reader holds without deciding anything.
+  void drain() {
     M m;
-    while (reader_->take(m)) {
-      const long k = m.stamp().step();
-      if (current_ && k == current_step_ && k < step) {
-        repeat_ = true;
-        continue;
-      }
-      if (k < step) {
-        ++stale_;
-        continue;
-      }
-      if (future_.size() < kMaxBuffered) future_.emplace(k, std::move(m));  // keep the first per step; no copy
-    }
-    while (!future_.empty() && future_.begin()->first < step) future_.erase(future_.begin()), ++stale_;
-    if (current_ && current_step_ == step) return true;
-    auto it = future_.find(step);
-    if (it == future_.end()) return false;
-    const std::string why = check_(it->second, step);
-    if (why.empty()) {
-      current_ = std::move(it->second);
-      current_step_ = step;
-      future_.erase(it);
-      return true;
-    }
-    reject(why);
-    future_.erase(it);
-    return false;
+    std::uint64_t writer = 0;
+    while (reader_->take(m, &writer)) link_.offer(m, writer);
   }
 
-  /// The accepted sample for the last polled step.
-  const M& get() const { return *current_; }
-  bool has(long step) const { return current_ && current_step_ == step; }
-  /// Latest accepted sample of any step (real-time mode).
-  const std::optional<M>& latest() const { return current_; }
-  long latest_step() const { return current_ ? current_step_ : -1; }
-
-  /// Real-time mode: accept the newest valid sample whatever its step.
-  bool poll_latest() {
-    M m;
-    bool got = false;
-    while (reader_->take(m)) {
-      const long k = m.stamp().step();
-      if (current_ && k <= current_step_) {
-        ++stale_;
-        continue;
-      }
-      const std::string why = check_(m, k);
-      if (!why.empty()) {
-        reject(why);
-        continue;
-      }
-      current_ = std::move(m);
-      current_step_ = k;
-      got = true;
-    }
-    return got;
-  }
-
-  /// True (once) when the last accepted step was sent again since the last call.
-  bool take_repeat() {
-    const bool r = repeat_;
-    repeat_ = false;
-    return r;
-  }
-
+  const std::optional<M>& latest() const { return link_.latest(); }
+  long latest_step() const { return link_.latest_step(); }
+  /// The accepted sample is the one of step k (not a held older one).
+  bool fresh(long k) const { return link_.latest_step() == k; }
+  long newest_offered() const { return link_.newest_offered(); }
+  bool take_repeat() { return link_.take_repeat(); }
+  const LinkCounters& counters() const { return link_.counters(); }
   Reader<M>& reader() { return *reader_; }
-  long rejected() const { return rejected_; }
-  long stale() const { return stale_; }
-  const std::map<std::string, long>& rejected_by_reason() const { return reasons_; }
 
  private:
-  static constexpr std::size_t kMaxBuffered = 64;
-  void reject(const std::string& why) {
-    ++rejected_;
-    if (++reasons_[why] <= 3) spdlog::warn("dropped a sample on {}: {}", reader_->topic(), why);
-  }
   std::unique_ptr<Reader<M>> reader_;
-  Check check_;
-  std::map<long, M> future_;
-  std::optional<M> current_;
-  long current_step_ = -1;
-  long rejected_ = 0, stale_ = 0;
-  bool repeat_ = false;
-  std::map<std::string, long> reasons_;
+  LinkReceiver<M> link_;
+  bool writer_lost_ = false;
 };
 
 }  // namespace kairos::dds

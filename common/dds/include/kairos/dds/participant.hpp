@@ -6,8 +6,10 @@
 //
 // QoS per topic kind (docs/runtime.md):
 //   Stream   state, leader, status, cmd, attack, clock: RELIABLE, KEEP_LAST 64,
-//            TRANSIENT_LOCAL (a sample written just before a match still arrives)
-//   Latest   the same topics in real-time mode: RELIABLE, KEEP_LAST 1, VOLATILE
+//            TRANSIENT_LOCAL (a sample written just before a match still arrives),
+//            AUTOMATIC liveliness with a 2 s lease (a killed writer is noticed)
+//   Latest   the same topics in real-time mode: RELIABLE, KEEP_LAST 1, VOLATILE,
+//            the same liveliness
 //   Report   end-of-run reports: RELIABLE, KEEP_LAST 1, TRANSIENT_LOCAL
 //   Observe  kairos-echo's readers: BEST_EFFORT, VOLATILE, KEEP_LAST 64, so
 //            that watching a run never slows it down
@@ -24,6 +26,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <atomic>
+#include <cstdint>
 #include <chrono>
 #include <condition_variable>
 #include <functional>
@@ -68,6 +71,8 @@ class Signal : public eprosima::fastdds::dds::DataReaderListener,
                                const eprosima::fastdds::dds::SubscriptionMatchedStatus&) override;
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
                               const eprosima::fastdds::dds::PublicationMatchedStatus&) override;
+  void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                             const eprosima::fastdds::dds::LivelinessChangedStatus&) override;
 
  private:
   Participant& p_;
@@ -105,12 +110,29 @@ template <class T>
 class Reader {
  public:
   Reader(eprosima::fastdds::dds::DataReader* r, std::string topic) : r_(r), topic_(std::move(topic)) {}
-  /// Takes the next valid sample, if any.
-  bool take(T& out) {
+  /// Takes the next valid sample, if any; `writer` identifies who wrote it.
+  bool take(T& out, std::uint64_t* writer = nullptr) {
     eprosima::fastdds::dds::SampleInfo info;
     while (r_->take_next_sample(&out, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
-      if (info.valid_data) return true;
+      if (info.valid_data) {
+        if (writer) {
+          std::uint64_t h = 1469598103934665603ULL;  // FNV-1a of the writer's instance handle
+          for (std::size_t q = 0; q < sizeof(info.publication_handle.value); ++q)
+            h = (h ^ static_cast<std::uint8_t>(info.publication_handle.value[q])) * 1099511628211ULL;
+          *writer = h;
+        }
+        return true;
+      }
     return false;
+  }
+  /// Some matched writer has not lost liveliness (DDS: a killed writer stops
+  /// asserting it and is declared lost after its 2 s lease, then unmatched
+  /// when its participant's lease ends). A writer matched but not yet heard
+  /// from counts as alive: it is joining.
+  bool alive() const {
+    eprosima::fastdds::dds::LivelinessChangedStatus s;
+    r_->get_liveliness_changed_status(s);
+    return matched() > 0 && !(s.alive_count == 0 && s.not_alive_count > 0);
   }
   int matched() const {
     eprosima::fastdds::dds::SubscriptionMatchedStatus s;

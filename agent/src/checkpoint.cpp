@@ -1,0 +1,150 @@
+// FollowerController::checkpoint / restore: the agent's learned state as JSON.
+#include <stdexcept>
+
+#include "kairos/agent/follower.hpp"
+
+namespace kairos::agent {
+namespace {
+
+using nlohmann::json;
+
+json vec(const Vec& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+Vec vec(const json& j, Eigen::Index size, const char* what) {
+  const auto v = j.get<std::vector<double>>();
+  if (size >= 0 && static_cast<Eigen::Index>(v.size()) != size)
+    throw std::invalid_argument(std::string("checkpoint: ") + what + " has " + std::to_string(v.size()) +
+                                " entries, this scenario needs " + std::to_string(size));
+  return Eigen::Map<const Vec>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+json mat(const Mat& m) {
+  json rows = json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(vec(m.row(r).transpose()));
+  return rows;
+}
+Mat mat(const json& j, Eigen::Index rows, Eigen::Index cols, const char* what) {
+  if (!j.is_array() || static_cast<Eigen::Index>(j.size()) != rows)
+    throw std::invalid_argument(std::string("checkpoint: ") + what + " has the wrong number of rows");
+  Mat m(rows, cols);
+  for (Eigen::Index r = 0; r < rows; ++r) m.row(r) = vec(j[static_cast<std::size_t>(r)], cols, what).transpose();
+  return m;
+}
+json point(const WindowPoint& p) {
+  return {{"chi", vec(p.chi)}, {"command", vec(p.command)}, {"gain", vec(p.input_gain)}, {"drive", vec(p.neighbour_drive)}};
+}
+WindowPoint point(const json& j) {
+  return {vec(j.at("chi"), -1, "chi"), vec(j.at("command"), -1, "command"), vec(j.at("gain"), -1, "gain"),
+          vec(j.at("drive"), -1, "drive")};
+}
+
+}  // namespace
+
+long FollowerController::learned_events() const {
+  return replay_.stored() + static_cast<long>(windows_.size()) + handovers_.accepted + handovers_.rejected;
+}
+
+json FollowerController::checkpoint(long step) const {
+  json j;
+  j["kairos_checkpoint"] = 1;
+  j["follower"] = index_ + 1;
+  j["step"] = step;
+  j["basis_size"] = basis_.size();
+  j["weights"] = vec(weights_);
+  j["learner"] = vec(learner_);
+  j["last_command"] = vec(last_command_);
+  j["learning"] = learning_;
+  j["sigma_min"] = sigma_min_;
+  j["alpha_c"] = alpha_c_;
+  j["informativity_time"] = informativity_time_ ? json(*informativity_time_) : json(nullptr);
+  j["health"] = {{"healthy", health_.healthy}, {"diverged_at", health_.diverged_at}, {"reason", health_.reason},
+                 {"rejected_updates", health_.rejected_updates}};
+  json replay = json::array();
+  for (const auto& smp : replay_.samples()) replay.push_back({{"delta_phi", vec(smp.delta_phi)}, {"rho", smp.rho}, {"time", smp.time}});
+  j["replay_stack"] = replay;
+  j["replay_stored"] = replay_.stored();
+  j["window"] = {{"phi", mat(window_.phi_ring())}, {"cost", vec(window_.cost_ring())}, {"head", window_.head()},
+                 {"count", window_.count()}};
+  json pts = json::array();
+  for (const auto& p : window_points_) pts.push_back(point(p));
+  j["window_points"] = pts;
+  json wins = json::array();
+  for (const auto& w : windows_) {
+    json one = json::array();
+    for (const auto& p : w) one.push_back(point(p));
+    wins.push_back(one);
+  }
+  j["off_policy_windows"] = wins;
+  json smps = json::array();
+  for (const auto& smp : samples_) smps.push_back({{"delta_psi", vec(smp.delta_psi)}, {"rho", smp.rho}});
+  j["off_policy_samples"] = smps;
+  json recent = json::array();
+  for (const auto& c : recent_chi_) recent.push_back(vec(c));
+  j["recent_chi"] = recent;
+  j["pending"] = pending_ ? point(*pending_) : json(nullptr);
+  json gains = json::array();
+  for (const auto& g : previous_neighbour_gains_) gains.push_back(vec(g));
+  j["previous_neighbour_gains"] = gains;
+  j["handovers"] = {{"accepted", handovers_.accepted}, {"rejected", handovers_.rejected},
+                    {"rejections", handovers_.rejections}, {"last_reason", handovers_.last_reason},
+                    {"accepted_at", handovers_.accepted_at}};
+  return j;
+}
+
+void FollowerController::restore(const json& j, bool contiguous) {
+  try {
+    if (j.value("kairos_checkpoint", 0) != 1) throw std::invalid_argument("checkpoint: not a Kairos checkpoint (schema 1)");
+    if (j.at("follower").get<int>() != index_ + 1)
+      throw std::invalid_argument("checkpoint: it is follower " + std::to_string(j.at("follower").get<int>()) + "'s, not " +
+                                  std::to_string(index_ + 1) + "'s");
+    const Eigen::Index K = basis_.size(), n = scenario_.n, m = scenario_.m;
+    if (j.at("basis_size").get<int>() != K) throw std::invalid_argument("checkpoint: a critic of another basis size");
+    weights_ = vec(j.at("weights"), K, "weights");
+    learner_ = vec(j.at("learner"), K, "learner");
+    last_command_ = vec(j.at("last_command"), m, "last_command");
+    learning_ = j.at("learning").get<bool>();
+    sigma_min_ = j.at("sigma_min").get<double>();
+    alpha_c_ = j.at("alpha_c").get<double>();
+    informativity_time_ = j.at("informativity_time").is_null() ? std::nullopt
+                                                               : std::optional<double>(j.at("informativity_time").get<double>());
+    const auto& h = j.at("health");
+    health_ = {h.at("healthy").get<bool>(), h.at("diverged_at").get<double>(), h.at("reason").get<std::string>(),
+               h.at("rejected_updates").get<int>()};
+    std::vector<ReplaySample> replay;
+    for (const auto& smp : j.at("replay_stack"))
+      replay.push_back({vec(smp.at("delta_phi"), K, "replay sample"), smp.at("rho").get<double>(), smp.at("time").get<double>()});
+    replay_.restore(std::move(replay));
+    const auto& w = j.at("window");
+    window_.restore(mat(w.at("phi"), K, window_.window_steps() + 1, "window"), vec(w.at("cost"), window_.window_steps() + 1, "window cost"),
+                    w.at("head").get<int>(), w.at("count").get<int>());
+    window_points_.clear();
+    for (const auto& p : j.at("window_points")) window_points_.push_back(point(p));
+    windows_.clear();
+    for (const auto& one : j.at("off_policy_windows")) {
+      std::vector<WindowPoint> pts;
+      for (const auto& p : one) pts.push_back(point(p));
+      windows_.push_back(std::move(pts));
+    }
+    samples_.clear();
+    for (const auto& smp : j.at("off_policy_samples")) samples_.push_back({vec(smp.at("delta_psi"), K, "off-policy sample"), smp.at("rho").get<double>()});
+    recent_chi_.clear();
+    for (const auto& c : j.at("recent_chi")) recent_chi_.push_back(vec(c, n, "recent chi"));
+    pending_ = j.at("pending").is_null() ? std::nullopt : std::optional<WindowPoint>(point(j.at("pending")));
+    previous_neighbour_gains_.clear();
+    for (const auto& g : j.at("previous_neighbour_gains")) previous_neighbour_gains_.push_back(vec(g, m, "neighbour gain"));
+    const auto& ho = j.at("handovers");
+    handovers_.accepted = ho.at("accepted").get<long>();
+    handovers_.rejected = ho.at("rejected").get<long>();
+    handovers_.rejections = ho.at("rejections").get<std::map<std::string, long>>();
+    handovers_.last_reason = ho.at("last_reason").get<std::string>();
+    handovers_.accepted_at = ho.at("accepted_at").get<std::vector<double>>();
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument(std::string("checkpoint: malformed (") + e.what() + ")");
+  }
+  if (!contiguous) {
+    window_.clear();
+    window_points_.clear();
+    pending_.reset();
+    recent_chi_.clear();
+  }
+}
+
+}  // namespace kairos::agent

@@ -1,0 +1,205 @@
+#pragma once
+// The receiving end of one link (faults.hpp): what a reader does with the
+// samples the transport hands it, with no transport in here, so that the
+// processes (through Inbox) and kairos-sim do exactly the same.
+//
+//   offer(sample, writer)  every sample from the transport: checked at once
+//                          (a failing one is dropped and counted by reason,
+//                          never kept); a good one is kept as the true sample
+//                          of its step (the first per step; a different one
+//                          from a second writer is a conflict, counted)
+//   has(k)                 the true sample of step k is here (lockstep waits
+//                          for this, or for the writer to lose liveliness)
+//   resolve(k)             step k: the link model turns the true samples into
+//                          deliveries; each is checked again (an injected
+//                          corruption is caught here) and the newest one that
+//                          is not from the future and newer than the last
+//                          accepted step is accepted. Nothing accepted: the
+//                          reader holds its last accepted sample.
+//
+// Counters by reason (reason_key of the check, plus "from the future",
+// "stale", "duplicate", "superseded", "conflicting writers") say what was
+// refused; the log shows the first few of each reason in full.
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "kairos/dds/messages.hpp"
+#include "kairos/faults.hpp"
+#include "kairos/scenario.hpp"
+
+namespace kairos::dds {
+
+/// Counts of refused samples by reason, and how often the reader had to hold.
+struct LinkCounters {
+  std::map<std::string, long> rejected;  ///< by reason
+  long accepted = 0;
+  long held = 0;  ///< resolved steps with nothing new accepted
+  long total_rejected() const {
+    long n = 0;
+    for (const auto& [k, v] : rejected) n += v;
+    return n;
+  }
+};
+
+/// {topic, accepted, held, rejected: {reason: count}} of one link (agent reports).
+inline nlohmann::json link_json(const std::string& topic, const LinkCounters& c) {
+  return {{"topic", topic}, {"accepted", c.accepted}, {"held", c.held}, {"rejected", c.rejected}};
+}
+
+template <class M>
+class LinkReceiver {
+ public:
+  using Check = std::function<std::string(const M&)>;
+
+  /// `name` is the topic (for the log); `check` the message's validator.
+  LinkReceiver(std::string name, LinkModel model, Check check, const Scenario& scenario)
+      : name_(std::move(name)), model_(std::move(model)), check_(std::move(check)), scenario_(scenario) {}
+
+  /// A sample from the transport, from writer `writer` (any stable id).
+  void offer(const M& m, std::uint64_t writer = 0) {
+    const std::string why = check_(m);
+    if (!why.empty()) return reject(why);
+    const long k = m.stamp().step();
+    if (k <= resolved_) {
+      if (k == resolved_) repeat_ = true;  // lockstep recovery: the writer sent step k again
+      return;
+    }
+    auto it = true_.find(k);
+    if (it != true_.end()) {
+      if (it->second.writer != writer && !(it->second.sample == m)) reject("conflicting writers: two different samples for step " + std::to_string(k));
+      return;
+    }
+    if (true_.size() >= kMaxBuffered) return reject("stale: more than " + std::to_string(kMaxBuffered) + " steps ahead are buffered");
+    true_.emplace(k, Held{m, writer});
+  }
+
+  bool has(long k) const { return true_.count(k) > 0; }
+
+  /// Resolves every step up to k (once each); true when a sample was accepted.
+  bool resolve(long k) {
+    if (k <= resolved_) return false;
+    const long before = accepted_step_;
+    std::optional<M> best;
+    long best_step = accepted_step_;
+    std::vector<M> refused;  // valid but superseded, for the counters
+    for (long j = std::max(resolved_ + 1, k - kMaxBuffered); j <= k; ++j) {
+      for (const Delivery& d : model_.deliveries(j)) {
+        const M* src = find(d.source_step);
+        if (!src) continue;  // never arrived (the writer was silent or dead)
+        M m = *src;
+        if (d.stamp_step != d.source_step) {  // freeze: a stuck writer's payload, a current stamp
+          auto st = m.stamp();
+          st.step(d.stamp_step);
+          st.t(static_cast<double>(d.stamp_step) * scenario_.time.dt);
+          m.stamp(st);
+        }
+        if (d.corruption) corrupt(m, *d.corruption, scenario_);
+        const std::string why = check_(m);
+        if (!why.empty()) {
+          reject(why);
+          continue;
+        }
+        const long s = m.stamp().step();
+        if (s > k) {
+          reject("from the future: step " + std::to_string(s) + " delivered at step " + std::to_string(k));
+        } else if (s <= before) {
+          reject(s == before ? "duplicate: step " + std::to_string(s) + " again" : "stale: step " + std::to_string(s) + " after " + std::to_string(before));
+        } else if (best && s == best_step) {
+          reject("duplicate: step " + std::to_string(s) + " twice");
+        } else if (!best || s > best_step) {
+          if (best) refused.push_back(std::move(*best));
+          best = std::move(m);
+          best_step = s;
+        } else {
+          refused.push_back(std::move(m));
+        }
+      }
+    }
+    for (const auto& r : refused) reject("superseded: step " + std::to_string(r.stamp().step()) + " arrived with a newer one");
+    if (!best && !latest_ && find(k)) {
+      // Nothing was ever accepted (an agent resuming under a fault): take the
+      // true sample of this step rather than having no value at all.
+      best = *find(k);
+      best_step = k;
+    }
+    resolved_ = k;
+    prune();
+    if (!best) {
+      ++counters_.held;
+      return false;
+    }
+    latest_ = std::move(best);
+    accepted_step_ = best_step;
+    ++counters_.accepted;
+    return true;
+  }
+
+  /// The last accepted sample (held while nothing new is accepted).
+  const std::optional<M>& latest() const { return latest_; }
+  long latest_step() const { return accepted_step_; }
+  long resolved_step() const { return resolved_; }
+  /// The newest step of a true sample held (real time: how far the writer is).
+  long newest_offered() const { return true_.empty() ? resolved_ : std::max(resolved_, true_.rbegin()->first); }
+  /// True (once) when a sample of the last resolved step came again.
+  bool take_repeat() {
+    const bool r = repeat_;
+    repeat_ = false;
+    return r;
+  }
+  const LinkCounters& counters() const { return counters_; }
+  const std::string& name() const { return name_; }
+
+ private:
+  static constexpr long kMaxBuffered = 1100;  ///< > the longest delay (1000 steps)
+  struct Held {
+    M sample;
+    std::uint64_t writer;
+  };
+  const M* find(long step) const {
+    auto it = true_.find(step);
+    if (it != true_.end()) return &it->second.sample;
+    auto p = pinned_.find(step);
+    return p == pinned_.end() ? nullptr : &p->second;
+  }
+  // Keeps what a later delivery can still ask for: the last max_delay steps,
+  // and the first step of every freeze window.
+  void prune() {
+    while (!true_.empty() && true_.begin()->first < resolved_ - model_.max_delay()) {
+      if (model_.identity() == false && model_.pinned(true_.begin()->first))
+        pinned_.emplace(true_.begin()->first, true_.begin()->second.sample);
+      true_.erase(true_.begin());
+    }
+  }
+  void reject(const std::string& why) {
+    const auto key = reason_key(why);
+    if (++counters_.rejected[key] <= 3) spdlog::warn("dropped a sample on {}: {}", name_, why);
+  }
+
+  std::string name_;
+  LinkModel model_;
+  Check check_;
+  const Scenario& scenario_;
+  std::map<long, Held> true_;
+  std::map<long, M> pinned_;
+  std::optional<M> latest_;
+  long accepted_step_ = -1;
+  long resolved_ = -1;
+  bool repeat_ = false;
+  LinkCounters counters_;
+};
+
+/// Counters of several links, summed by reason, as JSON-ready maps.
+template <class Links>
+std::map<std::string, long> rejected_by_reason(const Links& links) {
+  std::map<std::string, long> out;
+  for (const auto& l : links)
+    for (const auto& [k, v] : l.counters().rejected) out[k] += v;
+  return out;
+}
+
+}  // namespace kairos::dds
