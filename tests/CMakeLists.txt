@@ -10,6 +10,7 @@ add_executable(kairos_unit_tests
   test_simulation.cpp
   test_telemetry.cpp
   test_certified_learning.cpp
+  test_faults.cpp
 )
 target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core GTest::gtest_main kairos_warnings)
 target_compile_definitions(kairos_unit_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
@@ -63,14 +64,16 @@ add_test(NAME it.concurrent_runs COMMAND ${PYTHON3} ${IT}/test_concurrent_runs.p
 add_test(NAME it.echo COMMAND ${PYTHON3} ${IT}/test_echo.py ${IT_ARGS} --domain 18)
 add_test(NAME it.lost_sample_recovery COMMAND ${PYTHON3} ${IT}/test_lost_sample_recovery.py ${IT_ARGS} --domain 20)
 add_test(NAME it.realtime_100hz COMMAND ${PYTHON3} ${IT}/test_realtime.py ${IT_ARGS} --domain 19)
+add_test(NAME it.faults COMMAND ${PYTHON3} ${IT}/test_faults.py ${IT_ARGS} --domain 23)
+add_test(NAME it.crash_realtime COMMAND ${PYTHON3} ${IT}/test_crash_realtime.py ${IT_ARGS} --domain 24)
 set_tests_properties(
   it.lockstep_equals_sim.paper.s0.5 it.lockstep_equals_sim.paper.s1 it.lockstep_equals_sim.paper.s1.5
   it.lockstep_equals_sim.paper.s2 it.lockstep_equals_sim.paper.s2.5 it.lockstep_equals_sim.baseline it.lockstep_equals_sim.learned
   it.lockstep_equals_sim.baseline_udp it.lockstep_equals_sim.directed_ring5 it.discovery_graph.paper
-  it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo it.lost_sample_recovery
+  it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo it.lost_sample_recovery it.faults
   PROPERTIES TIMEOUT 300 LABELS integration)
 # Timing-sensitive: alone on the machine.
-set_tests_properties(it.realtime_100hz PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS integration)
+set_tests_properties(it.realtime_100hz it.crash_realtime PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS integration)
 
 # The benchmark suite, briefly: checks that it runs end to end; asserts no speed.
 if(KAIROS_BUILD_BENCH)

@@ -1,5 +1,12 @@
 // kairos-launch: starts every process of a scenario on this host, watches
 // them, and leaves the same run directory as kairos-sim.
+//
+// Process faults (scenario faults.events with kind: kill): the launcher
+// follows the plant's clock through an observer participant (best effort,
+// it never slows the run) and SIGKILLs the named process when the run
+// reaches `at`; with restart_after it starts it again when the run reaches
+// at + restart_after (an agent with --resume, from its checkpoint). With
+// --restart-crashed an agent that dies unexpectedly is restarted the same way.
 #include <CLI/CLI.hpp>
 #include <fcntl.h>
 #include <nlohmann/json.hpp>
@@ -7,7 +14,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <memory>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -20,6 +29,10 @@
 #include <thread>
 #include <vector>
 
+#include "kairos.h"
+#include "kairosPubSubTypes.h"
+#include "kairos/dds/participant.hpp"
+#include "kairos/dds/topics.hpp"
 #include "kairos/scenario.hpp"
 #include "kairos/sim/plots.hpp"
 #include "kairos/sim/summary.hpp"
@@ -38,6 +51,8 @@ struct Child {
   pid_t pid = -1;
   bool running = false;
   int status = 0;  // waitpid status
+  bool expected_death = false;  // killed by a scheduled fault; not a failure
+  int restarts = 0;
   std::string describe() const {
     if (running) return "running";
     if (WIFEXITED(status)) return "exit " + std::to_string(WEXITSTATUS(status));
@@ -45,6 +60,7 @@ struct Child {
     return "unknown";
   }
   bool succeeded() const { return !running && WIFEXITED(status) && WEXITSTATUS(status) == 0; }
+  bool failed() const { return !running && !succeeded() && !expected_death; }
 };
 
 std::string self_dir() {
@@ -126,7 +142,8 @@ struct LaunchOptions {
   int domain = 0;
   unsigned long long run_id = 0;
   double startup_timeout = 30, step_timeout = 10, max_wall = 0;
-  bool no_plots = false, quiet = false;
+  bool no_plots = false, quiet = false, restart_crashed = false;
+  int max_restarts = 3;
 };
 
 struct RunResult {
@@ -170,6 +187,46 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
     std::fprintf(stderr, "kairos-launch: run %llu, %zu processes (%s, %s), logs in %s/logs\n", run_id, children.size(),
                  o.mode.c_str(), o.transport.c_str(), dir.c_str());
 
+  // Process faults and crash restarts follow the run's clock.
+  struct Scheduled {
+    kairos::ProcessFault fault;
+    bool killed = false, restarted = false;
+    long kill_step = -1, restart_step = -1;
+    double kill_wall = 0;
+  };
+  std::vector<Scheduled> schedule;
+  for (const auto& f : scenario.faults.process) schedule.push_back({f});
+  std::unique_ptr<kairos::dds::Participant> observer;
+  std::unique_ptr<kairos::dds::Reader<kairos::msg::Clock>> clock;
+  if (!schedule.empty() || o.restart_crashed) {
+    kairos::dds::ParticipantOptions po;
+    po.domain = o.domain;
+    po.name = "kairos-launch";
+    po.profiles_file = kairos::dds::profiles_file_for(o.transport);
+    po.profile = "kairos";
+    po.partition = kairos::dds::topics::run_partition(run_id);
+    observer = std::make_unique<kairos::dds::Participant>(po);
+    clock = observer->reader<kairos::msg::Clock, kairos::msg::ClockPubSubType>(kairos::dds::topics::clock(),
+                                                                              kairos::dds::TopicKind::Observe);
+  }
+  long run_step = -1;
+  auto find_child = [&](const std::string& name) -> Child* {
+    for (auto& c : children)
+      if (c.name == name) return &c;
+    return nullptr;
+  };
+  auto restart = [&](Child& c, const char* why) {
+    if (c.name.rfind("kairos-agent-", 0) == 0 &&
+        std::find(c.argv.begin(), c.argv.end(), std::string("--resume")) == c.argv.end())
+      c.argv.push_back("--resume");
+    ++c.restarts;
+    c.expected_death = false;
+    spawn(c, (fs::path(dir) / "logs" / (c.name + ".restart-" + std::to_string(c.restarts) + ".log")).string());
+    if (!o.quiet) std::fprintf(stderr, "kairos-launch: restarted %s (%s) at step %ld, pid %d\n", c.name.c_str(), why, run_step, c.pid);
+  };
+  nlohmann::json process_events = nlohmann::json::array();
+  const double dt = scenario.time.dt;
+
   const double wall_limit = o.max_wall > 0 ? o.max_wall
                                            : o.startup_timeout + 60.0 +
                                                  (o.mode == "realtime" ? 2.0 * scenario.time.horizon : 30.0 * scenario.time.horizon);
@@ -179,6 +236,47 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
   Child& plant = children.front();
   while (any_running(children)) {
     reap(children);
+    if (clock) {
+      kairos::msg::Clock c;
+      while (clock->take(c))
+        if (c.stamp().run_id() == run_id && c.action() == kairos::msg::CLOCK_STEP) run_step = std::max(run_step, static_cast<long>(c.stamp().step()));
+    }
+    for (auto& sch : schedule) {
+      Child* c = find_child(sch.fault.name());
+      if (!c) continue;
+      const double t = static_cast<double>(run_step) * dt;
+      if (!sch.killed && run_step >= 0 && t >= sch.fault.at - 1e-9 && c->running) {
+        c->expected_death = true;
+        kill(c->pid, SIGKILL);
+        sch.killed = true;
+        sch.kill_step = run_step;
+        sch.kill_wall = std::chrono::duration<double>(Clock::now() - t0).count();
+        if (!o.quiet) std::fprintf(stderr, "kairos-launch: fault: SIGKILL %s (pid %d) at step %ld\n", c->name.c_str(), c->pid, run_step);
+        // Keep what the agent had on disk when it died (the restored state is compared with it).
+        if (sch.fault.process == kairos::ProcessFault::Process::Agent) {
+          while (c->running) reap(children), std::this_thread::sleep_for(std::chrono::milliseconds(2));
+          const auto ck = fs::path(dir) / "checkpoints" / ("agent-" + std::to_string(sch.fault.agent) + ".json");
+          std::error_code ec;
+          fs::copy_file(ck, fs::path(dir) / "checkpoints" / ("agent-" + std::to_string(sch.fault.agent) + ".at-kill.json"),
+                        fs::copy_options::overwrite_existing, ec);
+        }
+      }
+      if (sch.killed && !sch.restarted && sch.fault.restart_after && t >= sch.fault.at + *sch.fault.restart_after - 1e-9) {
+        reap(children);
+        if (!c->running) {
+          sch.restarted = true;
+          sch.restart_step = run_step;
+          restart(*c, "scheduled");
+        }
+      }
+    }
+    if (o.restart_crashed)
+      for (auto& c : children)
+        if (!c.running && c.failed() && c.name.rfind("kairos-agent-", 0) == 0 && WIFSIGNALED(c.status) && c.restarts < o.max_restarts) {
+          process_events.push_back({{"process", c.name}, {"event", "crashed"}, {"status", c.describe()}, {"step", run_step}});
+          restart(c, "crashed");
+          process_events.back()["restarted_at_step"] = run_step;
+        }
     if (g_signal.load() && !interrupted) {
       interrupted = true;
       std::fprintf(stderr, "kairos-launch: interrupted; stopping every process cleanly\n");
@@ -188,7 +286,7 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
     }
     // A process other than the plant ending badly, or the plant ending badly: stop the rest.
     for (auto& c : children)
-      if (!c.running && !c.succeeded() && failure.empty()) {
+      if (c.failed() && failure.empty()) {
         failure = c.name + " (pid " + std::to_string(c.pid) + ") " + c.describe();
         std::fprintf(stderr, "kairos-launch: %s; stopping the run (see %s/logs/%s.log)\n", failure.c_str(), dir.c_str(),
                      c.name.c_str());
@@ -206,7 +304,7 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
         if (c.running) failure = c.name + " did not exit after the run and was killed";
       stop_all(children, SIGKILL, std::chrono::milliseconds(0));
       for (auto& c : children)
-        if (!c.succeeded() && failure.empty()) failure = c.name + " " + c.describe();
+        if (c.failed() && failure.empty()) failure = c.name + " " + c.describe();
       if (!failure.empty()) code = 1;
       break;
     }
@@ -236,8 +334,16 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
     r.summary["launch_to_first_step_s"] = r.summary["first_step_unix_s"].get<double>() - t0_unix;
   auto procs = nlohmann::json::array();
   for (const auto& c : children)
-    procs.push_back({{"name", c.name}, {"pid", c.pid}, {"exit_status", c.describe()}, {"ok", c.succeeded()}});
+    procs.push_back({{"name", c.name}, {"pid", c.pid}, {"exit_status", c.describe()}, {"ok", !c.failed()}, {"restarts", c.restarts}});
   r.summary["processes"] = procs;
+  for (const auto& sch : schedule) {
+    nlohmann::json e{{"process", sch.fault.name()}, {"event", "scheduled kill"}, {"at_s", sch.fault.at}};
+    e["killed_at_step"] = sch.killed ? nlohmann::json(sch.kill_step) : nlohmann::json(nullptr);
+    e["restart_after_s"] = sch.fault.restart_after ? nlohmann::json(*sch.fault.restart_after) : nlohmann::json(nullptr);
+    e["restarted_at_step"] = sch.restarted ? nlohmann::json(sch.restart_step) : nlohmann::json(nullptr);
+    process_events.push_back(e);
+  }
+  if (!process_events.empty()) r.summary["process_faults"] = process_events;
   if (!failure.empty()) {
     r.summary["failure"] = failure;
     r.summary["verdict"] = "FAILED: " + failure;
@@ -279,6 +385,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-wall", o.max_wall, "seconds the whole run may take (default: from the horizon)");
   app.add_option("--bin-dir", o.bin_dir, "where the kairos-* executables are (default: next to kairos-launch)");
   app.add_flag("--no-plots", o.no_plots, "do not draw figures");
+  app.add_flag("--restart-crashed", o.restart_crashed,
+               "restart an agent killed by a signal (e.g. kill -9) with --resume from its checkpoint, instead of\n"
+               "stopping the run");
+  app.add_option("--max-restarts", o.max_restarts, "restarts per agent with --restart-crashed")->capture_default_str();
   app.add_flag("--quiet,-q", o.quiet, "print only the results");
   try {
     app.parse(argc, argv);

@@ -118,7 +118,22 @@ class AgentProcess {
                                  &stop_requested()))
       throw PeerTimeout("agent " + std::to_string(id_) + " resuming: no state from kairos-plant within " +
                         std::to_string(o_.startup_timeout_s) + " s");
-    const long k = state_->newest_offered();
+    // The plant's history (the last 64 states) arrives at once; join at its newest step.
+    // (Lockstep: the plant waits at a scheduled restart, so the newest stops
+    // changing; real time: it never stops, take the newest after 0.1 s.)
+    long k = -1;
+    const auto settle = after(2.0);
+    for (int quiet = 0; quiet < 3 && !stop_requested() && Clock::now() < settle; ++quiet) {
+      participant_.wait_until([] { return false; }, after(0.1), &stop_requested());
+      state_->drain();
+      if (state_->newest_offered() != k) quiet = 0;
+      k = state_->newest_offered();
+      if (realtime_) break;
+    }
+    // The history before step k is not news: skip it rather than count it refused.
+    state_->skip_to(k);
+    for (auto& n : neighbours_) n.skip_to(k);
+    if (leader_) leader_->skip_to(k);
     resumed_["at_step"] = k;
     std::ifstream in(checkpoint_path_);
     if (!in) {
@@ -139,6 +154,7 @@ class AgentProcess {
     resumed_["checkpoint"] = checkpoint_path_;
     resumed_["checkpoint_step"] = from;
     resumed_["replay_samples"] = controller_.replay_stack().size();
+    resumed_["off_policy_windows"] = j.at("off_policy_windows").size();
     resumed_["contiguous"] = k == from + 1;
     sim::write_atomically((fs::path(checkpoint_path_).parent_path() / ("agent-" + std::to_string(id_) + ".restored.json")).string(),
                           controller_.checkpoint(from).dump() + "\n");

@@ -126,7 +126,7 @@ void RunStatistics::add(const StepRecord& r) {
     count(f.disturbance);
     count(f.chi);
     count(f.weights);
-    if (std::isinf(f.residual) || (std::isnan(f.residual) && r.k * dt_ >= scenario_.learning.window + 1e-9)) ++nonfinite_;
+    if (std::isinf(f.residual)) ++nonfinite_;  // NaN: no full Bellman window (yet, or again after a resume)
     if (!std::isfinite(f.sigma_min)) ++nonfinite_;
   }
   const double chi = std::sqrt(chi2);

@@ -39,6 +39,9 @@ void SilenceLog::note(int index, long k, bool silent, bool liveliness_lost) {
   auto& a = agents_[static_cast<std::size_t>(index)];
   if (!silent) {
     a.open = false;
+    // A loss noticed after the agent came back (its restart beat the 2 s
+    // lease) belongs to the outage just before.
+    if (liveliness_lost && !a.spans.empty()) a.spans.back().liveliness_lost = true;
     return;
   }
   ++a.steps;

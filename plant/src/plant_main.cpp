@@ -112,6 +112,17 @@ class PlantProcess {
 
  private:
   bool has_attacker() const { return s_.has_attacker(); }
+  // The step at which a killed process is scheduled back (faults.events kill with restart_after).
+  bool returns_at(long k, const std::string& name) const {
+    for (const auto& f : s_.faults.process)
+      if (f.restart_after && f.name() == name && std::lround((f.at + *f.restart_after) / s_.time.dt) == k) return true;
+    return false;
+  }
+  bool any_returns_at(long k) const {
+    for (const auto& f : s_.faults.process)
+      if (f.restart_after && std::lround((f.at + *f.restart_after) / s_.time.dt) == k) return true;
+    return false;
+  }
   bool reads_attacks() const { return !s_.attacks.empty(); }
 
   void wait_for_peers() {
@@ -184,17 +195,22 @@ class PlantProcess {
       const double t = world_.time();
       publish_clock(k, msg::CLOCK_STEP);
       publish_states(k, t);
+      // At a scheduled restart the plant waits for the restarted process
+      // (up to --startup-timeout); otherwise it does not wait for a dead one.
       auto complete = [&] {
-        bool all = leader_->ready(k);
-        for (auto& c : commands_) all = c.ready(k) && all;
-        for (auto& a : attacks_) all = a.ready(k) && all;
+        bool all = returns_at(k, "kairos-leader") ? leader_->poll(k) : leader_->ready(k);
+        for (int i = 0; i < N_; ++i) {
+          auto& c = commands_[static_cast<std::size_t>(i)];
+          all = (returns_at(k, "kairos-agent-" + std::to_string(i + 1)) ? c.poll(k) : c.ready(k)) && all;
+        }
+        for (auto& a : attacks_) all = (returns_at(k, "kairos-attacker") ? a.poll(k) : a.ready(k)) && all;
         return all;
       };
       // Recovery from a lost sample (Fast DDS can drop the first samples to a
       // just-matched reader): every kRepeatAfter without completion the plant
       // sends clock(k) and state(k) again, and every peer answers a repeated
       // step by sending its step-k messages again. Duplicates are ignored.
-      const auto deadline = after(o_.step_timeout_s);
+      const auto deadline = after(any_returns_at(k) ? o_.startup_timeout_s : o_.step_timeout_s);
       bool done = false;
       while (!(done = participant_.wait_until(complete, std::min(deadline, Clock::now() + kRepeatAfter), &stop_requested())) &&
              Clock::now() < deadline && !stop_requested()) {
@@ -247,7 +263,9 @@ class PlantProcess {
         if (realtime_) silent = !c.latest() || static_cast<double>(k - c.latest_step()) * s_.time.dt > s_.bus.hold_limit;
         if (realtime_ && silent && s_.bus.silent_agent == BusSpec::SilentAgent::Zero) applied.back().setZero();
       }
-      silent_.note(i, k, silent, !c.reader().alive());
+      const long losses = c.reader().liveliness_losses();
+      silent_.note(i, k, silent, !c.reader().alive() || losses != losses_[static_cast<std::size_t>(i)]);
+      losses_[static_cast<std::size_t>(i)] = losses;
     }
     std::vector<const msg::Attack*> atk(static_cast<std::size_t>(N_), nullptr);
     for (std::size_t i = 0; i < attacks_.size(); ++i)
@@ -367,6 +385,7 @@ class PlantProcess {
   long stale_commands_ = 0, missing_commands_ = 0, overruns_ = 0;
   long repeats_ = 0;
   plant::SilenceLog silent_{N_};
+  std::vector<long> losses_ = std::vector<long>(static_cast<std::size_t>(N_), 0);
 };
 
 }  // namespace

@@ -43,6 +43,11 @@ class Inbox {
     while (reader_->take(m, &writer)) link_.offer(m, writer);
   }
 
+  /// Joining late (a restarted agent): forget everything before step k.
+  void skip_to(long k) {
+    drain();
+    link_.skip_to(k);
+  }
   const std::optional<M>& latest() const { return link_.latest(); }
   long latest_step() const { return link_.latest_step(); }
   /// The accepted sample is the one of step k (not a held older one).

@@ -71,11 +71,14 @@ class LinkReceiver {
     }
     auto it = true_.find(k);
     if (it != true_.end()) {
-      if (it->second.writer != writer && !(it->second.sample == m)) reject("conflicting writers: two different samples for step " + std::to_string(k));
+      if (it->second.writer != writer && !(it->second.sample == m) && !it->second.conflict) {
+        it->second.conflict = true;  // once per step, however often the other writer repeats
+        reject("conflicting writers: two different samples for step " + std::to_string(k));
+      }
       return;
     }
     if (true_.size() >= kMaxBuffered) return reject("stale: more than " + std::to_string(kMaxBuffered) + " steps ahead are buffered");
-    true_.emplace(k, Held{m, writer});
+    true_.emplace(k, Held{m, writer, false});
   }
 
   bool has(long k) const { return true_.count(k) > 0; }
@@ -139,6 +142,14 @@ class LinkReceiver {
     return true;
   }
 
+  /// Forgets the samples before step k unseen (a reader joining late);
+  /// the next resolve starts at k.
+  void skip_to(long k) {
+    if (k - 1 <= resolved_) return;
+    resolved_ = k - 1;
+    while (!true_.empty() && true_.begin()->first < k) true_.erase(true_.begin());
+  }
+
   /// The last accepted sample (held while nothing new is accepted).
   const std::optional<M>& latest() const { return latest_; }
   long latest_step() const { return accepted_step_; }
@@ -159,6 +170,7 @@ class LinkReceiver {
   struct Held {
     M sample;
     std::uint64_t writer;
+    bool conflict = false;
   };
   const M* find(long step) const {
     auto it = true_.find(step);

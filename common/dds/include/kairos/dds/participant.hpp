@@ -132,7 +132,17 @@ class Reader {
   bool alive() const {
     eprosima::fastdds::dds::LivelinessChangedStatus s;
     r_->get_liveliness_changed_status(s);
+    if (s.not_alive_count_change > 0) lost_events_ += s.not_alive_count_change;
     return matched() > 0 && !(s.alive_count == 0 && s.not_alive_count > 0);
+  }
+  /// How many writers of this topic were lost so far: liveliness lost (seen
+  /// by alive()), or gone (their participant's lease ended, or the transport
+  /// saw the process die).
+  long liveliness_losses() const {
+    alive();
+    eprosima::fastdds::dds::SubscriptionMatchedStatus m;
+    r_->get_subscription_matched_status(m);
+    return lost_events_ + (m.total_count - m.current_count);
   }
   int matched() const {
     eprosima::fastdds::dds::SubscriptionMatchedStatus s;
@@ -144,6 +154,7 @@ class Reader {
  private:
   eprosima::fastdds::dds::DataReader* r_;
   std::string topic_;
+  mutable long lost_events_ = 0;
 };
 
 class Participant {

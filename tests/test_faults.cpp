@@ -1,0 +1,305 @@
+// The fault model and the receiving end of a link: drop rates, delays,
+// duplicates, reorders, freezes and corruptions do what faults.hpp says;
+// the checks refuse every corruption; attack shapes; checkpoints restore
+// exactly.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "kairos/attacker/attacker.hpp"
+#include "kairos/dds/link.hpp"
+#include "kairos/dds/messages.hpp"
+#include "kairos/faults.hpp"
+#include "kairos/scenario.hpp"
+#include "kairos/sim/simulation.hpp"
+
+using namespace kairos;
+using namespace kairos::dds;
+
+namespace {
+const std::string kBaseline = KAIROS_SOURCE_DIR "/deploy/scenarios/paper-baseline.yaml";
+const std::string kLearned = KAIROS_SOURCE_DIR "/deploy/scenarios/paper-learned.yaml";
+
+FaultSpec one(BusFault f, std::uint64_t seed = 3) {
+  FaultSpec s;
+  s.seed = seed;
+  s.bus.push_back(f);
+  return s;
+}
+
+BusFault fault(BusFault::Kind kind, double start, double duration) {
+  BusFault f;
+  f.kind = kind;
+  f.topic = BusTopic::Status;
+  f.source = 2;
+  f.start = start;
+  f.duration = duration;
+  return f;
+}
+
+msg::Status status_at(const Scenario& s, long k, int follower = 2) {
+  agent::NeighbourStatus st{follower, Vec::Constant(s.n, 0.5 + static_cast<double>(k)), Vec::Ones(s.m), Vec::Ones(s.m),
+                            Vec::Zero(s.m)};
+  return to_message(st, 1, k, static_cast<double>(k) * s.time.dt);
+}
+
+LinkReceiver<msg::Status> receiver(const Scenario& s, const FaultSpec& f) {
+  return LinkReceiver<msg::Status>("status/2", LinkModel(f, BusTopic::Status, 2, 1, s.time.dt),
+                                   [&s](const msg::Status& m) { return check_status(m, s, 1, 2); }, s);
+}
+}  // namespace
+
+TEST(LinkModel, IsTheIdentityWithoutFaults) {
+  const LinkModel m(FaultSpec{}, BusTopic::Status, 2, 1, 0.01);
+  EXPECT_TRUE(m.identity());
+  for (long k : {0L, 1L, 500L}) {
+    const auto d = m.deliveries(k);
+    ASSERT_EQ(d.size(), 1u);
+    EXPECT_EQ(d[0].source_step, k);
+    EXPECT_FALSE(d[0].corruption);
+  }
+}
+
+TEST(LinkModel, AppliesOnlyToItsTopicSourceAndReader) {
+  BusFault f = fault(BusFault::Kind::Drop, 0.01, 10);
+  f.reader = 3;
+  EXPECT_FALSE(LinkModel(one(f), BusTopic::Status, 2, 3, 0.01).identity());
+  EXPECT_TRUE(LinkModel(one(f), BusTopic::Status, 2, 1, 0.01).identity());  // other reader
+  EXPECT_TRUE(LinkModel(one(f), BusTopic::Status, 4, 3, 0.01).identity());  // other source
+  EXPECT_TRUE(LinkModel(one(f), BusTopic::Command, 2, 0, 0.01).identity());  // other topic
+}
+
+TEST(LinkModel, DropsAtTheScheduledRateAndOnlyInItsWindow) {
+  BusFault f = fault(BusFault::Kind::Drop, 10.0, 50.0);
+  f.probability = 0.2;
+  const LinkModel m(one(f), BusTopic::Status, 2, 1, 0.01);
+  long dropped = 0;
+  for (long k = 1000; k < 6000; ++k) dropped += m.deliveries(k).empty();
+  EXPECT_NEAR(static_cast<double>(dropped) / 5000.0, 0.2, 0.02);  // binomial sd 0.0057
+  for (long k = 0; k < 1000; ++k) EXPECT_EQ(m.deliveries(k).size(), 1u) << k;
+  // Another seed drops other steps.
+  const LinkModel other(one(f, 4), BusTopic::Status, 2, 1, 0.01);
+  long same = 0;
+  for (long k = 1000; k < 6000; ++k) same += m.deliveries(k).empty() && other.deliveries(k).empty();
+  EXPECT_LT(same, 400);  // independent: about 0.04 * 5000 = 200
+}
+
+TEST(LinkModel, DelayShiftsEverySampleOfTheWindow) {
+  BusFault f = fault(BusFault::Kind::Delay, 1.0, 1.0);
+  f.delay_steps = 4;
+  const LinkModel m(one(f), BusTopic::Status, 2, 1, 0.01);
+  EXPECT_EQ(m.max_delay(), 4);
+  for (long k = 100; k < 104; ++k) EXPECT_TRUE(m.deliveries(k).empty()) << k;
+  for (long k = 104; k < 200; ++k) {
+    const auto d = m.deliveries(k);
+    ASSERT_EQ(d.size(), 1u) << k;
+    EXPECT_EQ(d[0].source_step, k - 4);
+  }
+  const auto end = m.deliveries(200);  // the window's last delayed sample and the first on time
+  ASSERT_EQ(end.size(), 2u);
+  EXPECT_EQ(end[0].source_step, 200);
+  EXPECT_EQ(end[1].source_step, 196);
+}
+
+TEST(LinkReceiver, HoldsTheLastValueAndCountsEveryRefusal) {
+  const Scenario s = load_scenario(kBaseline);
+  BusFault c = fault(BusFault::Kind::Corrupt, 0.05, 0.05);  // steps 5..9
+  auto rx = receiver(s, one(c));
+  for (long k = 0; k < 20; ++k) {
+    rx.offer(status_at(s, k));
+    const bool fresh = rx.resolve(k);
+    EXPECT_EQ(fresh, k < 5 || k >= 10) << k;
+    ASSERT_TRUE(rx.latest());
+    EXPECT_TRUE(std::isfinite(rx.latest()->shifted_state()[0]));
+    EXPECT_EQ(rx.latest_step(), k >= 5 && k < 10 ? 4 : k);
+  }
+  EXPECT_EQ(rx.counters().rejected.at("not finite"), 5);
+  EXPECT_EQ(rx.counters().held, 5);
+}
+
+TEST(LinkReceiver, EveryCorruptionIsRefusedWithItsReason) {
+  const Scenario s = load_scenario(kBaseline);
+  using C = BusFault::Corruption;
+  const std::map<C, std::string> expected{{C::NaN, "not finite"},        {C::PosInf, "not finite"},
+                                          {C::NegInf, "not finite"},     {C::OutOfRange, "out of range"},
+                                          {C::WrongStep, "from the future"}, {C::WrongSource, "wrong source"},
+                                          {C::WrongRun, "wrong run"}};
+  for (const auto& [corruption, reason] : expected) {
+    BusFault f = fault(BusFault::Kind::Corrupt, 0.01, 0.01);
+    f.corruption = corruption;
+    auto rx = receiver(s, one(f));
+    rx.offer(status_at(s, 0));
+    rx.resolve(0);
+    rx.offer(status_at(s, 1));
+    EXPECT_FALSE(rx.resolve(1)) << corruption_name(corruption);
+    EXPECT_EQ(rx.latest_step(), 0);
+    ASSERT_EQ(rx.counters().rejected.size(), 1u) << corruption_name(corruption);
+    EXPECT_EQ(rx.counters().rejected.begin()->first, reason) << corruption_name(corruption);
+  }
+}
+
+TEST(LinkReceiver, DuplicatesReordersAndFreezes) {
+  const Scenario s = load_scenario(kBaseline);
+  {  // duplicate: the second copy is refused
+    auto rx = receiver(s, one(fault(BusFault::Kind::Duplicate, 0.01, 0.02)));
+    for (long k = 0; k < 4; ++k) rx.offer(status_at(s, k)), rx.resolve(k);
+    EXPECT_EQ(rx.counters().rejected.at("duplicate"), 2);
+    EXPECT_EQ(rx.counters().accepted, 4);
+  }
+  {  // reorder: step 1 arrives after step 2 and is superseded; nothing new at step 1
+    auto rx = receiver(s, one(fault(BusFault::Kind::Reorder, 0.01, 0.02)));
+    std::vector<bool> fresh;
+    for (long k = 0; k < 4; ++k) rx.offer(status_at(s, k)), fresh.push_back(rx.resolve(k));
+    EXPECT_EQ(fresh, (std::vector<bool>{true, false, true, true}));
+    EXPECT_EQ(rx.counters().rejected.at("superseded"), 1);
+  }
+  {  // freeze: the window's first payload, with the current stamps; validation cannot tell
+    auto rx = receiver(s, one(fault(BusFault::Kind::Freeze, 0.02, 0.03)));
+    for (long k = 0; k < 6; ++k) {
+      rx.offer(status_at(s, k));
+      EXPECT_TRUE(rx.resolve(k));
+      const double expected = 0.5 + static_cast<double>(k >= 2 && k < 5 ? 2 : k);
+      EXPECT_EQ(rx.latest()->shifted_state()[0], expected) << k;
+      EXPECT_EQ(rx.latest_step(), k);
+    }
+    EXPECT_TRUE(rx.counters().rejected.empty());
+  }
+}
+
+TEST(LinkReceiver, ASecondWriterWithOtherContentIsAConflict) {
+  const Scenario s = load_scenario(kBaseline);
+  auto rx = receiver(s, FaultSpec{});
+  auto forged = status_at(s, 0);
+  forged.shifted_state()[0] = 7.0;
+  rx.offer(forged, 1);
+  rx.offer(status_at(s, 0), 0);
+  rx.offer(status_at(s, 0), 0);  // a repeat of the same writer is not a conflict
+  ASSERT_TRUE(rx.resolve(0));
+  EXPECT_EQ(rx.latest()->shifted_state()[0], 7.0);  // first come: the forgery wins without security
+  EXPECT_EQ(rx.counters().rejected.at("conflicting writers"), 1);
+}
+
+TEST(Checks, RefuseAStampThatDoesNotMatchItsStep) {
+  const Scenario s = load_scenario(kBaseline);
+  auto m = status_at(s, 10);
+  EXPECT_EQ(check_status(m, s, 1, 2), "");
+  m.stamp().t(0.2);
+  EXPECT_EQ(reason_key(check_status(m, s, 1, 2)), "bad stamp");
+  m = status_at(s, 10);
+  m.input_diagonal()[0] = -1.0;
+  EXPECT_EQ(reason_key(check_status(m, s, 1, 2)), "out of range");
+  m = status_at(s, 10);
+  m.last_command()[1] = s.control.u_bar(1);
+  EXPECT_EQ(reason_key(check_status(m, s, 1, 2)), "out of range");
+  m = status_at(s, 10);
+  m.shifted_state().pop_back();
+  EXPECT_EQ(reason_key(check_status(m, s, 1, 2)), "wrong size");
+}
+
+TEST(Attacker, ShapesFollowTheirFormulas) {
+  const std::string yaml_base = [] {
+    std::ifstream in(kBaseline);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }();
+  const Scenario s = load_scenario(kBaseline, {{"attacks", "[{target: 1, shape: constant, start: 2, stop: 4, value: [1.5, -2]},"
+                                                           " {target: 2, shape: ramp, start: 1, slope: [0.5, 1], value: [1, 0]},"
+                                                           " {target: 3, shape: random, start: 0, amplitude: [2, 0.5], seed: 9}]"}});
+  const attacker::Attacker a(s);
+  EXPECT_TRUE(a.injection(0, 1.99).isZero());
+  EXPECT_TRUE(a.injection(0, 3.0).isApprox(Vec{{1.5, -2}}));
+  EXPECT_TRUE(a.injection(0, 4.0).isZero());
+  EXPECT_TRUE(a.injection(1, 3.0).isApprox(Vec{{2.0, 2.0}}));  // value + slope (t - start)
+  double sum = 0, max0 = 0;
+  for (int k = 0; k < 4000; ++k) {
+    const Vec u = a.injection(2, k * 0.01);
+    EXPECT_LE(std::abs(u(0)), 2.0);
+    EXPECT_LE(std::abs(u(1)), 0.5);
+    sum += u(0);
+    max0 = std::max(max0, std::abs(u(0)));
+    EXPECT_EQ(u, a.injection(2, k * 0.01));  // a function of the step only
+  }
+  EXPECT_NEAR(sum / 4000.0, 0.0, 0.1);  // uniform on [-2, 2]: sd of the mean 0.018
+  EXPECT_GT(max0, 1.9);
+}
+
+TEST(Attacker, ReplayPlaysARecordedCommandStreamBack) {
+  const std::string dir = ::testing::TempDir() + "/kairos-replay";
+  std::filesystem::create_directories(dir);
+  const std::string csv = dir + "/telemetry.csv";
+  {
+    std::ofstream out(csv);
+    out << "t,uc1_0,uc1_1\n";
+    for (int k = 0; k <= 100; ++k) out << k * 0.01 << "," << k << "," << -k << "\n";
+  }
+  const Scenario s = load_scenario(kBaseline, {{"attacks", "[{target: 2, shape: replay, start: 0.5, file: '" + csv +
+                                                           "', follower: 1, delay: 0.2, gain: 2}]"}});
+  const attacker::Attacker a(s);
+  EXPECT_TRUE(a.injection(1, 0.4).isZero());
+  EXPECT_TRUE(a.injection(1, 0.7).isApprox(Vec{{100, -100}}));  // 2 * u_c1(0.5)
+  EXPECT_TRUE(a.injection(1, 1.5).isZero());                    // past the recording
+  EXPECT_THROW(load_scenario(kBaseline, {{"attacks", "[{target: 2, shape: replay, file: '" + csv + "', follower: 3}]"}}),
+               ScenarioError);
+}
+
+TEST(Checkpoint, RestoresExactlyAndRefusesAnotherFollower) {
+  const Scenario s = load_scenario(kLearned, {{"time.horizon", "3"}});
+  sim::Simulation sim(s, 0.5);
+  sim.run([](const StepRecord&) {});
+  const auto& a = sim.controllers()[1];
+  const auto ck = a.checkpoint(300);
+  ASSERT_GT(ck["off_policy_windows"].size(), 10u);
+  agent::FollowerController b(s, 1, sim.design());
+  b.restore(ck, true);
+  EXPECT_EQ(b.checkpoint(300), ck);
+  EXPECT_EQ(b.weights(), a.weights());
+  agent::FollowerController c(s, 2, sim.design());
+  EXPECT_THROW(c.restore(ck, true), std::invalid_argument);
+  auto bad = ck;
+  bad["weights"].push_back(1.0);
+  EXPECT_THROW(b.restore(bad, true), std::invalid_argument);
+  // Not contiguous: the Bellman window restarts.
+  agent::FollowerController d(s, 1, sim.design());
+  d.restore(ck, false);
+  EXPECT_EQ(d.checkpoint(300)["window"]["count"], 0);
+  EXPECT_EQ(d.checkpoint(300)["off_policy_windows"], ck["off_policy_windows"]);
+}
+
+TEST(Scenario, FaultEventsAreValidated) {
+  auto err = [](const std::string& events) {
+    try {
+      load_scenario(kBaseline, {{"faults.events", events}});
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(err("[{kind: drop, topic: status, start: 0, duration: 1}]").find("step 0 is always fault-free"), std::string::npos);
+  EXPECT_NE(err("[{kind: drop, topic: status, start: 1, duration: 1, probability: 1.5}]").find("probability"), std::string::npos);
+  EXPECT_NE(err("[{kind: delay, topic: cmd, start: 1, duration: 1, steps: 0}]").find("1..1000"), std::string::npos);
+  EXPECT_NE(err("[{kind: drop, topic: status, source: 1, reader: 3, start: 1, duration: 1}]").find("does not read"), std::string::npos);
+  EXPECT_NE(err("[{kind: explode, topic: status, start: 1, duration: 1}]").find("expected one of"), std::string::npos);
+  EXPECT_NE(err("[{kind: kill, process: agent, agent: 9, at: 3}]").find("follower id"), std::string::npos);
+  EXPECT_NE(err("[{kind: spoof, topic: cmd, victim: 1, start: 1, duration: 1, bias: [50, 0]}]").find("u_bar"), std::string::npos);
+  EXPECT_NE(err("[{kind: drop, topic: leader, source: 1, start: 1, duration: 1}]").find("no source"), std::string::npos);
+  EXPECT_EQ(err("[{kind: drop, topic: status, start: 1, duration: 1, probability: 0.5}, {kind: kill, process: leader, at: 2, restart_after: 1}]"),
+            "accepted");
+}
+
+TEST(Simulation, SpoofedStatusIsUsedAndCountedAsAConflict) {
+  const Scenario clean = load_scenario(kBaseline, {{"time.horizon", "10"}});
+  const Scenario spoofed = load_scenario(
+      kBaseline, {{"time.horizon", "10"}, {"faults.events", "[{kind: spoof, topic: status, victim: 2, start: 2, duration: 3, bias: [3, 0, 0, 0]}]"}});
+  sim::Simulation a(clean, 1.0), b(spoofed, 1.0);
+  std::vector<StepRecord> ra, rb;
+  a.run([&](const StepRecord& r) { ra.push_back(r); });
+  b.run([&](const StepRecord& r) { rb.push_back(r); });
+  EXPECT_EQ(ra[199].followers[0].chi, rb[199].followers[0].chi);  // before the spoof
+  EXPECT_NE(ra[300].followers[0].chi, rb[300].followers[0].chi);  // a reader of 2 is fooled
+  const auto m = b.messages();
+  EXPECT_GT(m["rejected_by_reason"]["conflicting writers"].get<long>(), 0);
+}
