@@ -11,6 +11,7 @@ packages=(
   python3 python3-matplotlib python3-numpy
   libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless fastdds-tools
   iproute2 procps
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()

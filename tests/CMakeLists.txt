@@ -43,6 +43,11 @@ set_tests_properties(cli.sim_baseline_sweep_meets_deadline cli.sim_writes_the_ru
 set(IT ${CMAKE_CURRENT_SOURCE_DIR}/integration)
 set(IT_ARGS --bin ${CMAKE_BINARY_DIR}/bin --scenarios ${SCN} --work ${CMAKE_CURRENT_BINARY_DIR}/it)
 find_program(PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+# The hostile-input corpus: every malformed scenario rejected with its own message, exit 1, no crash.
+add_test(NAME cli.hostile_corpus
+  COMMAND ${PYTHON3} ${KAIROS_SOURCE_DIR}/tests/hostile/run_corpus.py --bin ${CMAKE_BINARY_DIR}/bin
+          --work ${CMAKE_CURRENT_BINARY_DIR}/hostile)
+
 foreach(scale 0.5 1 1.5 2 2.5)
   add_test(NAME it.lockstep_equals_sim.paper.s${scale}
     COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 11 --scenario paper.yaml --scale ${scale})

@@ -1,5 +1,7 @@
 #include "kairos/telemetry.hpp"
 
+#include "kairos/graph.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -106,10 +108,18 @@ void TelemetryWriter::flush() {
 RunStatistics::RunStatistics(const Scenario& s) : scenario_(s), dt_(s.time.dt) {}
 
 void RunStatistics::add(const StepRecord& r) {
+  // The deadline is judged on the true chi_i, from the plant's states and the
+  // true leader: an agent's own chi (the telemetry column) is what it
+  // believed, which faults on its inputs can make wrong. Same function and
+  // inputs as the agents', so fault-free runs agree bit for bit.
   double chi2 = 0.0, e2 = 0.0;
+  std::vector<Vec> shifted(r.followers.size());
+  for (std::size_t i = 0; i < r.followers.size(); ++i) shifted[i] = r.followers[i].x - scenario_.followers[i].offset;
   for (std::size_t i = 0; i < r.followers.size(); ++i) {
     const auto& f = r.followers[i];
-    chi2 += f.chi.squaredNorm();
+    std::vector<Vec> nbs;
+    for (int j : scenario_.graph.neighbours(static_cast<int>(i))) nbs.push_back(shifted[static_cast<std::size_t>(j)]);
+    chi2 += coordination_error(scenario_.graph, static_cast<int>(i), shifted[i], nbs, r.leader).squaredNorm();
     e2 += (f.x - r.leader - scenario_.followers[i].offset).squaredNorm();
     for (Eigen::Index l = 0; l < f.command.size(); ++l) {
       const double a = std::abs(f.command(l));
@@ -124,7 +134,8 @@ void RunStatistics::add(const StepRecord& r) {
     count(f.command);
     count(f.attack);
     count(f.disturbance);
-    count(f.chi);
+    for (Eigen::Index c = 0; c < f.chi.size(); ++c)  // NaN chi: not reported (a forged or missing command), not an error
+      if (std::isinf(f.chi(c))) ++nonfinite_;
     count(f.weights);
     if (std::isinf(f.residual)) ++nonfinite_;  // NaN: no full Bellman window (yet, or again after a resume)
     if (!std::isfinite(f.sigma_min)) ++nonfinite_;

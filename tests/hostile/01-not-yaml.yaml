@@ -1,0 +1,3 @@
+# expect: not valid YAML
+time: [1, 2
+name: {

@@ -1,0 +1,3 @@
+# expect: expected a YAML mapping at the top
+- 1
+- 2
