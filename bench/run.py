@@ -182,7 +182,7 @@ def main():
                 path = os.path.join(a.out, f"scenario-{g}{n}.yaml")
                 sh([sys.executable, os.path.join(HERE, "make_scenario.py"), str(n), g, path, "--horizon", "100"], timeout=30)
                 cases.append((f"{g}{n}", path, n))
-        transports = ["default"] if a.quick else ["default", "udp"]
+        transports = ["default"] if a.quick else ["shm", "udp"]
         rows = []
         for name, path, n in cases:
             steps = 200 if a.quick else max(300, 6000 // n)

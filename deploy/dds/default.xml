@@ -1,11 +1,26 @@
 <?xml version="1.0" encoding="UTF-8" ?>
-<!-- Kairos participant profile "kairos": Fast DDS's builtin transports (shared
-     memory between processes of one host, UDPv4 otherwise), multicast
-     discovery, a 3 s lease so that a killed peer is noticed quickly. -->
+<!-- Kairos participant profile "kairos", the default: UDPv4 only (no shared
+     memory, no data sharing). On loopback it is as fast as shared memory for
+     Kairos's small samples (lockstep 908 vs 910-935 steps/s, ping-pong RTT
+     95 vs 85-120 us), and a SIGKILLed peer cannot take another process down
+     through a shared-memory mutex (seen with shm.xml in a kill experiment).
+     Also for runs across network namespaces, containers and hosts.
+     maxInitialPeersRange lets many participants share one host. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>kairos_udp</transport_id>
+        <type>UDPv4</type>
+        <maxInitialPeersRange>64</maxInitialPeersRange>
+      </transport_descriptor>
+    </transport_descriptors>
     <participant profile_name="kairos" is_default_profile="true">
       <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>kairos_udp</transport_id>
+        </userTransports>
         <builtin>
           <discovery_config>
             <leaseDuration><sec>3</sec></leaseDuration>

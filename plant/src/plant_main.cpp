@@ -99,6 +99,8 @@ class PlantProcess {
     for (const auto& c : commands_) plant_held += c.counters().held;
     summary["messages"] = sim::message_summary(plant_rejected, plant_held, reports, repeats_);
     summary["silent_agents"] = silent_.report(s_.time.dt, s_.bus);
+    const auto leader_gaps = leader_silence_.report(s_.time.dt, s_.bus);
+    summary["silent_leader"] = leader_gaps.empty() ? nlohmann::json(nullptr) : leader_gaps[0]["spans"];
     if (realtime_) summary["realtime"] = realtime_figures();
     if (!ok) {
       summary["verdict"] = "INTERRUPTED at step " + std::to_string(steps_done_) + " of " + std::to_string(steps);
@@ -243,7 +245,12 @@ class PlantProcess {
 
   // Step k's inputs: every link resolved, the silent-agent fallback applied.
   StepRecord decide(long k, double t) {
-    leader_->resolve(k);
+    // The leader lost: the telemetry holds its last x0 (and so do the pinned agents); reported.
+    const bool leader_fresh = leader_->resolve(k);
+    const long leader_losses = leader_->reader().liveliness_losses();
+    leader_silence_.note(0, k, !leader_fresh && (!realtime_ || !leader_->reader().alive()),
+                         !leader_->reader().alive() || leader_losses != leader_losses_);
+    leader_losses_ = leader_losses;
     std::vector<const msg::Command*> cmds;
     std::vector<Vec> applied;
     for (int i = 0; i < N_; ++i) {
@@ -385,6 +392,8 @@ class PlantProcess {
   long stale_commands_ = 0, missing_commands_ = 0, overruns_ = 0;
   long repeats_ = 0;
   plant::SilenceLog silent_{N_};
+  plant::SilenceLog leader_silence_{1};
+  long leader_losses_ = 0;
   std::vector<long> losses_ = std::vector<long>(static_cast<std::size_t>(N_), 0);
 };
 

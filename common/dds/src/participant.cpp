@@ -29,7 +29,7 @@ std::string profiles_file_for(const std::string& transport) {
   const std::string path = dir + "/" + transport + ".xml";
   if (!fs::is_regular_file(path))
     throw TransportError("unknown transport '" + transport + "': no profile file " + path +
-                         " (known: default, udp, discovery-client, or a path to an XML file)");
+                         " (known: default (UDP), udp, shm, discovery-client, or a path to an XML file)");
   return path;
 }
 
