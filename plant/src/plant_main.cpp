@@ -99,6 +99,14 @@ class PlantProcess {
     for (const auto& c : commands_) plant_held += c.counters().held;
     summary["messages"] = sim::message_summary(plant_rejected, plant_held, reports, repeats_);
     summary["silent_agents"] = silent_.report(s_.time.dt, s_.bus);
+    // Writers lost per topic, as DDS reported them (liveliness or unmatch), silent or not.
+    nlohmann::json lost = nlohmann::json::object();
+    for (auto& c : commands_)
+      if (const long n = c.reader().liveliness_losses(); n > 0) lost[c.reader().topic()] = n;
+    if (const long n = leader_->reader().liveliness_losses(); n > 0) lost[leader_->reader().topic()] = n;
+    for (auto& a : attacks_)
+      if (const long n = a.reader().liveliness_losses(); n > 0) lost[a.reader().topic()] = n;
+    summary["writers_lost"] = lost;
     const auto leader_gaps = leader_silence_.report(s_.time.dt, s_.bus);
     summary["silent_leader"] = leader_gaps.empty() ? nlohmann::json(nullptr) : leader_gaps[0]["spans"];
     if (realtime_) summary["realtime"] = realtime_figures();
