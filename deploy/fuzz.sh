@@ -6,7 +6,7 @@
 # Usage: bash deploy/fuzz.sh [BUILD_DIR] [SECONDS]     (longer by hand: 600)
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-build="${1:-$here/build-fuzz}"
+build="$(realpath -m "${1:-$here/build-fuzz}")"
 seconds="${2:-20}"
 cmake -S "$here" -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKAIROS_FUZZ=ON \
   -DKAIROS_BUILD_TESTS=OFF -DKAIROS_BUILD_BENCH=OFF -DKAIROS_WERROR=ON > "$build.configure.log"
