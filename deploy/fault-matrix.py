@@ -53,6 +53,8 @@ MATRIX = [
     ("kill", "attacker SIGKILL at 10 s, restart after 2 s", BASE, ev("{kind: kill, process: attacker, at: 10, restart_after: 2}"), 12),
     ("kill", "learning agent 2 SIGKILL at 4 s, restart after 1 s (paper-learned, s = 0.5)", LEARNED,
      ["--scale", "0.5"] + ev("{kind: kill, process: agent, agent: 2, at: 4, restart_after: 1}"), 5),
+    ("partition", "namespace mode: agent 2's network down 5-8 s (ip link, no netem on this kernel)", BASE,
+     ["--isolation", "netns", "--partition", "kairos-agent-2:5:8"], 8),
     ("attack", "constant bias (2, -2) on agent 1 from 8 s (replaces the paper's FDI)", BASE,
      ["--set", "attacks=[{target: 1, shape: constant, start: 8, value: [2, -2]}]"], None),
     ("attack", "ramp 0.05/s on agent 2 from 8 s (replaces the paper's FDI)", BASE,

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 #include <fcntl.h>
 #include <nlohmann/json.hpp>
+#include <sched.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -34,6 +35,7 @@
 #include "kairos/dds/participant.hpp"
 #include "kairos/dds/topics.hpp"
 #include "kairos/scenario.hpp"
+#include "netns.hpp"
 #include "kairos/sim/plots.hpp"
 #include "kairos/sim/summary.hpp"
 
@@ -52,6 +54,8 @@ struct Child {
   bool running = false;
   int status = 0;  // waitpid status
   bool expected_death = false;  // killed by a scheduled fault; not a failure
+  bool service = false;         // runs until the launcher stops it (the Discovery Server)
+  int host = -2;                // namespace mode: the host namespace (-1: the switch), -2: none
   int restarts = 0;
   std::string describe() const {
     if (running) return "running";
@@ -60,7 +64,7 @@ struct Child {
     return "unknown";
   }
   bool succeeded() const { return !running && WIFEXITED(status) && WEXITSTATUS(status) == 0; }
-  bool failed() const { return !running && !succeeded() && !expected_death; }
+  bool failed() const { return !running && !succeeded() && !expected_death && !service; }
 };
 
 std::string self_dir() {
@@ -68,6 +72,8 @@ std::string self_dir() {
   const auto p = fs::read_symlink("/proc/self/exe", ec);
   return ec ? std::string(".") : p.parent_path().string();
 }
+
+const kairos::tools::NetnsFabric* g_fabric = nullptr;  // namespace mode
 
 pid_t spawn(Child& c, const std::string& log_path) {
   const pid_t launcher = getpid();
@@ -77,6 +83,10 @@ pid_t spawn(Child& c, const std::string& log_path) {
     // The child dies with the launcher: no orphans even if the launcher is SIGKILLed.
     prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (getppid() != launcher) _exit(127);
+    if (c.host != -2 && (!g_fabric || !g_fabric->enter(c.host))) {
+      std::fprintf(stderr, "kairos-launch: cannot enter the network namespace of %s\n", c.name.c_str());
+      _exit(126);
+    }
     signal(SIGINT, SIG_IGN);  // Ctrl-C reaches the launcher, which forwards a clean stop
     const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
@@ -114,6 +124,11 @@ void reap(std::vector<Child>& children) {
 
 bool any_running(const std::vector<Child>& children) {
   for (const auto& c : children)
+    if (c.running && !c.service) return true;
+  return false;
+}
+bool any_alive(const std::vector<Child>& children) {
+  for (const auto& c : children)
     if (c.running) return true;
   return false;
 }
@@ -122,13 +137,13 @@ bool any_running(const std::vector<Child>& children) {
 void stop_all(std::vector<Child>& children, int sig, std::chrono::milliseconds grace) {
   signal_all(children, sig);
   const auto end = Clock::now() + grace;
-  while (any_running(children) && Clock::now() < end) {
+  while (any_alive(children) && Clock::now() < end) {
     reap(children);
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  if (any_running(children)) {
+  if (any_alive(children)) {
     signal_all(children, SIGKILL);
-    while (any_running(children)) {
+    while (any_alive(children)) {
       reap(children);
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
@@ -143,6 +158,8 @@ struct LaunchOptions {
   unsigned long long run_id = 0;
   double startup_timeout = 30, step_timeout = 10, max_wall = 0;
   bool no_plots = false, quiet = false, restart_crashed = false;
+  std::string isolation = "none", discovery = "multicast";
+  std::vector<std::string> partitions;  // NAME:FROM:TO
   int max_restarts = 3;
 };
 
@@ -176,13 +193,49 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
   if (scenario.has_attacker()) children.push_back({"kairos-attacker", common({bin + "/kairos-attacker"})});
   for (int i = 1; i <= scenario.followers_count(); ++i)
     children.push_back({"kairos-agent-" + std::to_string(i), common({bin + "/kairos-agent", "--id", std::to_string(i)})});
+  // Namespace mode: one namespace per process, a bridge between them.
+  std::unique_ptr<kairos::tools::NetnsFabric> fabric;
+  if (o.isolation == "netns") {
+    char tag[16];
+    std::snprintf(tag, sizeof tag, "%06llx", run_id % 0xFFFFFFULL);
+    fabric = std::make_unique<kairos::tools::NetnsFabric>(tag, static_cast<int>(children.size()));
+    g_fabric = fabric.get();
+    for (std::size_t i = 0; i < children.size(); ++i) children[i].host = static_cast<int>(i);
+  }
+  // Discovery Server: started first, every participant its client (a profile written into the run directory).
+  if (o.discovery == "server") {
+    const std::string address = fabric ? kairos::tools::NetnsFabric::switch_address() : std::string("127.0.0.1");
+    const int port = 20000 + static_cast<int>(run_id % 20000ULL);
+    std::ifstream in(kairos::dds::profiles_file_for("discovery-client"));
+    std::stringstream xml;
+    xml << in.rdbuf();
+    std::string text = xml.str();
+    auto put = [&text](const std::string& from, const std::string& to) {
+      const auto at = text.find(from);
+      if (at != std::string::npos) text.replace(at, from.size(), to);
+    };
+    put("<address>127.0.0.1</address>", "<address>" + address + "</address>");
+    put("<port>11811</port>", "<port>" + std::to_string(port) + "</port>");
+    const std::string profile = (fs::path(dir) / "dds-discovery-client.xml").string();
+    kairos::sim::write_atomically(profile, text);
+    for (auto& c : children)
+      for (std::size_t a = 0; a + 1 < c.argv.size(); ++a)
+        if (c.argv[a] == "--transport") c.argv[a + 1] = profile;
+    Child server{"fast-discovery-server", {"/usr/bin/fast-discovery-server", "-i", "0", "-l", address, "-p", std::to_string(port)}};
+    server.service = true;
+    server.host = fabric ? -1 : -2;
+    children.insert(children.begin(), server);
+  }
   for (const auto& c : children)
     if (access(c.argv[0].c_str(), X_OK) != 0)
-      throw std::runtime_error("cannot find " + c.argv[0] + " (build every target, or pass --bin-dir)");
+      throw std::runtime_error("cannot find " + c.argv[0] + (c.service ? " (install fastdds-tools)" : " (build every target, or pass --bin-dir)"));
 
   const auto t0 = Clock::now();
   const double t0_unix = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-  for (auto& c : children) spawn(c, (fs::path(dir) / "logs" / (c.name + ".log")).string());
+  for (auto& c : children) {
+    spawn(c, (fs::path(dir) / "logs" / (c.name + ".log")).string());
+    if (c.service) std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the server listens before its clients start
+  }
   if (!o.quiet)
     std::fprintf(stderr, "kairos-launch: run %llu, %zu processes (%s, %s), logs in %s/logs\n", run_id, children.size(),
                  o.mode.c_str(), o.transport.c_str(), dir.c_str());
@@ -198,14 +251,55 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
   for (const auto& f : scenario.faults.process) schedule.push_back({f});
   std::unique_ptr<kairos::dds::Participant> observer;
   std::unique_ptr<kairos::dds::Reader<kairos::msg::Clock>> clock;
-  if (!schedule.empty() || o.restart_crashed) {
+  // Network partitions (namespace mode): a process's interface down on [from, to) of run time.
+  struct Partition {
+    std::string name;
+    double from, to;
+    int host = -1;
+    bool down = false, up = false;
+  };
+  std::vector<Partition> partitions;
+  for (const auto& text : o.partitions) {
+    const auto a = text.find(':'), b = text.rfind(':');
+    Partition p;
+    try {
+      if (a == std::string::npos || a == b) throw std::invalid_argument("");
+      p.name = text.substr(0, a);
+      p.from = std::stod(text.substr(a + 1, b - a - 1));
+      p.to = std::stod(text.substr(b + 1));
+    } catch (const std::exception&) {
+      throw std::invalid_argument("--partition '" + text + "': expected NAME:FROM:TO, e.g. kairos-agent-2:5:8");
+    }
+    if (!(p.to > p.from) || p.from < 0) throw std::invalid_argument("--partition '" + text + "': expected 0 <= FROM < TO (s of run time)");
+    for (const auto& c : children)
+      if (c.name == p.name) p.host = c.host;
+    if (p.host < 0) throw std::invalid_argument("--partition '" + text + "': no process " + p.name + " in namespace mode");
+    partitions.push_back(p);
+  }
+  if (!schedule.empty() || o.restart_crashed || !partitions.empty()) {
     kairos::dds::ParticipantOptions po;
     po.domain = o.domain;
     po.name = "kairos-launch";
-    po.profiles_file = kairos::dds::profiles_file_for(o.transport);
+    po.profiles_file = o.discovery == "server" ? (fs::path(dir) / "dds-discovery-client.xml").string()
+                                               : kairos::dds::profiles_file_for(o.transport);
     po.profile = "kairos";
     po.partition = kairos::dds::topics::run_partition(run_id);
-    observer = std::make_unique<kairos::dds::Participant>(po);
+    if (fabric) {
+      // The observer's sockets must live on the bridge: create it inside the switch namespace.
+      const int home = open("/proc/self/ns/net", O_RDONLY | O_CLOEXEC);
+      if (home < 0 || !fabric->enter(-1)) throw std::runtime_error("cannot enter the switch namespace for the clock observer");
+      try {
+        observer = std::make_unique<kairos::dds::Participant>(po);
+      } catch (...) {
+        setns(home, CLONE_NEWNET);
+        close(home);
+        throw;
+      }
+      setns(home, CLONE_NEWNET);
+      close(home);
+    } else {
+      observer = std::make_unique<kairos::dds::Participant>(po);
+    }
     clock = observer->reader<kairos::msg::Clock, kairos::msg::ClockPubSubType>(kairos::dds::topics::clock(),
                                                                               kairos::dds::TopicKind::Observe);
   }
@@ -233,7 +327,7 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
   std::string failure;
   int code = 0;
   bool interrupted = false;
-  Child& plant = children.front();
+  Child& plant = *std::find_if(children.begin(), children.end(), [](const Child& c) { return c.name == "kairos-plant"; });
   while (any_running(children)) {
     reap(children);
     if (clock) {
@@ -270,6 +364,22 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
         }
       }
     }
+    for (auto& p : partitions) {
+      const double t = static_cast<double>(run_step) * dt;
+      if (!p.down && run_step >= 0 && t >= p.from - 1e-9) {
+        fabric->set_link(p.host, false);
+        p.down = true;
+        if (!o.quiet) std::fprintf(stderr, "kairos-launch: partition: %s cut off at step %ld\n", p.name.c_str(), run_step);
+        process_events.push_back({{"process", p.name}, {"event", "partitioned"}, {"from_s", p.from}, {"to_s", p.to}, {"down_at_step", run_step}});
+      }
+      if (p.down && !p.up && t >= p.to - 1e-9) {
+        fabric->set_link(p.host, true);
+        p.up = true;
+        if (!o.quiet) std::fprintf(stderr, "kairos-launch: partition: %s reconnected at step %ld\n", p.name.c_str(), run_step);
+        for (auto& e : process_events)
+          if (e["process"] == p.name && e["event"] == "partitioned") e["up_at_step"] = run_step;
+      }
+    }
     if (o.restart_crashed)
       for (auto& c : children)
         if (!c.running && c.failed() && c.name.rfind("kairos-agent-", 0) == 0 && WIFSIGNALED(c.status) && c.restarts < o.max_restarts) {
@@ -301,7 +411,7 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
       }
       for (auto& c : children)
-        if (c.running) failure = c.name + " did not exit after the run and was killed";
+        if (c.running && !c.service) failure = c.name + " did not exit after the run and was killed";
       stop_all(children, SIGKILL, std::chrono::milliseconds(0));
       for (auto& c : children)
         if (c.failed() && failure.empty()) failure = c.name + " " + c.describe();
@@ -317,6 +427,8 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+  stop_all(children, SIGTERM, std::chrono::milliseconds(2000));  // the Discovery Server, and anything left
+  observer.reset();
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
 
   RunResult r;
@@ -329,6 +441,8 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
   if (r.summary.is_discarded() || r.summary.is_null()) r.summary = nlohmann::json::object();
   r.summary["mode"] = o.mode;
   r.summary["transport"] = o.transport;
+  r.summary["isolation"] = o.isolation;
+  r.summary["discovery"] = o.discovery;
   r.summary["launch_wall_time_s"] = wall;
   if (r.summary.contains("first_step_unix_s"))
     r.summary["launch_to_first_step_s"] = r.summary["first_step_unix_s"].get<double>() - t0_unix;
@@ -389,11 +503,38 @@ int main(int argc, char** argv) {
                "restart an agent killed by a signal (e.g. kill -9) with --resume from its checkpoint, instead of\n"
                "stopping the run");
   app.add_option("--max-restarts", o.max_restarts, "restarts per agent with --restart-crashed")->capture_default_str();
+  app.add_option("--isolation", o.isolation,
+                 "none (every process on this host's network) or netns (each process in its own network namespace,\n"
+                 "joined by a bridge the launcher creates and always removes; UDP only; needs root)")
+      ->check(CLI::IsMember({"none", "netns"}))->capture_default_str();
+  app.add_option("--discovery", o.discovery,
+                 "multicast (SPDP) or server (the launcher starts fast-discovery-server and every process is its client)")
+      ->check(CLI::IsMember({"multicast", "server"}))->capture_default_str();
+  app.add_option("--partition", o.partitions,
+                 "namespace mode: cut a process off the network on [FROM, TO) s of run time (its interface down),\n"
+                 "NAME:FROM:TO, e.g. kairos-agent-2:5:8 (repeatable)");
+  app.add_flag_callback("--cleanup-netns", [] {
+    const auto left = kairos::tools::NetnsFabric::leftovers();
+    std::printf("removed %d leftover namespace(s)\n", kairos::tools::NetnsFabric::remove(left));
+    std::exit(0);
+  }, "delete every network namespace named kairos-* (left by a launcher that was SIGKILLed) and exit");
   app.add_flag("--quiet,-q", o.quiet, "print only the results");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (o.isolation == "netns" && o.transport == "shm") {
+    std::fprintf(stderr, "kairos-launch: --isolation netns needs UDP: shared memory does not cross network namespaces\n");
+    return 2;
+  }
+  if (!o.partitions.empty() && o.isolation != "netns") {
+    std::fprintf(stderr, "kairos-launch: --partition needs --isolation netns\n");
+    return 2;
+  }
+  if (o.isolation == "netns" && geteuid() != 0) {
+    std::fprintf(stderr, "kairos-launch: --isolation netns needs root (it creates network namespaces)\n");
+    return 2;
   }
   struct sigaction sa {};
   sa.sa_handler = on_signal;

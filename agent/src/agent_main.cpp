@@ -183,7 +183,21 @@ class AgentProcess {
     // Own state(k). In lockstep, a repeated state(k-1) means the plant lost
     // something of step k-1: send this agent's status and command of that step again.
     auto own_state = [&] {
-      const bool here = state_->poll(k);
+      bool here = state_->poll(k);
+      // The plant is ahead without our step: it went on without us (we were
+      // cut off, e.g. a network partition). Join at its newest step.
+      if (!here && state_->newest_offered() > k) {
+        const long newest = state_->newest_offered();
+        spdlog::warn("step {}: the plant is at step {} without us; joining there", k, newest);
+        ++steps_skipped_;
+        steps_skipped_ += newest - k - 1;
+        k = newest;
+        state_->skip_to(k);
+        for (auto& n : neighbours_) n.skip_to(k);
+        if (leader_) leader_->skip_to(k);
+        controller_.discontinuity();
+        here = state_->poll(k);
+      }
       if (state_->take_repeat() && last_status_ && last_command_) {
         status_->write(*last_status_);
         command_->write(*last_command_);
@@ -296,7 +310,8 @@ class AgentProcess {
     add(state_->reader().topic(), state_->counters());
     for (auto& n : neighbours_) add(n.reader().topic(), n.counters());
     if (leader_) add(leader_->reader().topic(), leader_->counters());
-    return {{"links", links}, {"steps_without_input", steps_without_input_}, {"checkpoints_written", checkpoints_written_},
+    return {{"links", links}, {"steps_without_input", steps_without_input_}, {"steps_skipped", steps_skipped_},
+            {"checkpoints_written", checkpoints_written_},
             {"checkpoint_last_step", last_checkpoint_step_}, {"resumed", resumed_.empty() ? nlohmann::json(nullptr) : resumed_}};
   }
 
@@ -333,7 +348,7 @@ class AgentProcess {
   std::optional<msg::Command> last_command_;
   std::string checkpoint_path_;
   long checkpoint_period_steps_;
-  long last_checkpoint_step_ = -1, last_events_ = -1, checkpoints_written_ = 0, steps_without_input_ = 0;
+  long last_checkpoint_step_ = -1, last_events_ = -1, checkpoints_written_ = 0, steps_without_input_ = 0, steps_skipped_ = 0;
   nlohmann::json resumed_ = nlohmann::json::object();
 };
 

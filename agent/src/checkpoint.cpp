@@ -139,12 +139,14 @@ void FollowerController::restore(const json& j, bool contiguous) {
   } catch (const nlohmann::json::exception& e) {
     throw std::invalid_argument(std::string("checkpoint: malformed (") + e.what() + ")");
   }
-  if (!contiguous) {
-    window_.clear();
-    window_points_.clear();
-    pending_.reset();
-    recent_chi_.clear();
-  }
+  if (!contiguous) discontinuity();
+}
+
+void FollowerController::discontinuity() {
+  window_.clear();
+  window_points_.clear();
+  pending_.reset();
+  recent_chi_.clear();
 }
 
 }  // namespace kairos::agent

@@ -84,6 +84,14 @@ class PlantProcess {
     const bool ok = realtime_ ? run_realtime(telemetry, stats) : run_lockstep(telemetry, stats);
     telemetry.flush();
     const double loop_s = std::chrono::duration<double>(Clock::now() - loop_start).count();
+    // Writers lost per topic during the run, as DDS reported them (liveliness
+    // or unmatch), silent or not; counted before the stop lets everyone leave.
+    nlohmann::json lost = nlohmann::json::object();
+    for (auto& c : commands_)
+      if (const long n = c.reader().liveliness_losses(); n > 0) lost[c.reader().topic()] = n;
+    if (const long n = leader_->reader().liveliness_losses(); n > 0) lost[leader_->reader().topic()] = n;
+    for (auto& a : attacks_)
+      if (const long n = a.reader().liveliness_losses(); n > 0) lost[a.reader().topic()] = n;
     publish_clock(steps_done_, msg::CLOCK_STOP);
     auto reports = collect_reports();
     auto summary = sim::build_summary(s_, o_.scale, agent::design_deadline(s_), stats, reports, loop_s);
@@ -99,13 +107,6 @@ class PlantProcess {
     for (const auto& c : commands_) plant_held += c.counters().held;
     summary["messages"] = sim::message_summary(plant_rejected, plant_held, reports, repeats_);
     summary["silent_agents"] = silent_.report(s_.time.dt, s_.bus);
-    // Writers lost per topic, as DDS reported them (liveliness or unmatch), silent or not.
-    nlohmann::json lost = nlohmann::json::object();
-    for (auto& c : commands_)
-      if (const long n = c.reader().liveliness_losses(); n > 0) lost[c.reader().topic()] = n;
-    if (const long n = leader_->reader().liveliness_losses(); n > 0) lost[leader_->reader().topic()] = n;
-    for (auto& a : attacks_)
-      if (const long n = a.reader().liveliness_losses(); n > 0) lost[a.reader().topic()] = n;
     summary["writers_lost"] = lost;
     const auto leader_gaps = leader_silence_.report(s_.time.dt, s_.bus);
     summary["silent_leader"] = leader_gaps.empty() ? nlohmann::json(nullptr) : leader_gaps[0]["spans"];

@@ -111,6 +111,10 @@ class FollowerController {
   /// not be a Bellman sample. Throws std::invalid_argument when the
   /// checkpoint is of another scenario or malformed.
   void restore(const nlohmann::json& checkpoint, bool contiguous);
+  /// The agent missed steps (it was cut off and the run went on): the
+  /// Bellman window and the pending off-policy step are cleared, as after a
+  /// non-contiguous restore; what was learned stays.
+  void discontinuity();
   /// Grows whenever learned data change (a replay sample stored, a hand-over).
   long learned_events() const;
 

@@ -1,0 +1,56 @@
+#pragma once
+// Namespace mode for kairos-launch (--isolation netns): every process of a
+// run in its own network namespace, a "host" of its own, all joined to one
+// bridge that lives in a switch namespace of the run. Nothing of it is in
+// the root namespace, so addresses (10.77.0.0/24) are private to the run and
+// two runs never collide; destroying the fabric (also on error, Ctrl-C or an
+// exception) deletes every namespace, and with them every veth and the bridge.
+//
+//   kairos-<tag>-sw     the switch: bridge br0 (multicast snooping off,
+//                       10.77.0.254), one veth end per process
+//   kairos-<tag>-<i>    process i: eth0 = 10.77.0.<i+1>/24, lo up, default
+//                       route and multicast via eth0
+//
+// Needs root (CAP_NET_ADMIN, CAP_SYS_ADMIN) and iproute2.
+#include <string>
+#include <vector>
+
+namespace kairos::tools {
+
+class NetnsFabric {
+ public:
+  /// Creates the switch and `hosts` namespaces; throws std::runtime_error
+  /// naming the command that failed (after removing what it created).
+  NetnsFabric(const std::string& tag, int hosts);
+  ~NetnsFabric();
+  NetnsFabric(const NetnsFabric&) = delete;
+  NetnsFabric& operator=(const NetnsFabric&) = delete;
+
+  int hosts() const { return hosts_; }
+  const std::string& host_namespace(int i) const { return names_.at(static_cast<std::size_t>(i)); }
+  const std::string& switch_namespace() const { return switch_; }
+  std::string host_address(int i) const { return "10.77.0." + std::to_string(i + 1); }
+  static std::string switch_address() { return "10.77.0.254"; }
+
+  /// In a forked child before exec: moves the calling process into host i's
+  /// namespace (or the switch's with i = -1). Returns false on failure.
+  bool enter(int i) const;
+
+  /// A network partition of host i: its interface down (false) or up again.
+  void set_link(int i, bool up) const;
+
+  /// Every namespace named kairos-* (leftovers of a launcher that was SIGKILLed).
+  static std::vector<std::string> leftovers();
+  /// Deletes the given namespaces; returns how many were deleted.
+  static int remove(const std::vector<std::string>& names);
+
+ private:
+  void destroy();
+  std::string tag_;
+  int hosts_;
+  std::string switch_;
+  std::vector<std::string> names_;
+  std::vector<std::string> created_;
+};
+
+}  // namespace kairos::tools
