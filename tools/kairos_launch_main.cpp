@@ -35,6 +35,7 @@
 #include "kairos/dds/participant.hpp"
 #include "kairos/dds/topics.hpp"
 #include "kairos/scenario.hpp"
+#include "emit.hpp"
 #include "netns.hpp"
 #include "kairos/sim/plots.hpp"
 #include "kairos/sim/summary.hpp"
@@ -160,6 +161,7 @@ struct LaunchOptions {
   bool no_plots = false, quiet = false, restart_crashed = false;
   std::string isolation = "none", discovery = "multicast";
   std::vector<std::string> partitions;  // NAME:FROM:TO
+  std::string emit, image = "kairos:latest";
   int max_restarts = 3;
 };
 
@@ -513,6 +515,11 @@ int main(int argc, char** argv) {
   app.add_option("--partition", o.partitions,
                  "namespace mode: cut a process off the network on [FROM, TO) s of run time (its interface down),\n"
                  "NAME:FROM:TO, e.g. kairos-agent-2:5:8 (repeatable)");
+  app.add_option("--emit", o.emit,
+                 "do not run: write deployment files to --out, one container per process: compose (compose.yaml,\n"
+                 "scenario/, dds/, runs/, security/) or k8s (kairos.yaml: ConfigMap, Secret, Discovery Server, Pods)")
+      ->check(CLI::IsMember({"compose", "k8s"}));
+  app.add_option("--image", o.image, "container image for --emit (built from deploy/docker/Dockerfile)")->capture_default_str();
   app.add_flag_callback("--cleanup-netns", [] {
     const auto left = kairos::tools::NetnsFabric::leftovers();
     std::printf("removed %d leftover namespace(s)\n", kairos::tools::NetnsFabric::remove(left));
@@ -547,6 +554,18 @@ int main(int argc, char** argv) {
     for (const auto& s : o.sets) ov.push_back(kairos::parse_override(s));
     const auto scenario = kairos::load_scenario(o.scenario, ov);
     const std::string resolved = kairos::resolved_scenario_yaml(o.scenario, ov);
+    if (!o.emit.empty()) {
+      kairos::tools::EmitOptions eo;
+      eo.kind = o.emit;
+      eo.image = o.image;
+      eo.discovery = o.discovery;
+      eo.run_id = o.run_id ? o.run_id : 1;
+      eo.domain = o.domain;
+      eo.mode = o.mode;
+      eo.scale = o.scale;
+      for (const auto& f : kairos::tools::emit_deployment(scenario, resolved, eo, o.out)) std::printf("wrote %s\n", f.c_str());
+      return 0;
+    }
     const std::vector<double> scales = o.sweep.empty() ? std::vector<double>{o.scale} : kairos::sim::parse_scales(o.sweep);
     std::mt19937_64 rng(std::random_device{}());
     int worst = 0;
