@@ -226,7 +226,10 @@ class AgentProcess {
     status_->write(*last_status_);
 
     // Neighbours' status(k) and the leader's x0(k): here, or their writer is gone.
+    // Lockstep: the plant being past step k means it went on without us; stop waiting.
+    auto plant_ahead = [&] { return !realtime_ && (state_->drain(), state_->newest_offered() > k); };
     auto complete = [&] {
+      if (plant_ahead()) return true;
       bool all = true;
       for (auto& n : neighbours_) all = n.ready(k) && all;
       if (leader_) all = leader_->ready(k) && all;
@@ -257,6 +260,10 @@ class AgentProcess {
         throw PeerTimeout("agent " + std::to_string(id_) + ", step " + std::to_string(k) + ": nothing within " +
                           std::to_string(wait) + " s on" + who);
       }
+    }
+    if (plant_ahead()) {  // the next step joins the plant where it is
+      spdlog::warn("step {}: the plant went on to step {} without us; skipping this step", k, state_->newest_offered());
+      return true;
     }
     std::vector<agent::NeighbourStatus> nbs;
     bool missing = false;
