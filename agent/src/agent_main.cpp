@@ -292,14 +292,7 @@ class AgentProcess {
     }
     const auto out = controller_.step(k, t, x, nbs, x0);
 
-    msg::Command c = command_message(out.command, id_, o_.run_id, k, t);
-    c.saturated((out.command.cwiseAbs().array() >= s_.control.u_bar.array() * std::tanh(agent::kTanhArgumentBound)).any());
-    c.chi(to_std(out.chi));
-    c.weights(to_std(out.weights));
-    c.residual(out.residual);
-    c.sigma_min(out.sigma_min);
-    c.handovers_accepted(static_cast<int32_t>(out.handovers_accepted));
-    c.handovers_rejected(static_cast<int32_t>(out.handovers_rejected));
+    msg::Command c = command_message(out, s_, id_, o_.run_id, k, t);
     if (k == drop_command_at_) {
       spdlog::warn("test: not sending cmd({}) the first time", k);
       drop_command_at_ = -1;

@@ -105,15 +105,7 @@ StepRecord Simulation::step(long k) {
       continue;
     }
     const auto out = agents_[static_cast<std::size_t>(i)].step(k, t, x[static_cast<std::size_t>(i)], nbs, x0);
-    msg::Command c = command_message(out.command, i + 1, kRun, k, t);
-    c.saturated((out.command.cwiseAbs().array() >= s.control.u_bar.array() * std::tanh(agent::kTanhArgumentBound)).any());
-    c.chi(to_std(out.chi));
-    c.weights(to_std(out.weights));
-    c.residual(out.residual);
-    c.sigma_min(out.sigma_min);
-    c.handovers_accepted(static_cast<int32_t>(out.handovers_accepted));
-    c.handovers_rejected(static_cast<int32_t>(out.handovers_rejected));
-    cmds.push_back(std::move(c));
+    cmds.push_back(command_message(out, s, i + 1, kRun, k, t));
   }
 
   // 4. The plant's side: commands and attacks through their links, the fallback.

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include "kairos/agent/policy.hpp"
+
 namespace kairos::dds {
 namespace {
 
@@ -199,6 +201,19 @@ kairos::msg::Command command_message(const Vec& u, int follower, unsigned long l
   c.sigma_min(0.0);
   c.handovers_accepted(0);
   c.handovers_rejected(0);
+  return c;
+}
+
+kairos::msg::Command command_message(const agent::FollowerOutput& out, const Scenario& s, int follower, unsigned long long run_id,
+                                     long step, double t) {
+  kairos::msg::Command c = command_message(out.command, follower, run_id, step, t);
+  c.saturated((out.command.cwiseAbs().array() >= s.control.u_bar.array() * std::tanh(agent::kTanhArgumentBound)).any());
+  c.chi(to_std(out.chi));
+  c.weights(to_std(out.weights));
+  c.residual(out.residual);
+  c.sigma_min(out.sigma_min);
+  c.handovers_accepted(static_cast<int32_t>(out.handovers_accepted));
+  c.handovers_rejected(static_cast<int32_t>(out.handovers_rejected));
   return c;
 }
 

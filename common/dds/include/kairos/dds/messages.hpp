@@ -56,5 +56,8 @@ void fill_from_command(FollowerRecord& f, const kairos::msg::Command* cmd, const
                        const kairos::msg::Attack* attack, const Scenario& s);
 
 kairos::msg::Command command_message(const Vec& u, int follower, unsigned long long run_id, long step, double t);
+/// The command an agent publishes for its controller's step: u_ci(k) and the record (chi, weights, residual, ...).
+kairos::msg::Command command_message(const agent::FollowerOutput& out, const Scenario& s, int follower, unsigned long long run_id,
+                                     long step, double t);
 
 }  // namespace kairos::dds
