@@ -277,7 +277,6 @@ class PlantProcess {
         const Vec last = c.latest() ? to_vec(c.latest()->u()) : Vec();
         applied.push_back(plant::silent_agent_command(bus, s_.m, c.latest() ? &last : nullptr, c.latest_step(), k, s_.time.dt));
         if (realtime_) silent = !c.latest() || static_cast<double>(k - c.latest_step()) * s_.time.dt > s_.bus.hold_limit;
-        if (realtime_ && silent && s_.bus.silent_agent == BusSpec::SilentAgent::Zero) applied.back().setZero();
       }
       const long losses = c.reader().liveliness_losses();
       silent_.note(i, k, silent, !c.reader().alive() || losses != losses_[static_cast<std::size_t>(i)]);

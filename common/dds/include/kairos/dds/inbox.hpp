@@ -50,8 +50,6 @@ class Inbox {
   }
   const std::optional<M>& latest() const { return link_.latest(); }
   long latest_step() const { return link_.latest_step(); }
-  /// The accepted sample is the one of step k (not a held older one).
-  bool fresh(long k) const { return link_.latest_step() == k; }
   long newest_offered() const { return link_.newest_offered(); }
   bool take_repeat() { return link_.take_repeat(); }
   const LinkCounters& counters() const { return link_.counters(); }

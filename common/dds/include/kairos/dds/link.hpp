@@ -153,7 +153,6 @@ class LinkReceiver {
   /// The last accepted sample (held while nothing new is accepted).
   const std::optional<M>& latest() const { return latest_; }
   long latest_step() const { return accepted_step_; }
-  long resolved_step() const { return resolved_; }
   /// The newest step of a true sample held (real time: how far the writer is).
   long newest_offered() const { return true_.empty() ? resolved_ : std::max(resolved_, true_.rbegin()->first); }
   /// True (once) when a sample of the last resolved step came again.
