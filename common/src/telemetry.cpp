@@ -134,9 +134,11 @@ void RunStatistics::add(const StepRecord& r) {
     count(f.command);
     count(f.attack);
     count(f.disturbance);
-    for (Eigen::Index c = 0; c < f.chi.size(); ++c)  // NaN chi: not reported (a forged or missing command), not an error
-      if (std::isinf(f.chi(c))) ++nonfinite_;
-    count(f.weights);
+    // NaN chi and weights: not reported (no command yet in real time, or a forged one), not an error;
+    // an agent's weights are finite or its health monitor refused them.
+    for (const Vec* v : {&f.chi, &f.weights})
+      for (Eigen::Index c = 0; c < v->size(); ++c)
+        if (std::isinf((*v)(c))) ++nonfinite_;
     if (std::isinf(f.residual)) ++nonfinite_;  // NaN: no full Bellman window (yet, or again after a resume)
     if (!std::isfinite(f.sigma_min)) ++nonfinite_;
   }
