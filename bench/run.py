@@ -12,6 +12,9 @@
   realtime  command latency and age, missed steps at 100 Hz and 1 kHz
   memory    RSS of every process during the 100 Hz run, and its slope
             (--long: a 10-minute 100 Hz run)
+  security  the cost of DDS-Security (PKI-DH, access control, AES-GCM) on the
+            paper baseline: lockstep steps/s, 100 Hz command latency p50/p99,
+            startup and RSS, off and on alternately in the same invocation
 
 --quick runs each part briefly (to check that the suite works, e.g. in CI).
 Figures are measured on a shared machine: read them as ratios within one run.
@@ -156,6 +159,51 @@ def slope_kb_per_min(points, skip_s=3.0):
     return 60.0 * sum((t - mt) * (k - mk) for t, k in pts) / den if den else None
 
 
+def median(xs):
+    xs = sorted(xs)
+    return xs[len(xs) // 2] if len(xs) % 2 else 0.5 * (xs[len(xs) // 2 - 1] + xs[len(xs) // 2])
+
+
+def security_cost(a):
+    """Off and on alternately (off, on, off, on, ...), so that both see the same machine load."""
+    base = os.path.join(SCEN, "paper-baseline.yaml")
+    sec = os.path.join(a.out, "security-artifacts")
+    sh([os.path.join(a.bin, "kairos-launch"), "--scenario", base, "--make-security", sec], timeout=60)
+    reps = 1 if a.quick else 3
+    horizon_lock = 5 if a.quick else 20
+    horizon_rt = 3 if a.quick else 30
+    rows = {"off": {"lockstep_steps_per_s": [], "first_step_s": [], "latency_p50_ms": [], "latency_p99_ms": [],
+                    "missing_command_steps": [], "rss_max_kb": []},
+            "on": {"lockstep_steps_per_s": [], "first_step_s": [], "latency_p50_ms": [], "latency_p99_ms": [],
+                   "missing_command_steps": [], "rss_max_kb": [], "startup_retries": []}}
+    for rep in range(reps):
+        for mode in ("off", "on"):
+            extra = ["--security", sec] if mode == "on" else []
+            print(f"security {mode}: lockstep {horizon_lock} s, real time 100 Hz {horizon_rt} s (repetition {rep + 1}/{reps}) ...",
+                  flush=True)
+            s, _ = launch(a, base, os.path.join(a.out, f"security-{mode}-lockstep-{rep}"),
+                          extra + ["--set", f"time.horizon={horizon_lock}"], timeout=300)
+            r = rows[mode]
+            r["lockstep_steps_per_s"].append(s["steps_per_second"])
+            r["first_step_s"].append(s.get("launch_to_first_step_s"))
+            if mode == "on":
+                r["startup_retries"].append(sum(1 for e in s.get("process_faults", []) if e.get("event") == "startup retried"))
+            s, samples = launch(a, base, os.path.join(a.out, f"security-{mode}-realtime-{rep}"),
+                                extra + ["--mode", "realtime", "--set", f"time.horizon={horizon_rt}"],
+                                timeout=horizon_rt * 3 + 120, sample_rss=True)
+            lat = s["realtime"]["command_latency_ms"]
+            r["latency_p50_ms"].append(lat["p50"])
+            r["latency_p99_ms"].append(lat["p99"])
+            r["missing_command_steps"].append(s["realtime"]["missing_command_steps"])
+            r["rss_max_kb"].append(max((max(k for _, k in pts) for name, pts in samples.items() if "agent" in name), default=0))
+    out = {"repetitions": reps, "lockstep_horizon_s": horizon_lock, "realtime_horizon_s": horizon_rt, "runs": rows}
+    med = {m: {k: median([x for x in v if x is not None]) for k, v in rows[m].items() if v} for m in rows}
+    out["median"] = med
+    out["ratio_on_off"] = {k: med["on"][k] / med["off"][k] for k in ("lockstep_steps_per_s", "latency_p50_ms", "latency_p99_ms", "rss_max_kb")
+                           if med["off"].get(k)}
+    return out
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--bin", required=True)
@@ -163,7 +211,7 @@ def main():
     p.add_argument("--quick", action="store_true")
     p.add_argument("--long", action="store_true", help="also a 10-minute real-time run for memory growth")
     p.add_argument("--domain", type=int, default=60)
-    p.add_argument("--skip", default="", help="comma-separated parts to skip: micro,floor,realtime")
+    p.add_argument("--skip", default="", help="comma-separated parts to skip: micro,floor,realtime,security")
     a = p.parse_args()
     os.makedirs(a.out, exist_ok=True)
     skip = set(filter(None, a.skip.split(",")))
@@ -227,11 +275,28 @@ def main():
                                                        "slope_kb_per_min": slope_kb_per_min(pts, 30.0)}
                                                 for name, pts in sorted(samples.items())}}
 
+    if "security" not in skip:
+        result["security"] = security_cost(a)
+
     json.dump(result, open(os.path.join(a.out, "bench.json"), "w"), indent=2)
     md = markdown(result)
     open(os.path.join(a.out, "bench.md"), "w").write(md)
     print(md)
     print(f"results: {a.out}/bench.json, {a.out}/bench.md")
+
+
+def security_markdown(x):
+    m, q = x["median"], x["ratio_on_off"]
+    L = ["", f"DDS-Security cost (paper baseline, medians of {x['repetitions']} alternating off/on pairs):", "",
+         "| security | lockstep steps/s | launch to first step [s] | 100 Hz latency p50 / p99 [ms] | missing cmd steps | agent RSS max [MB] |",
+         "|---|---|---|---|---|---|"]
+    for k in ("off", "on"):
+        v = m[k]
+        L.append(f"| {k} | {v['lockstep_steps_per_s']:.0f} | {v['first_step_s']:.2f} | {v['latency_p50_ms']:.3f} / {v['latency_p99_ms']:.3f} | "
+                 f"{v['missing_command_steps']:.0f} | {v['rss_max_kb'] / 1024:.1f} |")
+    L.append(f"| on / off | {q.get('lockstep_steps_per_s', 0):.2f} | | {q.get('latency_p50_ms', 0):.2f} / {q.get('latency_p99_ms', 0):.2f} | | "
+             f"{q.get('rss_max_kb', 0):.2f} |")
+    return "\n".join(L) + "\n"
 
 
 def markdown(r):
@@ -272,6 +337,8 @@ def markdown(r):
             L.append(f"| {name} | {v['first'] / 1024:.1f} / {v['max'] / 1024:.1f} / {v['last'] / 1024:.1f} | "
                      f"{'n/a' if sl is None else f'{sl:.2f}'} |")
         L.append("")
+    if "security" in r:
+        L.append(security_markdown(r["security"]))
     return "\n".join(L)
 
 

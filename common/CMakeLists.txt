@@ -14,4 +14,5 @@ target_link_libraries(kairos_common
   PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json spdlog::spdlog
   PRIVATE kairos_warnings)
 target_compile_definitions(kairos_common PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
+add_subdirectory(security)
 add_subdirectory(dds)

@@ -3,7 +3,7 @@
 one process per agent over Fast DDS) per fault class on the paper scenario,
 and a table of what each did.
 
-    python3 deploy/fault-matrix.py [--out runs/fault-matrix] [--bin build/bin]
+    python3 deploy/fault-matrix.py [--out runs/fault-matrix] [--bin build/bin] [--only 17,18] [--secure]
 
 Columns: the fault and its parameters; whether T_p held; the entry time
 (||chi|| <= radius from then on); max |u_c|; the samples the readers refused,
@@ -67,7 +67,11 @@ MATRIX = [
 
 def reasons(s):
     r = s.get("messages", {}).get("rejected_by_reason", {})
-    return ", ".join(f"{k} {v}" for k, v in sorted(r.items())) or "none"
+    text = ", ".join(f"{k} {v}" for k, v in sorted(r.items())) or "none"
+    refused = s.get("attacker", {}).get("spoofing_writers_refused")
+    if refused:
+        text += "; DDS-Security refused the writer on " + ", ".join(refused)
+    return text
 
 
 def main():
@@ -77,6 +81,7 @@ def main():
     p.add_argument("--domain", type=int, default=50)
     p.add_argument("--only", help="comma-separated row numbers (1-based) to run")
     p.add_argument("--table-only", action="store_true", help="do not run; rebuild the table from the run directories in --out")
+    p.add_argument("--secure", action="store_true", help="every run with DDS-Security (kairos-launch --secure)")
     a = p.parse_args()
     launch = os.path.join(a.bin, "kairos-launch")
     if not a.table_only and not os.access(launch, os.X_OK):
@@ -100,7 +105,7 @@ def main():
             extra = ["--set", f"attacks=[{{target: 1, shape: replay, start: 8, file: '{recorded}', follower: 1, delay: 5}}]"]
         if not a.table_only:
             cmd = [launch, "--scenario", os.path.join(HERE, "scenarios", scenario), "--out", run, "--no-plots", "-q",
-                   "--domain", str(a.domain), *extra]
+                   "--domain", str(a.domain), *(["--secure"] if a.secure else []), *extra]
             print(f"[{n}/{len(MATRIX)}] {kind}: {params}", flush=True)
             r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
         try:

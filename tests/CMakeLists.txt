@@ -11,8 +11,9 @@ add_executable(kairos_unit_tests
   test_telemetry.cpp
   test_certified_learning.cpp
   test_faults.cpp
+  test_security.cpp
 )
-target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core GTest::gtest_main kairos_warnings)
+target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core kairos_security GTest::gtest_main kairos_warnings)
 target_compile_definitions(kairos_unit_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
 gtest_discover_tests(kairos_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
@@ -60,6 +61,9 @@ add_test(NAME it.lockstep_equals_sim.baseline_udp
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 12 --scenario paper-baseline.yaml --transport udp)
 add_test(NAME it.lockstep_equals_sim.directed_ring5
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 13 --scenario directed-ring5.yaml)
+add_test(NAME it.lockstep_equals_sim.paper_secure
+  COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 27 --scenario paper.yaml --secure)
+add_test(NAME it.security COMMAND ${PYTHON3} ${IT}/test_security.py ${IT_ARGS} --domain 26)
 add_test(NAME it.discovery_graph.paper
   COMMAND ${PYTHON3} ${IT}/test_discovery_graph.py ${IT_ARGS} --domain 14 --scenario paper-baseline.yaml)
 add_test(NAME it.discovery_graph.directed_ring5
@@ -77,7 +81,8 @@ add_test(NAME cli.emit_deployments COMMAND ${PYTHON3} ${IT}/test_emit.py ${IT_AR
 set_tests_properties(
   it.lockstep_equals_sim.paper.s0.5 it.lockstep_equals_sim.paper.s1 it.lockstep_equals_sim.paper.s1.5
   it.lockstep_equals_sim.paper.s2 it.lockstep_equals_sim.paper.s2.5 it.lockstep_equals_sim.baseline it.lockstep_equals_sim.learned
-  it.lockstep_equals_sim.baseline_udp it.lockstep_equals_sim.directed_ring5 it.discovery_graph.paper
+  it.lockstep_equals_sim.baseline_udp it.lockstep_equals_sim.directed_ring5 it.lockstep_equals_sim.paper_secure it.security
+  it.discovery_graph.paper
   it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo it.lost_sample_recovery it.faults it.netns
   PROPERTIES TIMEOUT 300 LABELS integration)
 # Timing-sensitive: alone on the machine.

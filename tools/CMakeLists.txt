@@ -5,3 +5,7 @@ target_link_libraries(kairos-launch PRIVATE kairos_dds kairos_record kairos_comm
 
 add_executable(kairos-echo kairos_echo_main.cpp)
 target_link_libraries(kairos-echo PRIVATE kairos_dds kairos_warnings)
+
+# kairos-intruder: security experiments, an outsider trying to read and forge.
+add_executable(kairos-intruder kairos_intruder_main.cpp)
+target_link_libraries(kairos-intruder PRIVATE kairos_dds kairos_warnings)

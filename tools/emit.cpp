@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "kairos/dds/participant.hpp"
+#include "kairos/security/artifacts.hpp"
 
 namespace kairos::tools {
 namespace fs = std::filesystem;
@@ -50,6 +51,10 @@ std::vector<std::string> command_of(const ProcessSpec& p, const EmitOptions& o, 
                              std::to_string(o.domain), "--run-id", std::to_string(o.run_id), "--mode", o.mode, "--scale",
                              scale, "--transport", "/kairos/dds/kairos.xml", "--startup-timeout", "120"};
   c.insert(c.end(), p.args.begin(), p.args.end());
+  if (o.secure) {
+    c.push_back("--security");
+    c.push_back("/kairos/security");
+  }
   // A restarted agent container resumes from its checkpoint (at the start of a run the same as a fresh start).
   if (p.executable == "kairos-agent") c.push_back("--resume");
   return c;
@@ -186,6 +191,10 @@ std::vector<ProcessSpec> processes_of(const Scenario& s) {
 std::vector<std::string> emit_deployment(const Scenario& s, const std::string& resolved, const EmitOptions& o,
                                          const std::string& dir) {
   std::vector<std::string> written;
+  if (o.secure && (o.kind != "compose" || o.discovery == "server"))
+    throw std::invalid_argument("--emit " + o.kind + (o.kind == "compose" ? " --discovery server" : std::string()) +
+                                " with DDS-Security is not supported: it needs the Discovery Server, which runs without an "
+                                "identity (docs/security.md); use --emit compose with multicast discovery");
   fs::create_directories(dir);
   if (o.kind == "compose") {
     fs::create_directories(fs::path(dir) / "scenario");
@@ -195,6 +204,11 @@ std::vector<std::string> emit_deployment(const Scenario& s, const std::string& r
     write((fs::path(dir) / "scenario" / "scenario.yaml").string(), resolved, written);
     write((fs::path(dir) / "dds" / "kairos.xml").string(), profile_xml(o.discovery == "server"), written);
     write((fs::path(dir) / "compose.yaml").string(), compose(s, o), written);
+    if (o.secure) {
+      security::MakeOptions mo;
+      mo.valid_days = o.valid_days;
+      for (const auto& f : security::make_artifacts(s, (fs::path(dir) / "security").string(), mo)) written.push_back(f);
+    }
   } else if (o.kind == "k8s") {
     write((fs::path(dir) / "kairos.yaml").string(), k8s(s, resolved, o), written);
   } else {

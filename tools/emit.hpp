@@ -27,6 +27,10 @@ struct EmitOptions {
   int domain = 0;
   std::string mode = "lockstep";
   double scale = 1.0;
+  /// DDS-Security (compose with multicast only): artifacts are made in
+  /// DIR/security and every service gets --security /kairos/security.
+  bool secure = false;
+  int valid_days = 30;
 };
 
 /// The processes of a scenario, in start order: {name, argv after the executable}.

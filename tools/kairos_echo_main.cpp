@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
       "Topics: kairos/plant/state/<i>, kairos/leader/state, kairos/agent/<i>/status, kairos/agent/<i>/cmd,\n"
       "kairos/agent/<i>/report, kairos/attack/<i>, kairos/clock. Readers are best-effort, so watching never\n"
       "slows a run. The run id is printed by kairos-launch and stored in summary.json (run_id)."};
-  std::string topic, transport = "default";
+  std::string topic, transport = "default", security_dir, identity = "observer";
   int domain = 0;
   unsigned long long run_id = 0;
   long count = 0;
@@ -113,6 +113,9 @@ int main(int argc, char** argv) {
   app.add_option("--transport", transport, "Fast DDS profile: default, udp, discovery-client, or an XML file")->capture_default_str();
   app.add_option("--count,-n", count, "stop after this many samples");
   app.add_option("--duration", duration, "stop after this many seconds");
+  app.add_option("--security", security_dir,
+                 "DDS-Security artifacts directory of the run (a secure run shows nothing to an unsecured reader)");
+  app.add_option("--identity", identity, "identity to use from --security (a read-only one)")->capture_default_str();
   app.add_flag("--graph", graph, "print the discovery graph (after --duration, default 2 s) instead of samples");
   try {
     app.parse(argc, argv);
@@ -122,12 +125,8 @@ int main(int argc, char** argv) {
   }
   install_stop_handlers();
   try {
-    ParticipantOptions po;
-    po.domain = domain;
-    po.name = "kairos-echo";
-    po.profiles_file = profiles_file_for(transport);
-    po.profile = "kairos";
-    po.partition = run_id ? topics::run_partition(run_id) : "kairos.*";
+    ParticipantOptions po = tool_participant_options(domain, "kairos-echo", transport,
+                                                     run_id ? topics::run_partition(run_id) : "kairos.*", security_dir, identity);
     DiscoveryObserver observer(run_id ? topics::run_partition(run_id) : "kairos.*");
     if (graph) po.discovery_listener = &observer;
     Participant p(po);
@@ -148,6 +147,9 @@ int main(int argc, char** argv) {
     if (topic == topics::clock()) return echo<msg::Clock, msg::ClockPubSubType>(p, topic, count, duration);
     std::fprintf(stderr, "kairos-echo: '%s' is not a Kairos topic (see --help)\n", topic.c_str());
     return 2;
+  } catch (const kairos::security::SecurityError& e) {
+    std::fprintf(stderr, "kairos-echo: security: %s\n", e.what());
+    return 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kairos-echo: %s\n", e.what());
     return 5;

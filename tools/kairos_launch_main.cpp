@@ -33,8 +33,10 @@
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
 #include "kairos/dds/participant.hpp"
+#include "kairos/dds/process.hpp"
 #include "kairos/dds/topics.hpp"
 #include "kairos/scenario.hpp"
+#include "kairos/security/artifacts.hpp"
 #include "emit.hpp"
 #include "netns.hpp"
 #include "kairos/sim/plots.hpp"
@@ -163,6 +165,11 @@ struct LaunchOptions {
   std::vector<std::string> partitions;  // NAME:FROM:TO
   std::string emit, image = "kairos:latest";
   int max_restarts = 3;
+  bool secure = false;            // --secure: DDS-Security on whatever the scenario says
+  std::string security_dir;       // --security DIR: existing artifacts (default: made in <run-dir>/security)
+  std::string make_security;      // --make-security DIR: make the artifacts and exit
+  int valid_days = 30;
+  int startup_attempts = 3;       // secure runs: startups that never matched are retried
 };
 
 struct RunResult {
@@ -176,6 +183,8 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
   const std::string scenario_file = (fs::path(dir) / "scenario.resolved.yaml").string();
   kairos::sim::write_atomically(scenario_file, resolved);
   fs::remove(fs::path(dir) / "summary.json");
+  fs::remove(fs::path(dir) / "attacker.json");
+  fs::remove(fs::path(dir) / "telemetry.csv");
   const std::string bin = o.bin_dir.empty() ? self_dir() : o.bin_dir;
   char scale_text[32];
   std::snprintf(scale_text, sizeof scale_text, "%.17g", scale);
@@ -189,12 +198,34 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
       argv.push_back(a);
     return argv;
   };
+  // DDS-Security: every process gets --security DIR (made here unless given).
+  std::string security_dir;
+  if (o.secure || scenario.security || !o.security_dir.empty()) {
+    if (o.discovery == "server")
+      throw std::invalid_argument(
+          "--discovery server with DDS-Security is not supported: fast-discovery-server runs without an identity,\n"
+          "so secure clients never authenticate with it (docs/security.md); use multicast discovery");
+    security_dir = fs::absolute(o.security_dir.empty() ? (fs::path(dir) / "security") : fs::path(o.security_dir)).string();
+    if (o.security_dir.empty()) {
+      kairos::security::MakeOptions mo;
+      mo.valid_days = o.valid_days;
+      const auto made = kairos::security::make_artifacts(scenario, security_dir, mo);
+      if (!o.quiet) std::fprintf(stderr, "kairos-launch: DDS-Security on; %zu artifacts made in %s\n", made.size(), security_dir.c_str());
+    }
+  }
+  const auto common_args = common;
+  auto common_secure = [&](std::vector<std::string> argv) {
+    argv = common_args(std::move(argv));
+    argv.push_back("--security");
+    argv.push_back(security_dir.empty() ? std::string("off") : security_dir);
+    return argv;
+  };
   std::vector<Child> children;
-  children.push_back({"kairos-plant", common({bin + "/kairos-plant"})});
-  children.push_back({"kairos-leader", common({bin + "/kairos-leader"})});
-  if (scenario.has_attacker()) children.push_back({"kairos-attacker", common({bin + "/kairos-attacker"})});
+  children.push_back({"kairos-plant", common_secure({bin + "/kairos-plant"})});
+  children.push_back({"kairos-leader", common_secure({bin + "/kairos-leader"})});
+  if (scenario.has_attacker()) children.push_back({"kairos-attacker", common_secure({bin + "/kairos-attacker"})});
   for (int i = 1; i <= scenario.followers_count(); ++i)
-    children.push_back({"kairos-agent-" + std::to_string(i), common({bin + "/kairos-agent", "--id", std::to_string(i)})});
+    children.push_back({"kairos-agent-" + std::to_string(i), common_secure({bin + "/kairos-agent", "--id", std::to_string(i)})});
   // Namespace mode: one namespace per process, a bridge between them.
   std::unique_ptr<kairos::tools::NetnsFabric> fabric;
   if (o.isolation == "netns") {
@@ -234,10 +265,18 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
 
   const auto t0 = Clock::now();
   const double t0_unix = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-  for (auto& c : children) {
-    spawn(c, (fs::path(dir) / "logs" / (c.name + ".log")).string());
-    if (c.service) std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the server listens before its clients start
-  }
+  // With DDS-Security the processes start 150 ms apart: Fast DDS 2.9 sometimes
+  // leaves a pair of participants that authenticate at the same moment
+  // without key material for good (docs/security.md); spacing them out made
+  // that rarer, and a startup that fails this way is retried below.
+  auto spawn_all = [&] {
+    for (auto& c : children) {
+      spawn(c, (fs::path(dir) / "logs" / (c.name + ".log")).string());
+      if (c.service) std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the server listens before its clients start
+      if (!security_dir.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    }
+  };
+  spawn_all();
   if (!o.quiet)
     std::fprintf(stderr, "kairos-launch: run %llu, %zu processes (%s, %s), logs in %s/logs\n", run_id, children.size(),
                  o.mode.c_str(), o.transport.c_str(), dir.c_str());
@@ -279,13 +318,9 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
     partitions.push_back(p);
   }
   if (!schedule.empty() || o.restart_crashed || !partitions.empty()) {
-    kairos::dds::ParticipantOptions po;
-    po.domain = o.domain;
-    po.name = "kairos-launch";
-    po.profiles_file = o.discovery == "server" ? (fs::path(dir) / "dds-discovery-client.xml").string()
-                                               : kairos::dds::profiles_file_for(o.transport);
-    po.profile = "kairos";
-    po.partition = kairos::dds::topics::run_partition(run_id);
+    const auto po = kairos::dds::tool_participant_options(
+        o.domain, "kairos-launch", o.discovery == "server" ? (fs::path(dir) / "dds-discovery-client.xml").string() : o.transport,
+        kairos::dds::topics::run_partition(run_id), security_dir);
     if (fabric) {
       // The observer's sockets must live on the bridge: create it inside the switch namespace.
       const int home = open("/proc/self/ns/net", O_RDONLY | O_CLOEXEC);
@@ -330,6 +365,9 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
   int code = 0;
   bool interrupted = false;
   Child& plant = *std::find_if(children.begin(), children.end(), [](const Child& c) { return c.name == "kairos-plant"; });
+  int attempt = 1;
+  const int attempts = security_dir.empty() ? 1 : o.startup_attempts;
+  for (;;) {
   while (any_running(children)) {
     reap(children);
     if (clock) {
@@ -429,6 +467,30 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+  // A secure run whose processes never all matched (no step taken: the plant
+  // writes telemetry.csv only once every peer is there) is started again.
+  if (code == 1 && !interrupted && attempt < attempts && !fs::exists(fs::path(dir) / "telemetry.csv")) {
+    stop_all(children, SIGKILL, std::chrono::milliseconds(0));
+    std::fprintf(stderr, "kairos-launch: startup attempt %d of %d failed (%s); starting every process again\n", attempt,
+                 attempts, failure.c_str());
+    process_events.push_back({{"process", "all"}, {"event", "startup retried"}, {"attempt", attempt}, {"failure", failure}});
+    for (auto& c : children) {
+      std::error_code ec;
+      const auto log = fs::path(dir) / "logs" / (c.name + ".log");
+      fs::rename(log, fs::path(dir) / "logs" / (c.name + ".attempt-" + std::to_string(attempt) + ".log"), ec);
+      c.running = false;
+      c.status = 0;
+      c.expected_death = false;
+      c.restarts = 0;
+    }
+    failure.clear();
+    code = 0;
+    ++attempt;
+    spawn_all();
+    continue;
+  }
+  break;
+  }
   stop_all(children, SIGTERM, std::chrono::milliseconds(2000));  // the Discovery Server, and anything left
   observer.reset();
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -441,10 +503,15 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
     r.summary = nlohmann::json::parse(in, nullptr, false);
   }
   if (r.summary.is_discarded() || r.summary.is_null()) r.summary = nlohmann::json::object();
+  if (std::ifstream in(fs::path(dir) / "attacker.json"); in) {  // what the spoofing attacker could and could not do
+    const auto a = nlohmann::json::parse(in, nullptr, false);
+    if (!a.is_discarded()) r.summary["attacker"] = a;
+  }
   r.summary["mode"] = o.mode;
   r.summary["transport"] = o.transport;
   r.summary["isolation"] = o.isolation;
   r.summary["discovery"] = o.discovery;
+  r.summary["security"] = security_dir.empty() ? nlohmann::json("off") : nlohmann::json(security_dir);
   r.summary["launch_wall_time_s"] = wall;
   if (r.summary.contains("first_step_unix_s"))
     r.summary["launch_to_first_step_s"] = r.summary["first_step_unix_s"].get<double>() - t0_unix;
@@ -486,7 +553,7 @@ int main(int argc, char** argv) {
       "Two runs at once do not see each other: each has its own run id (a DDS partition)."};
   LaunchOptions o;
   app.add_option("--scenario", o.scenario, "scenario YAML file")->required();
-  app.add_option("--out", o.out, "run directory (with --sweep, one per scale under it)")->required();
+  app.add_option("--out", o.out, "run directory (with --sweep, one per scale under it); required unless --make-security");
   auto* sc = app.add_option("--scale", o.scale, "initial formation-error scaling S")->check(CLI::NonNegativeNumber);
   app.add_option("--sweep", o.sweep, "comma-separated scales, one distributed run each")->excludes(sc);
   app.add_option("--mode", o.mode, "lockstep (deterministic, equals kairos-sim) or realtime (paced at 1/Ts)")
@@ -525,11 +592,32 @@ int main(int argc, char** argv) {
     std::printf("removed %d leftover namespace(s)\n", kairos::tools::NetnsFabric::remove(left));
     std::exit(0);
   }, "delete every network namespace named kairos-* (left by a launcher that was SIGKILLed) and exit");
+  app.add_flag("--secure", o.secure,
+               "DDS-Security on (as if the scenario said security: enabled): every process authenticates with its own\n"
+               "certificate, may read and write only what the graph gives its role, and all traffic is encrypted")
+      ->group("Security");
+  app.add_option("--security", o.security_dir,
+                 "artifacts directory to use (from --make-security); default: new ones made in <run-dir>/security")
+      ->group("Security");
+  app.add_option("--make-security", o.make_security,
+                 "do not run: make the CAs, identities, governance and permissions of the scenario in DIR and exit\n"
+                 "(an existing CA in DIR is kept, so running it again renews identities and documents)")
+      ->group("Security");
+  app.add_option("--startup-attempts", o.startup_attempts,
+                 "secure runs: start every process again when they did not all match within --startup-timeout\n"
+                 "(Fast DDS 2.9 sometimes leaves two secure participants unmatched; docs/security.md)")
+      ->check(CLI::Range(1, 10))->capture_default_str()->group("Security");
+  app.add_option("--valid-days", o.valid_days, "validity of made certificates and permissions")
+      ->check(CLI::Range(1, 3650))->capture_default_str()->group("Security");
   app.add_flag("--quiet,-q", o.quiet, "print only the results");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (o.out.empty() && o.make_security.empty()) {
+    std::fprintf(stderr, "kairos-launch: --out is required\nRun with --help for more information.\n");
+    return 2;
   }
   if (o.isolation == "netns" && o.transport == "shm") {
     std::fprintf(stderr, "kairos-launch: --isolation netns needs UDP: shared memory does not cross network namespaces\n");
@@ -553,7 +641,18 @@ int main(int argc, char** argv) {
     std::vector<kairos::Override> ov;
     for (const auto& s : o.sets) ov.push_back(kairos::parse_override(s));
     const auto scenario = kairos::load_scenario(o.scenario, ov);
+    // A secure startup that fails does so for good (docs/security.md): give up on an attempt sooner.
+    if (app.count("--startup-timeout") == 0 && (o.secure || scenario.security || !o.security_dir.empty())) o.startup_timeout = 15;
     const std::string resolved = kairos::resolved_scenario_yaml(o.scenario, ov);
+    if (!o.make_security.empty()) {
+      kairos::security::MakeOptions mo;
+      mo.valid_days = o.valid_days;
+      const auto made = kairos::security::make_artifacts(scenario, o.make_security, mo);
+      for (const auto& f : made) std::printf("wrote %s\n", f.c_str());
+      std::printf("security artifacts for %d followers in %s (CA keys in %s/ca: keep them off the hosts)\n",
+                  scenario.followers_count(), o.make_security.c_str(), o.make_security.c_str());
+      return 0;
+    }
     if (!o.emit.empty()) {
       kairos::tools::EmitOptions eo;
       eo.kind = o.emit;
@@ -563,6 +662,8 @@ int main(int argc, char** argv) {
       eo.domain = o.domain;
       eo.mode = o.mode;
       eo.scale = o.scale;
+      eo.secure = o.secure || scenario.security || !o.security_dir.empty();
+      eo.valid_days = o.valid_days;
       for (const auto& f : kairos::tools::emit_deployment(scenario, resolved, eo, o.out)) std::printf("wrote %s\n", f.c_str());
       return 0;
     }
@@ -593,6 +694,9 @@ int main(int argc, char** argv) {
   } catch (const kairos::ScenarioError& e) {
     std::fprintf(stderr, "kairos-launch: bad scenario: %s\n", e.what());
     return 1;
+  } catch (const kairos::security::SecurityError& e) {
+    std::fprintf(stderr, "kairos-launch: security: %s\n", e.what());
+    return 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kairos-launch: error: %s\n", e.what());
     return 1;

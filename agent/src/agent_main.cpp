@@ -46,7 +46,7 @@ class AgentProcess {
  public:
   AgentProcess(const ProcessOptions& o, const Scenario& s, int id, long drop_command_at, bool resume)
       : o_(o), s_(s), id_(id), index_(id - 1), drop_command_at_(drop_command_at), resume_(resume),
-        realtime_(o.mode == "realtime"), participant_(participant_options(o, "kairos-agent-" + std::to_string(id))),
+        realtime_(o.mode == "realtime"), participant_(participant_options(o, "kairos-agent-" + std::to_string(id), security::agent_identity(id))),
         controller_(s, index_, agent::design_deadline(s)),
         checkpoint_path_((fs::path(o.run_dir) / "checkpoints" / ("agent-" + std::to_string(id) + ".json")).string()),
         checkpoint_period_steps_(std::max(1L, std::lround(s.bus.checkpoint_period / s.time.dt))) {

@@ -7,9 +7,15 @@
 //     command of step k+1 on the victim's own topic, so that it reaches the
 //     readers before the true one exists. With DDS-Security off nothing stops
 //     it; the readers count "conflicting writers" when the true sample differs.
+//     With it on, the attacker's permissions grant only kairos/attack/<i>:
+//     Fast DDS refuses the spoofing writers, the attacker says so and goes on
+//     with the actuator channel. <run-dir>/attacker.json records both.
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
+#include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
@@ -31,7 +37,7 @@ int main(int argc, char** argv) {
       argc, argv, o, nullptr, [&] {
         spdlog::set_pattern("[%H:%M:%S.%e] [kairos-attacker] [%l] %v");
         const Scenario s = load_process_scenario(o);
-        Participant p(participant_options(o, "kairos-attacker"));
+        Participant p(participant_options(o, "kairos-attacker", "attacker"));
         const auto kind = o.mode == "realtime" ? TopicKind::Latest : TopicKind::Stream;
         std::vector<std::unique_ptr<Writer<msg::Attack>>> out;
         if (!s.attacks.empty())
@@ -40,11 +46,26 @@ int main(int argc, char** argv) {
         // Spoofing writers, one per victim topic.
         std::map<int, std::unique_ptr<Writer<msg::Status>>> forged_status;
         std::map<int, std::unique_ptr<Writer<msg::Command>>> forged_command;
+        nlohmann::json refused = nlohmann::json::array();
+        auto try_writer = [&](auto make, const std::string& topic) -> decltype(make()) {
+          try {
+            return make();
+          } catch (const TransportError& e) {
+            if (o.security_dir.empty()) throw;  // without security a refused writer is a real failure
+            spdlog::warn("spoofing {} refused by DDS-Security access control: {}", topic, e.what());
+            refused.push_back(topic);
+            return nullptr;
+          }
+        };
         for (const auto& sp : s.faults.spoof) {
-          if (sp.topic == BusTopic::Status && !forged_status.count(sp.victim))
-            forged_status[sp.victim] = p.writer<msg::Status, msg::StatusPubSubType>(topics::agent_status(sp.victim), kind);
-          if (sp.topic == BusTopic::Command && !forged_command.count(sp.victim))
-            forged_command[sp.victim] = p.writer<msg::Command, msg::CommandPubSubType>(topics::agent_command(sp.victim), kind);
+          if (sp.topic == BusTopic::Status && !forged_status.count(sp.victim)) {
+            const auto topic = topics::agent_status(sp.victim);
+            forged_status[sp.victim] = try_writer([&] { return p.writer<msg::Status, msg::StatusPubSubType>(topic, kind); }, topic);
+          }
+          if (sp.topic == BusTopic::Command && !forged_command.count(sp.victim)) {
+            const auto topic = topics::agent_command(sp.victim);
+            forged_command[sp.victim] = try_writer([&] { return p.writer<msg::Command, msg::CommandPubSubType>(topic, kind); }, topic);
+          }
         }
         const attacker::Attacker adversary(s);
         attacker::Spoofer spoofer(s);
@@ -56,9 +77,11 @@ int main(int argc, char** argv) {
               const long next = k + 1;
               const double t_next = static_cast<double>(next) * s.time.dt;
               for (auto& [victim, w] : forged_status)
-                if (auto st = spoofer.forged_status(victim, next)) w->write(to_message(*st, o.run_id, next, t_next)), ++forged;
+                if (!w) continue;
+                else if (auto st = spoofer.forged_status(victim, next)) w->write(to_message(*st, o.run_id, next, t_next)), ++forged;
               for (auto& [victim, w] : forged_command)
-                if (auto u = spoofer.forged_command(victim, next))
+                if (!w) continue;
+                else if (auto u = spoofer.forged_command(victim, next))
                   w->write(command_message(*u, victim, o.run_id, next, t_next)), ++forged;
               for (std::size_t i = 0; i < out.size(); ++i) {
                 a.stamp(stamp(o.run_id, k, t));
@@ -71,6 +94,14 @@ int main(int argc, char** argv) {
               for (auto& w : out) w->wait_acknowledged(std::chrono::milliseconds(static_cast<long>(o.step_timeout_s * 1000)));
             });
         if (forged > 0) spdlog::info("published {} forged samples", forged);
+        if (!s.faults.spoof.empty()) {
+          const nlohmann::json report{{"security", !o.security_dir.empty()},
+                                      {"forged_samples_published", forged},
+                                      {"spoofing_writers_refused", refused}};
+          const auto path = std::filesystem::path(o.run_dir) / "attacker.json";
+          std::ofstream(path.string() + ".tmp") << report.dump(2) << "\n";
+          std::filesystem::rename(path.string() + ".tmp", path);
+        }
         return code;
       });
 }

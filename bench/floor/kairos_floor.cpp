@@ -35,7 +35,7 @@ bool take_step(Reader<M>& r, long step, std::optional<M>& slot, bool* repeat = n
 }
 
 int plant(const ProcessOptions& o, const Scenario& s, long steps) {
-  Participant p(participant_options(o, "floor-plant"));
+  Participant p(participant_options(o, "floor-plant", "plant"));
   const int N = s.followers_count();
   auto clock = p.writer<msg::Clock, msg::ClockPubSubType>(topics::clock(), TopicKind::Stream);
   std::vector<std::unique_ptr<Writer<msg::State>>> states;
@@ -115,7 +115,7 @@ int plant(const ProcessOptions& o, const Scenario& s, long steps) {
 // The leader and the attacker answer each tick.
 template <class M, class P>
 int ticker(const ProcessOptions& o, const Scenario& s, long steps, bool attacker) {
-  Participant p(participant_options(o, attacker ? "floor-attacker" : "floor-leader"));
+  Participant p(participant_options(o, attacker ? "floor-attacker" : "floor-leader", attacker ? "attacker" : "leader"));
   auto clock = p.reader<msg::Clock, msg::ClockPubSubType>(topics::clock(), TopicKind::Stream);
   std::vector<std::unique_ptr<Writer<M>>> out;
   const int count = attacker ? s.followers_count() : 1;
@@ -152,7 +152,7 @@ int ticker(const ProcessOptions& o, const Scenario& s, long steps, bool attacker
 }
 
 int run_agent(const ProcessOptions& o, const Scenario& s, long steps, int id) {
-  Participant p(participant_options(o, "floor-agent-" + std::to_string(id)));
+  Participant p(participant_options(o, "floor-agent-" + std::to_string(id), security::agent_identity(id)));
   const int index = id - 1;
   auto state = p.reader<msg::State, msg::StatePubSubType>(topics::plant_state(id), TopicKind::Stream);
   std::vector<std::unique_ptr<Reader<msg::Status>>> nbs;

@@ -16,5 +16,5 @@ add_library(kairos_dds
   src/clock_follower.cpp
 )
 target_include_directories(kairos_dds PUBLIC include)
-target_link_libraries(kairos_dds PUBLIC kairos_bus kairos_idl kairos_agent_core kairos_common CLI11::CLI11 PRIVATE kairos_warnings)
+target_link_libraries(kairos_dds PUBLIC kairos_security kairos_bus kairos_idl kairos_agent_core kairos_common CLI11::CLI11 PRIVATE kairos_warnings)
 target_compile_definitions(kairos_dds PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")

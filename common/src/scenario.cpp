@@ -856,6 +856,8 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
     f.done();
   }
 
+  s.security = top.choice<bool>("security", {{"enabled", true}, {"disabled", false}}, false);
+
   // Cross-field checks.
   if (s.critic.basis != CriticSpec::Basis::Quadratic && s.critic.centres.cols() != n)
     throw ScenarioError(file, "critic.centres", "each centre needs n = " + std::to_string(n) + " coordinates");

@@ -5,20 +5,22 @@
 # user. Build from the repository root:
 #   docker build -f deploy/docker/Dockerfile -t kairos:latest .
 # (No Docker engine on the development machines: this file is not built in CI.)
+# Security artifacts (kairos-launch --emit compose --secure) are mounted at
+# /kairos/security; their keys must be readable by uid 10001.
 FROM debian:12 AS build
 RUN apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
       build-essential cmake pkg-config libeigen3-dev libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev \
-      nlohmann-json3-dev libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless \
+      nlohmann-json3-dev libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless libssl-dev \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
 RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DKAIROS_BUILD_TESTS=OFF -DKAIROS_BUILD_BENCH=OFF \
     && cmake --build /build -j"$(nproc)" --target kairos-plant kairos-leader kairos-attacker kairos-agent \
-         kairos-launch kairos-echo kairos-sim kairos-design
+         kairos-launch kairos-echo kairos-intruder kairos-sim kairos-design
 
 FROM debian:12-slim
 RUN apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-      libfastrtps2.9 libfastcdr1 libyaml-cpp0.7 libspdlog1.10 libfmt9 fastdds-tools iproute2 python3 \
+      libfastrtps2.9 libfastcdr1 libyaml-cpp0.7 libspdlog1.10 libfmt9 libssl3 openssl fastdds-tools iproute2 python3 \
     && rm -rf /var/lib/apt/lists/* \
     && useradd --create-home --uid 10001 kairos \
     && mkdir -p /kairos/scenario /kairos/dds /kairos/security /runs && chown kairos /runs

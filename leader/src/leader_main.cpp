@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
       o, nullptr, [&] {
         spdlog::set_pattern("[%H:%M:%S.%e] [kairos-leader] [%l] %v");
         const Scenario s = load_process_scenario(o);
-        Participant p(participant_options(o, "kairos-leader"));
+        Participant p(participant_options(o, "kairos-leader", "leader"));
         auto out = p.writer<msg::LeaderState, msg::LeaderStatePubSubType>(
             topics::leader_state(), o.mode == "realtime" ? TopicKind::Latest : TopicKind::Stream);
         leader::Leader world(s.leader, s.time.dt);

@@ -48,7 +48,7 @@ class PlantProcess {
  public:
   PlantProcess(const ProcessOptions& o, const Scenario& s)
       : o_(o), s_(s), N_(s.followers_count()), realtime_(o.mode == "realtime"),
-        participant_(participant_options(o, "kairos-plant")), world_(s, o.scale) {
+        participant_(participant_options(o, "kairos-plant", "plant")), world_(s, o.scale) {
     const auto kind = realtime_ ? TopicKind::Latest : TopicKind::Stream;
     const auto run = o.run_id;
     clock_ = participant_.writer<msg::Clock, msg::ClockPubSubType>(topics::clock(), TopicKind::Stream);
@@ -106,6 +106,17 @@ class PlantProcess {
     long plant_held = 0;
     for (const auto& c : commands_) plant_held += c.counters().held;
     summary["messages"] = sim::message_summary(plant_rejected, plant_held, reports, repeats_);
+    // The plant's own links, one per topic it reads, with every writer DDS ever matched on it.
+    nlohmann::json links = nlohmann::json::array();
+    auto add = [&links](const auto& in) {
+      auto j = link_json(in.reader().topic(), in.counters());
+      j["writers_matched_total"] = in.reader().writers_matched_total();
+      links.push_back(j);
+    };
+    for (const auto& c : commands_) add(c);
+    for (const auto& a : attacks_) add(a);
+    add(*leader_);
+    summary["plant_links"] = links;
     summary["silent_agents"] = silent_.report(s_.time.dt, s_.bus);
     summary["writers_lost"] = lost;
     const auto leader_gaps = leader_silence_.report(s_.time.dt, s_.bus);

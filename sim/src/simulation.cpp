@@ -74,7 +74,10 @@ StepRecord Simulation::step(long k) {
     x[static_cast<std::size_t>(i)] = to_vec(link.latest()->x());
     status.push_back(to_message(agents_[static_cast<std::size_t>(i)].status(x[static_cast<std::size_t>(i)]), kRun, k, t));
     // The attacker published the forgery of step k on tick k-1: it is there first.
-    if (auto f = spoofer_.forged_status(i + 1, k)) forged[static_cast<std::size_t>(i)] = to_message(*f, kRun, k, t);
+    // With DDS-Security the attacker's permissions do not grant the victim's
+    // topic: its writer is never created and nothing forged is delivered.
+    if (!s.security)
+      if (auto f = spoofer_.forged_status(i + 1, k)) forged[static_cast<std::size_t>(i)] = to_message(*f, kRun, k, t);
   }
 
   // 3. Every agent's command from what its links hold.
@@ -111,7 +114,8 @@ StepRecord Simulation::step(long k) {
   // 4. The plant's side: commands and attacks through their links, the fallback.
   for (int i = 0; i < N; ++i) {
     auto& link = commands_[static_cast<std::size_t>(i)];
-    if (auto u = spoofer_.forged_command(i + 1, k)) link.offer(command_message(*u, i + 1, kRun, k, t), kAttackerWriter);
+    if (!s.security)
+      if (auto u = spoofer_.forged_command(i + 1, k)) link.offer(command_message(*u, i + 1, kRun, k, t), kAttackerWriter);
     link.offer(cmds[static_cast<std::size_t>(i)], kTrueWriter);
     const bool fresh = link.resolve(k);
     Vec applied;

@@ -105,3 +105,22 @@ for scenario, followers in [("paper.yaml", 4), ("directed-ring5.yaml", 5)]:
     if "<address>kairos-discovery</address>" not in cm["data"]["kairos.xml"]:
         fail("k8s: the participants are not clients of the Discovery Server Service")
     print(f"OK: {scenario}: compose (multicast and server) and k8s ({len(docs)} objects, {len(pods)} pods) are consistent")
+
+# DDS-Security in containers: compose with multicast carries the artifacts and every service uses them;
+# the combinations that need the (identity-less) Discovery Server are refused with a reason.
+out = os.path.join(a.work, "emit-compose-secure")
+launch("--scenario", os.path.join(a.scenarios, "paper.yaml"), "--out", out, "--emit", "compose", "--run-id", "79", "--secure")
+with open(os.path.join(out, "compose.yaml")) as f:
+    c = yaml.safe_load(f)
+for name, svc in c["services"].items():
+    cmd = svc["command"]
+    if "--security" not in cmd or cmd[cmd.index("--security") + 1] != "/kairos/security":
+        fail(f"secure compose: {name} does not use the artifacts: {cmd}")
+    if not os.path.isfile(os.path.join(out, "security", name, "cert.pem")):
+        fail(f"secure compose: no identity for {name}")
+for extra in (["--emit", "k8s"], ["--emit", "compose", "--discovery", "server"]):
+    r = subprocess.run([os.path.join(a.bin, "kairos-launch"), "--scenario", os.path.join(a.scenarios, "paper.yaml"),
+                        "--out", os.path.join(a.work, "emit-refused"), "--secure", *extra], capture_output=True, text=True, timeout=60)
+    if r.returncode != 2 or "not supported" not in r.stderr:
+        fail(f"--secure {' '.join(extra)}: exit {r.returncode}: {r.stderr}")
+print("OK: secure compose uses an identity per service; secure k8s / Discovery Server refused with a reason")

@@ -1,5 +1,7 @@
 """A lockstep distributed run (N + 3 processes over Fast DDS) reproduces
-kairos-sim: identical telemetry.csv, value for value."""
+kairos-sim: identical telemetry.csv, value for value. With --secure the run
+uses DDS-Security (artifacts made by the launcher in the run directory), so a
+secure run equals the insecure ones, which equal kairos-sim."""
 import os
 
 from kairos_it import Launch, args, assert_no_leftovers, compare_telemetry, fail, new_run_id, run_sim, summary
@@ -9,15 +11,17 @@ def extra(p):
     p.add_argument("--scenario", required=True)
     p.add_argument("--scale", default="1")
     p.add_argument("--transport", default="default")
+    p.add_argument("--secure", action="store_true")
 
 
 a = args(extra)
-tag = f"{os.path.splitext(a.scenario)[0]}-s{a.scale}-{a.transport}"
+tag = f"{os.path.splitext(a.scenario)[0]}-s{a.scale}-{a.transport}" + ("-secure" if a.secure else "")
 sim_dir = os.path.join(a.work, tag + "-sim")
 dist_dir = os.path.join(a.work, tag + "-dist")
 run_sim(a, a.scenario, sim_dir, ["--scale", a.scale])
 run_id = new_run_id()
-with Launch(a, a.scenario, dist_dir, run_id, ["--scale", a.scale, "--transport", a.transport]) as l:
+with Launch(a, a.scenario, dist_dir, run_id,
+            ["--scale", a.scale, "--transport", a.transport] + (["--secure"] if a.secure else [])) as l:
     code, out = l.wait(timeout=240)
 print(out)
 if code != 0:
@@ -34,6 +38,8 @@ if any(p["name"] == "kairos-attacker" for p in procs) and len(procs) != n + 3:
 diff = compare_telemetry(os.path.join(sim_dir, "telemetry.csv"), os.path.join(dist_dir, "telemetry.csv"))
 if diff:
     fail("telemetry differs from kairos-sim: " + diff)
+if (s.get("security", "off") != "off") != a.secure:
+    fail(f"summary security: {s.get('security')}, expected {'on' if a.secure else 'off'}")
 if s["mode"] != "lockstep" or not s.get("completed"):
     fail("summary: mode/completed wrong")
 for key in ("entry_time_s", "deadline_met", "max_abs_u", "formation_error_final"):

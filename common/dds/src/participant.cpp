@@ -6,10 +6,13 @@
 #include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
+#include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include <cstdlib>
 #include <filesystem>
+#include <mutex>
 
 namespace kairos::dds {
 
@@ -34,6 +37,21 @@ std::string profiles_file_for(const std::string& transport) {
 }
 
 Participant::Participant(const ParticipantOptions& o) : options_(o) {
+  // Fast DDS's own warnings and errors (e.g. why a security peer was refused)
+  // go to stderr, never into a tool's JSON on stdout.
+  static std::once_flag log_once;
+  std::call_once(log_once, [] {
+    auto consumer = std::make_unique<fdds::StdoutErrConsumer>();
+    consumer->stderr_threshold(fdds::Log::Kind::Warning);
+    fdds::Log::ClearConsumers();
+    fdds::Log::RegisterConsumer(std::move(consumer));
+    // KAIROS_DDS_LOG=warning|info: more of Fast DDS's own log (default: errors only).
+    if (const char* level = std::getenv("KAIROS_DDS_LOG")) {
+      const std::string l = level;
+      if (l == "warning") fdds::Log::SetVerbosity(fdds::Log::Kind::Warning);
+      if (l == "info") fdds::Log::SetVerbosity(fdds::Log::Kind::Info);
+    }
+  });
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   if (factory->load_XML_profiles_file(o.profiles_file) != ReturnCode_t::RETCODE_OK)
     throw TransportError("cannot load Fast DDS profiles from " + o.profiles_file);
@@ -41,11 +59,31 @@ Participant::Participant(const ParticipantOptions& o) : options_(o) {
   if (factory->get_participant_qos_from_profile(o.profile, qos) != ReturnCode_t::RETCODE_OK)
     throw TransportError("no participant profile '" + o.profile + "' in " + o.profiles_file);
   qos.name(o.name);
+  if (o.security) {
+    security::check_identity(*o.security);  // a bad file is named here, not as "initialization error"
+    auto& props = qos.properties().properties();
+    auto put = [&props](const std::string& k, const std::string& v) { props.emplace_back(k, v); };
+    const auto& f = *o.security;
+    put("dds.sec.auth.plugin", "builtin.PKI-DH");
+    put("dds.sec.auth.builtin.PKI-DH.identity_ca", "file://" + f.identity_ca);
+    put("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + f.certificate);
+    put("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + f.private_key);
+    if (!o.security_without_access_control) {
+      put("dds.sec.access.plugin", "builtin.Access-Permissions");
+      put("dds.sec.access.builtin.Access-Permissions.permissions_ca", "file://" + f.permissions_ca);
+      put("dds.sec.access.builtin.Access-Permissions.governance", "file://" + f.governance);
+      put("dds.sec.access.builtin.Access-Permissions.permissions", "file://" + f.permissions);
+    }
+    put("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  }
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(o.domain), qos, o.discovery_listener,
                                              fdds::StatusMask::none());
   if (!participant_)
     throw TransportError("cannot create a DDS participant on domain " + std::to_string(o.domain) + " with profile '" +
-                         o.profile + "' of " + o.profiles_file);
+                         o.profile + "' of " + o.profiles_file +
+                         (o.security ? " with DDS-Security as " + o.security->identity +
+                                           " (its files passed Kairos's checks; Fast DDS's log above says more)"
+                                     : std::string()));
   fdds::PublisherQos pq = fdds::PUBLISHER_QOS_DEFAULT;
   fdds::SubscriberQos sq = fdds::SUBSCRIBER_QOS_DEFAULT;
   if (!o.partition.empty()) {

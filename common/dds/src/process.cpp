@@ -4,6 +4,7 @@
 
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 
 #include "kairos/dds/topics.hpp"
 
@@ -31,21 +32,45 @@ void add_process_options(CLI::App& app, ProcessOptions& o) {
       ->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--step-timeout", o.step_timeout_s, "seconds to wait for a peer's message within a step")
       ->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--security", o.security,
+                 "DDS-Security: DIR with the artifacts (kairos-launch --make-security DIR makes them), or off.\n"
+                 "Default: on when the scenario says security: enabled, with DIR = <run-dir>/security");
 }
 
-Scenario load_process_scenario(const ProcessOptions& o) {
+Scenario load_process_scenario(ProcessOptions& o) {
   std::vector<Override> ov;
   for (const auto& s : o.sets) ov.push_back(parse_override(s));
-  return load_scenario(o.scenario, ov);
+  Scenario s = load_scenario(o.scenario, ov);
+  if (o.security == "off")
+    o.security_dir.clear();
+  else if (!o.security.empty())
+    o.security_dir = o.security;
+  else if (s.security)
+    o.security_dir = (std::filesystem::path(o.run_dir) / "security").string();
+  return s;
 }
 
-ParticipantOptions participant_options(const ProcessOptions& o, const std::string& name) {
+ParticipantOptions participant_options(const ProcessOptions& o, const std::string& name, const std::string& identity) {
   ParticipantOptions p;
   p.domain = o.domain;
   p.name = name;
   p.profiles_file = profiles_file_for(o.transport);
   p.profile = "kairos";
   p.partition = topics::run_partition(o.run_id);
+  if (!o.security_dir.empty()) p.security = security::identity_files(o.security_dir, identity);
+  return p;
+}
+
+ParticipantOptions tool_participant_options(int domain, const std::string& name, const std::string& transport,
+                                            const std::string& partition, const std::string& security_dir,
+                                            const std::string& identity) {
+  ParticipantOptions p;
+  p.domain = domain;
+  p.name = name;
+  p.profiles_file = profiles_file_for(transport);
+  p.profile = "kairos";
+  p.partition = partition;
+  if (!security_dir.empty()) p.security = security::identity_files(security_dir, identity);
   return p;
 }
 
@@ -76,6 +101,9 @@ int process_main(const std::string& description, int argc, char** argv, ProcessO
   } catch (const ScenarioError& e) {
     spdlog::error("bad scenario: {}", e.what());
     return kExitBadScenario;
+  } catch (const security::SecurityError& e) {
+    spdlog::error("security: {} -- refusing to start", e.what());
+    return kExitSecurity;
   } catch (const PeerTimeout& e) {
     spdlog::error("{}", e.what());
     return kExitPeerTimeout;

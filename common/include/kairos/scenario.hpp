@@ -208,6 +208,9 @@ struct Scenario {
   DeadlineSpec deadline;
   BusSpec bus;
   FaultSpec faults;
+  /// security: enabled -> every process joins the bus with DDS-Security
+  /// (docs/security.md); kairos-sim then refuses spoofing as the bus would.
+  bool security = false;
 
   /// kairos-attacker takes part: actuator attacks or spoofing.
   bool has_attacker() const { return !attacks.empty() || !faults.spoof.empty(); }

@@ -54,6 +54,7 @@ class Inbox {
   bool take_repeat() { return link_.take_repeat(); }
   const LinkCounters& counters() const { return link_.counters(); }
   Reader<M>& reader() { return *reader_; }
+  const Reader<M>& reader() const { return *reader_; }
 
  private:
   std::unique_ptr<Reader<M>> reader_;

@@ -34,7 +34,10 @@
 #include <memory>
 #include <mutex>
 #include <stdexcept>
+#include <optional>
 #include <string>
+
+#include "kairos/security/artifacts.hpp"
 
 namespace kairos::dds {
 
@@ -48,6 +51,13 @@ struct ParticipantOptions {
   std::string profiles_file;  ///< Fast DDS XML profiles
   std::string profile;        ///< participant profile name in that file
   std::string partition;      ///< e.g. "kairos.<run id>"; "kairos.*" matches every run (observers)
+  /// DDS-Security on: the process's identity, permissions and the CAs. They
+  /// are checked first (security::check_identity) and then loaded through
+  /// the builtin plugins PKI-DH, Access-Permissions and AES-GCM-GMAC.
+  std::optional<security::IdentityFiles> security;
+  /// Only with `security`: authentication and encryption but no access
+  /// control plugin (kairos-intruder uses it to show that peers still refuse it).
+  bool security_without_access_control = false;
   /// Optional: told about every participant, reader and writer discovered.
   eprosima::fastdds::dds::DomainParticipantListener* discovery_listener = nullptr;
 };
@@ -148,6 +158,13 @@ class Reader {
     eprosima::fastdds::dds::SubscriptionMatchedStatus s;
     r_->get_subscription_matched_status(s);
     return s.current_count;
+  }
+  /// Every writer this reader ever matched (a restarted process counts
+  /// again; an intruder that DDS-Security refused never counts).
+  int writers_matched_total() const {
+    eprosima::fastdds::dds::SubscriptionMatchedStatus s;
+    r_->get_subscription_matched_status(s);
+    return s.total_count;
   }
   const std::string& topic() const { return topic_; }
 

@@ -20,6 +20,7 @@ enum ExitCode : int {
   kExitOk = 0,
   kExitBadScenario = 1,
   kExitUsage = 2,
+  kExitSecurity = 3,     ///< a security file is missing, expired or tampered with
   kExitPeerTimeout = 4,  ///< a peer did not answer within its timeout
   kExitTransport = 5,    ///< DDS could not be set up
   kExitFailure = 6,      ///< any other error
@@ -37,11 +38,28 @@ struct ProcessOptions {
   std::string transport = "default";
   double startup_timeout_s = 30.0;
   double step_timeout_s = 10.0;
+  /// --security DIR: DDS-Security on with the artifacts in DIR; "off" forces
+  /// it off. Empty: on when the scenario says security: enabled, with the
+  /// artifacts in <run-dir>/security.
+  std::string security;
+  /// Filled by load_process_scenario: the artifacts directory, empty = off.
+  std::string security_dir;
 };
 
 void add_process_options(CLI::App& app, ProcessOptions& o);
-Scenario load_process_scenario(const ProcessOptions& o);
-ParticipantOptions participant_options(const ProcessOptions& o, const std::string& name);
+/// Loads the scenario with the --set overrides and decides whether security
+/// is on (o.security_dir).
+Scenario load_process_scenario(ProcessOptions& o);
+/// `identity` is the process's security identity (plant, leader, agent-<i>,
+/// attacker, observer), used only when security is on.
+ParticipantOptions participant_options(const ProcessOptions& o, const std::string& name, const std::string& identity);
+
+/// The participant of a tool that watches or probes a run without being one
+/// of its processes (kairos-echo, kairos-intruder, the launcher's clock
+/// observer). `transport` as for --transport; `security_dir` empty = off.
+ParticipantOptions tool_participant_options(int domain, const std::string& name, const std::string& transport,
+                                            const std::string& partition, const std::string& security_dir = "",
+                                            const std::string& identity = "observer");
 
 /// A peer did not answer in time: what() names the step and the peer.
 class PeerTimeout : public std::runtime_error {
