@@ -6,6 +6,8 @@
 #   runs/paper-learned/   certified off-policy learning from the admissible critic
 #   runs/paper-baseline/  the admissible fixed-weight critic (learning off)
 #   runs/paper/           the paper as written (learning on, literal update law)
+#   runs/paper-learned-secure/  the learned run at s = 1 on a secure bus
+#                         (DDS-Security), checked equal to the insecure one
 # Each run is lockstep, so its telemetry equals kairos-sim's value for value.
 # Usage: bash deploy/run-paper.sh [OUT_DIR] [extra kairos-launch options, e.g. --mode realtime]
 set -euo pipefail
@@ -24,6 +26,18 @@ for scenario in paper-learned paper-baseline paper; do
   "$build/bin/kairos-launch" --scenario "$here/deploy/scenarios/$scenario.yaml" \
     --sweep 0.5,1,1.5,2,2.5 --out "$out/$scenario" "$@"
 done
+echo
+echo "== paper-learned at s = 1 on a secure bus (DDS-Security: identities, permissions, encryption) =="
+"$build/bin/kairos-launch" --scenario "$here/deploy/scenarios/paper-learned.yaml" --scale 1 \
+  --out "$out/paper-learned-secure" --secure "$@"
+if [ $# -eq 0 ]; then
+  if cmp -s "$out/paper-learned/scale-1/telemetry.csv" "$out/paper-learned-secure/telemetry.csv"; then
+    echo "secure run: telemetry identical to the insecure run at s = 1, value for value"
+  else
+    echo "secure run: telemetry DIFFERS from the insecure run at s = 1" >&2
+    exit 1
+  fi
+fi
 echo
 echo "Per run: telemetry.csv, summary.json, logs/ (one per process) and figures in $out/<scenario>/scale-<s>/;"
 echo "the ||chi(t)|| overlay of all scalings in $out/<scenario>/chi_norm_sweep.png."

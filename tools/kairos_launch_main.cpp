@@ -212,6 +212,12 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
       const auto made = kairos::security::make_artifacts(scenario, security_dir, mo);
       if (!o.quiet) std::fprintf(stderr, "kairos-launch: DDS-Security on; %zu artifacts made in %s\n", made.size(), security_dir.c_str());
     }
+    // Every identity the run needs is checked here first, so that a bad file is
+    // reported by the launcher itself (exit 3) rather than by a process's log.
+    std::vector<std::string> needed{"plant", "leader", "observer"};
+    if (scenario.has_attacker()) needed.push_back("attacker");
+    for (int i = 1; i <= scenario.followers_count(); ++i) needed.push_back(kairos::security::agent_identity(i));
+    for (const auto& id : needed) kairos::security::check_identity(kairos::security::identity_files(security_dir, id));
   }
   const auto common_args = common;
   auto common_secure = [&](std::vector<std::string> argv) {
@@ -362,6 +368,7 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
                                            : o.startup_timeout + 60.0 +
                                                  (o.mode == "realtime" ? 2.0 * scenario.time.horizon : 30.0 * scenario.time.horizon);
   std::string failure;
+  bool failure_retryable = false;
   int code = 0;
   bool interrupted = false;
   Child& plant = *std::find_if(children.begin(), children.end(), [](const Child& c) { return c.name == "kairos-plant"; });
@@ -438,6 +445,8 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
     for (auto& c : children)
       if (c.failed() && failure.empty()) {
         failure = c.name + " (pid " + std::to_string(c.pid) + ") " + c.describe();
+        // Only a peer timeout (exit 4) is worth a new startup; a bad file or scenario fails again.
+        failure_retryable = WIFEXITED(c.status) && WEXITSTATUS(c.status) == 4;
         std::fprintf(stderr, "kairos-launch: %s; stopping the run (see %s/logs/%s.log)\n", failure.c_str(), dir.c_str(),
                      c.name.c_str());
         stop_all(children, SIGTERM, std::chrono::milliseconds(3000));
@@ -469,7 +478,7 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
   }
   // A secure run whose processes never all matched (no step taken: the plant
   // writes telemetry.csv only once every peer is there) is started again.
-  if (code == 1 && !interrupted && attempt < attempts && !fs::exists(fs::path(dir) / "telemetry.csv")) {
+  if (code == 1 && failure_retryable && !interrupted && attempt < attempts && !fs::exists(fs::path(dir) / "telemetry.csv")) {
     stop_all(children, SIGKILL, std::chrono::milliseconds(0));
     std::fprintf(stderr, "kairos-launch: startup attempt %d of %d failed (%s); starting every process again\n", attempt,
                  attempts, failure.c_str());
@@ -640,6 +649,9 @@ int main(int argc, char** argv) {
   try {
     std::vector<kairos::Override> ov;
     for (const auto& s : o.sets) ov.push_back(kairos::parse_override(s));
+    // --secure / --security: the run's resolved scenario says so too, so that kairos-sim
+    // on scenario.resolved.yaml reproduces it (spoofing refused).
+    if (o.secure || !o.security_dir.empty()) ov.push_back(kairos::parse_override("security=enabled"));
     const auto scenario = kairos::load_scenario(o.scenario, ov);
     // A secure startup that fails does so for good (docs/security.md): give up on an attempt sooner.
     if (app.count("--startup-timeout") == 0 && (o.secure || scenario.security || !o.security_dir.empty())) o.startup_timeout = 15;

@@ -24,8 +24,8 @@ kairos/plant/state/2 and forge kairos/agent/2/cmd during the run:
      never matches.
 3. A tampered permissions file (A's agent-2 granting itself agent 3's cmd):
    kairos-agent refuses to start, exit 3, naming the file and the reason;
-   kairos-launch with those artifacts stops the run at once and says which
-   process failed. No process is left behind."""
+   kairos-launch with those artifacts refuses the run the same way before
+   it starts anything. No process is left behind."""
 import json
 import os
 import shutil
@@ -169,7 +169,7 @@ if r.returncode != 3 or perm not in said or "signature does not verify" not in s
 run_id = new_run_id()
 with Launch(a, SCN, os.path.join(a.work, "security-T-launch"), run_id, ["--security", T, "--startup-timeout", "20"]) as l:
     code, log = l.wait(timeout=60)
-if code == 0 or "kairos-agent-2" not in log or "exit 3" not in log:
+if code != 3 or perm not in log or "signature does not verify" not in log:
     fail(f"launch with tampered permissions: exit {code}:\n{log}")
 assert_no_leftovers(run_id)
 print(f"OK: tampered permissions refused at start ({time.time() - t0:.1f} s with the launch): {said.strip()}")
