@@ -3,7 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
+
+#include "kairos/scenario.hpp"
 
 #include "kairos/telemetry.hpp"
 
@@ -45,4 +48,32 @@ TEST(StreamingHistogram, QuantilesMatchTheSortedSampleWithinOneBin) {
   for (int a : {0, 0, 0, 1, 0, 2, 0, 0, 0, 0}) ages.add(a);
   EXPECT_EQ(ages.quantile(0.5), 0.0);
   EXPECT_EQ(ages.quantile(0.95), 2.0);
+}
+
+// A follower whose command has not arrived yet (real time, first period) is
+// recorded with NaN chi, weights, residual and sigma: "not reported", not an
+// error. Infinities anywhere, and NaN in the plant's own columns, are errors.
+TEST(RunStatistics, NotReportedIsNotNonFiniteButInfinityIs) {
+  const auto s = load_scenario(std::string(KAIROS_SOURCE_DIR) + "/deploy/scenarios/paper-baseline.yaml");
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  auto record = [&](double chi, double sigma, double x) {
+    StepRecord r;
+    r.leader = Vec::Zero(s.n);
+    for (int i = 0; i < s.followers_count(); ++i) {
+      FollowerRecord f{Vec::Constant(s.n, 0.1), Vec::Zero(s.m), Vec::Zero(s.m), Vec::Zero(s.m),
+                       Vec::Constant(s.n, chi), Vec::Constant(s.critic.size(), chi), nan, sigma, 0};
+      f.x(0) = x;
+      r.followers.push_back(f);
+    }
+    return r;
+  };
+  RunStatistics quiet(s);
+  quiet.add(record(nan, nan, 0.1));
+  EXPECT_EQ(quiet.nonfinite_values(), 0);
+  RunStatistics loud(s);
+  loud.add(record(0.0, inf, 0.1));
+  EXPECT_EQ(loud.nonfinite_values(), s.followers_count());
+  RunStatistics broken(s);
+  broken.add(record(0.0, 1.0, nan));
+  EXPECT_EQ(broken.nonfinite_values(), s.followers_count());
 }

@@ -140,7 +140,7 @@ void RunStatistics::add(const StepRecord& r) {
       for (Eigen::Index c = 0; c < v->size(); ++c)
         if (std::isinf((*v)(c))) ++nonfinite_;
     if (std::isinf(f.residual)) ++nonfinite_;  // NaN: no full Bellman window (yet, or again after a resume)
-    if (!std::isfinite(f.sigma_min)) ++nonfinite_;
+    if (std::isinf(f.sigma_min)) ++nonfinite_;  // NaN: not reported, as chi and weights
   }
   const double chi = std::sqrt(chi2);
   if (steps_ == 0) chi_initial_ = chi;
