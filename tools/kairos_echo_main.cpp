@@ -6,13 +6,13 @@
 
 #include <cmath>
 #include <cstdio>
-#include <regex>
 
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
 #include "kairos/dds/discovery.hpp"
 #include "kairos/dds/participant.hpp"
 #include "kairos/dds/process.hpp"
+#include "kairos/dds/topic_types.hpp"
 #include "kairos/dds/topics.hpp"
 
 namespace msg = kairos::msg;
@@ -137,14 +137,8 @@ int main(int argc, char** argv) {
       std::printf("%s\n", g.dump(2).c_str());
       return 0;
     }
-    std::smatch m;
-    if (std::regex_match(topic, m, std::regex(R"(kairos/plant/state/\d+)"))) return echo<msg::State, msg::StatePubSubType>(p, topic, count, duration);
-    if (topic == topics::leader_state()) return echo<msg::LeaderState, msg::LeaderStatePubSubType>(p, topic, count, duration);
-    if (std::regex_match(topic, m, std::regex(R"(kairos/agent/\d+/status)"))) return echo<msg::Status, msg::StatusPubSubType>(p, topic, count, duration);
-    if (std::regex_match(topic, m, std::regex(R"(kairos/agent/\d+/cmd)"))) return echo<msg::Command, msg::CommandPubSubType>(p, topic, count, duration);
-    if (std::regex_match(topic, m, std::regex(R"(kairos/agent/\d+/report)"))) return echo<msg::Report, msg::ReportPubSubType>(p, topic, count, duration);
-    if (std::regex_match(topic, m, std::regex(R"(kairos/attack/\d+)"))) return echo<msg::Attack, msg::AttackPubSubType>(p, topic, count, duration);
-    if (topic == topics::clock()) return echo<msg::Clock, msg::ClockPubSubType>(p, topic, count, duration);
+    if (const auto code = visit_topic_type(topic, [&]<class T, class P>() { return echo<T, P>(p, topic, count, duration); }))
+      return *code;
     std::fprintf(stderr, "kairos-echo: '%s' is not a Kairos topic (see --help)\n", topic.c_str());
     return 2;
   } catch (const kairos::security::SecurityError& e) {

@@ -13,13 +13,13 @@
 
 #include <cstdio>
 #include <fstream>
-#include <regex>
 
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
 #include "kairos/dds/messages.hpp"
 #include "kairos/dds/participant.hpp"
 #include "kairos/dds/process.hpp"
+#include "kairos/dds/topic_types.hpp"
 #include "kairos/dds/topics.hpp"
 
 namespace msg = kairos::msg;
@@ -61,14 +61,11 @@ struct TypedReader : AnyReader {
   std::unique_ptr<Reader<T>> r;
 };
 std::unique_ptr<AnyReader> reader_for(Participant& p, const std::string& topic) {
-  std::smatch m;
-  if (std::regex_match(topic, m, std::regex(R"(kairos/plant/state/\d+)"))) return std::make_unique<TypedReader<msg::State, msg::StatePubSubType>>(p, topic);
-  if (topic == topics::leader_state()) return std::make_unique<TypedReader<msg::LeaderState, msg::LeaderStatePubSubType>>(p, topic);
-  if (std::regex_match(topic, m, std::regex(R"(kairos/agent/\d+/status)"))) return std::make_unique<TypedReader<msg::Status, msg::StatusPubSubType>>(p, topic);
-  if (std::regex_match(topic, m, std::regex(R"(kairos/agent/\d+/cmd)"))) return std::make_unique<TypedReader<msg::Command, msg::CommandPubSubType>>(p, topic);
-  if (std::regex_match(topic, m, std::regex(R"(kairos/attack/\d+)"))) return std::make_unique<TypedReader<msg::Attack, msg::AttackPubSubType>>(p, topic);
-  if (topic == topics::clock()) return std::make_unique<TypedReader<msg::Clock, msg::ClockPubSubType>>(p, topic);
-  throw std::invalid_argument("'" + topic + "' is not a Kairos topic kairos-intruder can read");
+  auto r = visit_topic_type(topic, [&]<class T, class P>() -> std::unique_ptr<AnyReader> {
+    return std::make_unique<TypedReader<T, P>>(p, topic);
+  });
+  if (!r) throw std::invalid_argument("'" + topic + "' is not a Kairos topic kairos-intruder can read");
+  return std::move(*r);
 }
 
 }  // namespace

@@ -76,12 +76,10 @@ int main(int argc, char** argv) {
             [&](long k, double t) {
               const long next = k + 1;
               const double t_next = static_cast<double>(next) * s.time.dt;
-              for (auto& [victim, w] : forged_status)
-                if (!w) continue;
-                else if (auto st = spoofer.forged_status(victim, next)) w->write(to_message(*st, o.run_id, next, t_next)), ++forged;
+              for (auto& [victim, w] : forged_status)  // a null writer: refused by DDS-Security
+                if (auto st = w ? spoofer.forged_status(victim, next) : std::nullopt) w->write(to_message(*st, o.run_id, next, t_next)), ++forged;
               for (auto& [victim, w] : forged_command)
-                if (!w) continue;
-                else if (auto u = spoofer.forged_command(victim, next))
+                if (auto u = w ? spoofer.forged_command(victim, next) : std::nullopt)
                   w->write(command_message(*u, victim, o.run_id, next, t_next)), ++forged;
               for (std::size_t i = 0; i < out.size(); ++i) {
                 a.stamp(stamp(o.run_id, k, t));
