@@ -153,6 +153,20 @@ void stop_all(std::vector<Child>& children, int sig, std::chrono::milliseconds g
   }
 }
 
+// The last `lines` lines of a child's log, each prefixed "  | ", so that a
+// failure's cause is on the terminal (and in CI's output), not only on disk.
+std::string log_tail(const std::string& path, std::size_t lines) {
+  std::ifstream in(path);
+  std::vector<std::string> last;
+  for (std::string line; std::getline(in, line);) {
+    last.push_back(std::move(line));
+    if (last.size() > lines) last.erase(last.begin());
+  }
+  std::string out;
+  for (const auto& l : last) out += "  | " + l + "\n";
+  return out;
+}
+
 struct LaunchOptions {
   std::string scenario, out, mode = "lockstep", transport = "default", bin_dir, sweep;
   std::vector<std::string> sets;
@@ -447,8 +461,9 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
         failure = c.name + " (pid " + std::to_string(c.pid) + ") " + c.describe();
         // Only a peer timeout (exit 4) is worth a new startup; a bad file or scenario fails again.
         failure_retryable = WIFEXITED(c.status) && WEXITSTATUS(c.status) == 4;
-        std::fprintf(stderr, "kairos-launch: %s; stopping the run (see %s/logs/%s.log)\n", failure.c_str(), dir.c_str(),
-                     c.name.c_str());
+        const std::string log = dir + "/logs/" + c.name + ".log";
+        std::fprintf(stderr, "kairos-launch: %s; stopping the run (see %s); its last lines:\n%s", failure.c_str(),
+                     log.c_str(), log_tail(log, 6).c_str());
         stop_all(children, SIGTERM, std::chrono::milliseconds(3000));
         code = 1;
       }

@@ -67,6 +67,16 @@ def assert_no_leftovers(run_id, grace=5.0):
     fail(f"processes of run {run_id} left behind: {left}")
 
 
+def datasharing_segments():
+    """Fast DDS data-sharing segments in /dev/shm. Kairos turns data sharing
+    off, so a run of its processes must not add any: a SIGKILLed holder of a
+    segment's mutex would make its peers abort."""
+    try:
+        return {f for f in os.listdir("/dev/shm") if f.startswith("fast_datasharing_")}
+    except OSError:
+        return set()
+
+
 class Launch:
     """kairos-launch in the background, killed (with its children) on exit."""
 

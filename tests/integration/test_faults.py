@@ -9,12 +9,14 @@
 3. A kill and restart of agent 2 (scheduled, SIGKILL by kairos-launch): the
    plant reports the silent span with liveliness lost, the agent resumes with
    exactly the learned state it had on disk when it died, and the formation
-   still meets its deadline. No process is left behind."""
+   still meets its deadline. No process is left behind, and no data-sharing
+   segment (whose mutex a killed process could hold) was created."""
 import json
 import os
 
 from yaml_free_graph import graph_of
-from kairos_it import Launch, args, assert_no_leftovers, compare_telemetry, fail, new_run_id, run_sim, summary
+from kairos_it import (Launch, args, assert_no_leftovers, compare_telemetry, datasharing_segments, fail, new_run_id,
+                       run_sim, summary)
 
 a = args()
 
@@ -79,11 +81,15 @@ print(f"OK: NaN status of follower 2 refused {got} times ({readers_of_2} readers
 run_id = new_run_id()
 out = os.path.join(a.work, "kill-restart")
 kill = "faults.events=[{kind: kill, process: agent, agent: 2, at: 4, restart_after: 1}]"
+segments_before = datasharing_segments()
 with Launch(a, "paper-learned.yaml", out, run_id, ["--scale", "0.5", "--set", kill]) as l:
     code, log = l.wait(timeout=180)
 if code != 0:
     fail("the kill-and-restart run failed:\n" + log)
 assert_no_leftovers(run_id)
+added = datasharing_segments() - segments_before
+if added:
+    fail(f"the run created {len(added)} Fast DDS data-sharing segments (data sharing should be off), e.g. {sorted(added)[0]}")
 s = summary(out)
 events = s.get("process_faults", [])
 if not events or events[0]["killed_at_step"] is None or events[0]["restarted_at_step"] is None:

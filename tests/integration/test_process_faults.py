@@ -1,5 +1,5 @@
-"""Killing a process mid-run ends the run with a clear message naming it,
-within the timeout, and leaves no process behind; Ctrl-C (SIGINT to the
+"""Killing a process mid-run ends the run with a clear message naming it and
+showing the end of its log, within the timeout, and leaves no process behind; Ctrl-C (SIGINT to the
 launcher) stops every process cleanly."""
 import os
 import signal
@@ -43,6 +43,30 @@ for victim, needle in [("kairos-agent-2", ["kairos-agent", "--id", "2"]), ("kair
         fail("an interrupted run claims its deadline")
     assert_no_leftovers(run_id)
     print(f"OK: killing {victim} ended the run in {elapsed:.2f} s: {s['failure']}")
+
+# A process that fails with a message: the launcher shows the end of its log,
+# so the cause is in the terminal (and in CI's output), not only on disk.
+# The leader is replaced by a script that says why it fails and exits 6.
+fake = os.path.join(a.work, "fake-bin")
+os.makedirs(fake, exist_ok=True)
+for exe in os.listdir(a.bin):
+    link = os.path.join(fake, exe)
+    if exe.startswith("kairos-") and exe != "kairos-leader" and not os.path.lexists(link):
+        os.symlink(os.path.join(os.path.abspath(a.bin), exe), link)
+with open(os.path.join(fake, "kairos-leader"), "w") as f:
+    f.write("#!/bin/sh\necho 'kairos-leader: first line'\necho 'kairos-leader: the reason it failed' >&2\nexit 6\n")
+os.chmod(os.path.join(fake, "kairos-leader"), 0o755)
+run_id = new_run_id()
+with Launch(a, "paper-baseline.yaml", os.path.join(a.work, "failing-leader"), run_id, ["--bin-dir", fake]) as l:
+    code, log = l.wait(timeout=60)
+if code == 0:
+    fail("a leader exiting 6 did not fail the run")
+if "kairos-leader (pid" not in log or "exit 6" not in log:
+    fail(f"the failure does not name the leader and its exit status:\n{log}")
+if "  | kairos-leader: first line\n  | kairos-leader: the reason it failed" not in log:
+    fail(f"the launcher's output does not show the end of the leader's log:\n{log}")
+assert_no_leftovers(run_id)
+print("OK: a failing leader's last log lines are shown with the failure")
 
 # Ctrl-C: the launcher forwards a clean stop; every process exits by itself.
 run_id = new_run_id()

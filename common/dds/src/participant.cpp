@@ -119,6 +119,12 @@ void live(Q& q) {
 }
 template <class Q>
 void apply(Q& q, TopicKind kind) {
+  // Data sharing (Fast DDS's zero-copy delivery through /dev/shm, on by
+  // default for bounded types whatever the transport) is off: a SIGKILLed
+  // peer can die holding a segment's interprocess mutex, and the survivors
+  // then abort with "Interprocess mutex timeout when locking" (seen in the
+  // kill-and-restart test). Every sample goes through the profile's transport.
+  q.data_sharing().off();
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   switch (kind) {
