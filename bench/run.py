@@ -116,8 +116,9 @@ def launch(a, scenario, out, extra, timeout, sample_rss=False):
     return json.load(open(os.path.join(out, "summary.json"))), samples
 
 
-def floor(a, scenario, steps, transport, timeout):
-    """Runs kairos-floor with the scenario's process set; returns the plant's JSON."""
+def floor(a, scenario, steps, transport, timeout, logs):
+    """Runs kairos-floor with the scenario's process set; returns the plant's JSON.
+    Each process's stderr goes to LOGS/<role>.log."""
     sc = sh([os.path.join(a.bin, "kairos-sim"), "--scenario", scenario, "--out", os.path.join(a.out, "tmp-floor-sim"),
              "--no-plots", "-q", "--set", "time.horizon=0.01"], timeout=60)
     summary = json.load(open(os.path.join(a.out, "tmp-floor-sim", "summary.json")))
@@ -127,22 +128,34 @@ def floor(a, scenario, steps, transport, timeout):
     common = ["--scenario", scenario, "--run-id", str(run_id), "--domain", str(a.domain), "--transport", transport,
               "--steps", str(steps), "--run-dir", a.out]
     exe = os.path.join(a.bin, "kairos-floor")
-    procs = [subprocess.Popen([exe, "--role", "plant", *common], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)]
+    os.makedirs(logs, exist_ok=True)
+
+    files = []
+
+    def err(role):
+        files.append(open(os.path.join(logs, "-".join(x for x in role if x not in ("--role", "--id")) + ".log"), "w"))
+        return files[-1]
+    procs = [subprocess.Popen([exe, "--role", "plant", *common], stdout=subprocess.PIPE, stderr=err(["plant"]), text=True)]
     roles = [["--role", "leader"]] + ([["--role", "attacker"]] if has_attacker else []) + \
             [["--role", "agent", "--id", str(i)] for i in range(1, n + 1)]
     for r in roles:
-        procs.append(subprocess.Popen([exe, *r, *common], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        procs.append(subprocess.Popen([exe, *r, *common], stdout=subprocess.DEVNULL, stderr=err(r)))
     try:
         out, _ = procs[0].communicate(timeout=timeout)
         for p in procs[1:]:
             p.wait(timeout=15)
+    except subprocess.TimeoutExpired as e:
+        raise RuntimeError(f"kairos-floor did not finish: {e} (stderr in {logs})") from e
     finally:
         for p in procs:
             if p.poll() is None:
                 p.kill()
         kill_run(run_id)
-    if procs[0].returncode != 0:
-        raise RuntimeError(f"kairos-floor plant exited {procs[0].returncode}")
+        for f in files:
+            f.close()
+    bad = [(" ".join(r), p.returncode) for r, p in zip([["plant"]] + roles, procs) if p.returncode != 0]
+    if bad:
+        raise RuntimeError(f"kairos-floor exited badly: {bad} (stderr in {logs})")
     res = json.loads(out.strip().splitlines()[-1])
     res["processes"] = len(procs)
     return res
@@ -236,10 +249,24 @@ def main():
             steps = 200 if a.quick else max(300, 6000 // n)
             for tr in transports:
                 print(f"lockstep {name} {tr}: {steps} steps ...", flush=True)
-                fl = floor(a, path, steps, tr, timeout=600)
-                ks, _ = launch(a, path, os.path.join(a.out, f"run-{name}-{tr}"),
-                               ["--transport", tr, "--set", f"time.horizon={steps * 0.01:g}"], timeout=900)
+                # A failed pair (a Fast DDS abort under load, seen at 35 processes) is run again, up to 3
+                # attempts, and counted; a case that fails 3 times is recorded with its error.
+                errors = []
+                for attempt in range(3):
+                    try:
+                        fl = floor(a, path, steps, tr, timeout=600,
+                                   logs=os.path.join(a.out, "floor-logs", f"{name}-{tr}-attempt-{attempt + 1}"))
+                        ks, _ = launch(a, path, os.path.join(a.out, f"run-{name}-{tr}"),
+                                       ["--transport", tr, "--set", f"time.horizon={steps * 0.01:g}"], timeout=900)
+                        break
+                    except RuntimeError as e:
+                        errors.append(str(e)[:600])
+                        print(f"  attempt {attempt + 1} failed: {str(e).splitlines()[0]}", flush=True)
+                if len(errors) == 3:
+                    rows.append({"case": name, "followers": n, "transport": tr, "steps": steps, "failed": errors})
+                    continue
                 rows.append({"case": name, "followers": n, "processes": fl["processes"], "transport": tr, "steps": steps,
+                             "failed_attempts": errors,
                              "floor_steps_per_s": fl["steps_per_second"], "floor_tick_ms_p50": fl["tick_ms_p50"],
                              "floor_tick_ms_p99": fl["tick_ms_p99"], "floor_discovery_s": fl["discovery_s"],
                              "kairos_steps_per_s": ks["steps_per_second"],
@@ -310,9 +337,15 @@ def markdown(r):
         L += ["| case | followers | processes | transport | floor steps/s | Kairos steps/s | Kairos / floor | floor tick p50/p99 [ms] | first step [s] |",
               "|---|---|---|---|---|---|---|---|---|"]
         for x in r["lockstep"]:
+            if "failed" in x:
+                L.append(f"| {x['case']} | {x['followers']} | | {x['transport']} | FAILED 3 times: {x['failed'][-1].splitlines()[0]} | | | | |")
+                continue
             L.append(f"| {x['case']} | {x['followers']} | {x['processes']} | {x['transport']} | {x['floor_steps_per_s']:.0f} | "
                      f"{x['kairos_steps_per_s']:.0f} | {x['ratio']:.2f} | {x['floor_tick_ms_p50']:.2f} / {x['floor_tick_ms_p99']:.2f} | "
                      f"{x['kairos_first_step_s']:.2f} |")
+        retried = [f"{x['case']} {x['transport']} ({len(x['failed_attempts'])})" for x in r["lockstep"] if x.get("failed_attempts")]
+        if retried:
+            L += ["", "Retried after a failed attempt (count): " + ", ".join(retried) + "; errors in bench.json."]
         L.append("")
     if "realtime" in r:
         L += ["| real time | steps | latency p50 / p99 / max [ms] | age p99 / max [steps] | stale | missing | overruns |",

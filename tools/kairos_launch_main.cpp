@@ -183,7 +183,7 @@ struct LaunchOptions {
   std::string security_dir;       // --security DIR: existing artifacts (default: made in <run-dir>/security)
   std::string make_security;      // --make-security DIR: make the artifacts and exit
   int valid_days = 30;
-  int startup_attempts = 3;       // secure runs: startups that never matched are retried
+  int startup_attempts = 5;       // secure runs: startups that never matched are retried
 };
 
 struct RunResult {
@@ -378,16 +378,17 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
   nlohmann::json process_events = nlohmann::json::array();
   const double dt = scenario.time.dt;
 
+  int attempt = 1;
+  const int attempts = security_dir.empty() ? 1 : o.startup_attempts;
+  // Counted from the first start: every startup attempt may use its whole timeout.
   const double wall_limit = o.max_wall > 0 ? o.max_wall
-                                           : o.startup_timeout + 60.0 +
+                                           : attempts * o.startup_timeout + 60.0 +
                                                  (o.mode == "realtime" ? 2.0 * scenario.time.horizon : 30.0 * scenario.time.horizon);
   std::string failure;
   bool failure_retryable = false;
   int code = 0;
   bool interrupted = false;
   Child& plant = *std::find_if(children.begin(), children.end(), [](const Child& c) { return c.name == "kairos-plant"; });
-  int attempt = 1;
-  const int attempts = security_dir.empty() ? 1 : o.startup_attempts;
   for (;;) {
   while (any_running(children)) {
     reap(children);
