@@ -463,8 +463,9 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
         // Only a peer timeout (exit 4) is worth a new startup; a bad file or scenario fails again.
         failure_retryable = WIFEXITED(c.status) && WEXITSTATUS(c.status) == 4;
         const std::string log = dir + "/logs/" + c.name + ".log";
-        std::fprintf(stderr, "kairos-launch: %s; stopping the run (see %s); its last lines:\n%s", failure.c_str(),
-                     log.c_str(), log_tail(log, 6).c_str());
+        const std::string tail = log_tail(log, 6);
+        std::fprintf(stderr, "kairos-launch: %s; stopping the run (see %s)%s\n%s", failure.c_str(), log.c_str(),
+                     tail.empty() ? ", its log is empty" : "; its last lines:", tail.c_str());
         stop_all(children, SIGTERM, std::chrono::milliseconds(3000));
         code = 1;
       }

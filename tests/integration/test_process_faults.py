@@ -1,6 +1,7 @@
-"""Killing a process mid-run ends the run with a clear message naming it and
-showing the end of its log, within the timeout, and leaves no process behind; Ctrl-C (SIGINT to the
-launcher) stops every process cleanly."""
+"""Killing a process mid-run ends the run with a clear message naming it,
+within the timeout, and leaves no process behind; a process that fails with
+a message has the end of its log shown with the failure; Ctrl-C (SIGINT to
+the launcher) stops every process cleanly."""
 import os
 import signal
 import time
