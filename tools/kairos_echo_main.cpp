@@ -143,9 +143,9 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const kairos::security::SecurityError& e) {
     std::fprintf(stderr, "kairos-echo: security: %s\n", e.what());
-    return 3;
+    return kairos::dds::kExitSecurity;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kairos-echo: %s\n", e.what());
-    return 5;
+    return kairos::dds::kExitTransport;
   }
 }

@@ -122,10 +122,10 @@ int main(int argc, char** argv) {
     p = std::make_unique<Participant>(po);
   } catch (const kairos::security::SecurityError& e) {
     std::fprintf(stderr, "kairos-intruder: security: %s\n", e.what());
-    return 3;
+    return kairos::dds::kExitSecurity;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kairos-intruder: %s\n", e.what());
-    return 5;
+    return kairos::dds::kExitTransport;
   }
 
   std::vector<Endpoint> endpoints;

@@ -13,7 +13,6 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -24,6 +23,7 @@
 #include "kairos/dds/messages.hpp"
 #include "kairos/dds/process.hpp"
 #include "kairos/dds/topics.hpp"
+#include "kairos/sim/summary.hpp"
 
 namespace msg = kairos::msg;
 using namespace kairos;
@@ -96,9 +96,7 @@ int main(int argc, char** argv) {
           const nlohmann::json report{{"security", !o.security_dir.empty()},
                                       {"forged_samples_published", forged},
                                       {"spoofing_writers_refused", refused}};
-          const auto path = std::filesystem::path(o.run_dir) / "attacker.json";
-          std::ofstream(path.string() + ".tmp") << report.dump(2) << "\n";
-          std::filesystem::rename(path.string() + ".tmp", path);
+          sim::write_atomically((std::filesystem::path(o.run_dir) / "attacker.json").string(), report.dump(2) + "\n");
         }
         return code;
       });

@@ -51,14 +51,7 @@ Scenario load_process_scenario(ProcessOptions& o) {
 }
 
 ParticipantOptions participant_options(const ProcessOptions& o, const std::string& name, const std::string& identity) {
-  ParticipantOptions p;
-  p.domain = o.domain;
-  p.name = name;
-  p.profiles_file = profiles_file_for(o.transport);
-  p.profile = "kairos";
-  p.partition = topics::run_partition(o.run_id);
-  if (!o.security_dir.empty()) p.security = security::identity_files(o.security_dir, identity);
-  return p;
+  return tool_participant_options(o.domain, name, o.transport, topics::run_partition(o.run_id), o.security_dir, identity);
 }
 
 ParticipantOptions tool_participant_options(int domain, const std::string& name, const std::string& transport,
