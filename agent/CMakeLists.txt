@@ -2,7 +2,6 @@
 add_library(kairos_agent_core
   src/critic.cpp
   src/policy.cpp
-  src/cost.cpp
   src/bellman.cpp
   src/replay_stack.cpp
   src/critic_update.cpp
@@ -10,6 +9,7 @@ add_library(kairos_agent_core
   src/follower.cpp
   src/off_policy.cpp
   src/certification.cpp
+  src/policy_iteration.cpp
   src/checkpoint.cpp
 )
 target_include_directories(kairos_agent_core PUBLIC include)

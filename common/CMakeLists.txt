@@ -8,6 +8,7 @@ add_library(kairos_common
   src/two_power.cpp
   src/faults.cpp
   src/telemetry.cpp
+  src/cost.cpp
 )
 target_include_directories(kairos_common PUBLIC include)
 target_link_libraries(kairos_common

@@ -125,41 +125,111 @@ TEST(Certification, AcceptsTheTrueValueAndRejectsWhatIsNotABowlOrDoesNotFit) {
 }
 
 namespace {
-nlohmann::json run(const std::vector<Override>& ov, double scale) {
+struct LearnedRun {
+  nlohmann::json summary;
+  std::vector<double> t, cost;  ///< sum_i J_i(t_k) per step
+  std::vector<Vec> commands;    ///< every agent's u_c(k), stacked
+};
+LearnedRun run(const std::vector<Override>& ov, double scale) {
   const Scenario s = load_scenario(KAIROS_SOURCE_DIR "/deploy/scenarios/paper-learned.yaml", ov);
   sim::Simulation sim(s, scale);
-  RunStatistics st(s);
-  sim.run([&](const StepRecord& r) { st.add(r); });
+  RunStatistics st(s, sim.design().lambda_x);
+  LearnedRun out;
+  sim.run([&](StepRecord& r) {
+    st.add(r);
+    double total = 0.0;
+    Vec u(s.m * s.followers_count());
+    for (std::size_t i = 0; i < r.followers.size(); ++i) {
+      total += r.followers[i].cost;
+      u.segment(static_cast<Eigen::Index>(i) * s.m, s.m) = r.followers[i].command;
+    }
+    out.t.push_back(r.t);
+    out.cost.push_back(total);
+    out.commands.push_back(u);
+  });
   std::vector<nlohmann::json> reports;
   for (const auto& a : sim.controllers()) reports.push_back(sim::agent_report(s, a));
-  return sim::build_summary(s, scale, sim.design(), st, reports, 0.0);
+  out.summary = sim::build_summary(s, scale, sim.design(), st, reports, 0.0);
+  return out;
+}
+/// J over [from, T] of a run, from its cumulative cost.
+double cost_from(const LearnedRun& r, double from) {
+  for (std::size_t k = 0; k < r.t.size(); ++k)
+    if (r.t[k] >= from - 1e-9) return r.cost.back() - r.cost[k];
+  return 0.0;
 }
 }  // namespace
 
 // With certification on, no configuration of the ablation ends worse than the
 // same configuration with learning off (the admissible policy it started from,
-// with the same exploration): entry time and final formation error.
+// with the same exploration): entry time, final formation error, and the cost
+// J from the latest first hand-over to the end.
 class CertifiedNeverWorse : public ::testing::TestWithParam<std::tuple<int, double>> {};
 
 TEST_P(CertifiedNeverWorse, ThanThePolicyItStartedFrom) {
   const std::vector<std::vector<std::string>> configs = {
-      {},
-      {"learning.excitation.kind=sines", "learning.excitation.amplitude=0.05",
-       "learning.excitation.frequencies=[1.3, 2.9, 4.7]", "learning.excitation.stop=8.0", "cost.lambda_x=0"},
-      {"learning.compensate_neighbours=false"}};
+      {},  // paper-learned.yaml: structured quadratic learner, least squares and the greedy step
+      {"learning.compensate_neighbours=false"},
+      // the paper's two-power gradient flow on the same off-policy residual, in the critic's own basis
+      {"learning.learner.basis=same", "learning.learner.evaluation=gradient_flow", "learning.replay.period=0.05",
+       "learning.replay.stop=8", "learning.certification.start=0", "learning.certification.stop=60",
+       "learning.certification.ready_saturation=1", "learning.certification.policy_trust=0.1",
+       "learning.certification.residual_tolerance=0.2", "learning.integrator.newton_iterations=3"}};
   const auto [c, scale] = GetParam();
   std::vector<Override> ov;
   for (const auto& x : configs[static_cast<std::size_t>(c)]) ov.push_back(parse_override(x));
   const auto learned = run(ov, scale);
   ov.push_back(parse_override("learning.enabled=false"));
   const auto fixed = run(ov, scale);
-  ASSERT_TRUE(fixed["deadline_met"].get<bool>());
-  EXPECT_TRUE(learned["deadline_met"].get<bool>()) << learned["verdict"];
-  EXPECT_LE(learned["entry_time_s"].get<double>(), fixed["entry_time_s"].get<double>() + 0.011);
-  EXPECT_LE(learned["formation_error_final"].get<double>(), 1.01 * fixed["formation_error_final"].get<double>() + 1e-9);
-  EXPECT_TRUE(learned["critics_healthy"].get<bool>());
-  EXPECT_EQ(learned["nonfinite_values"].get<long>(), 0);
+  const auto& l = learned.summary;
+  const auto& f = fixed.summary;
+  ASSERT_TRUE(f["deadline_met"].get<bool>());
+  EXPECT_TRUE(l["deadline_met"].get<bool>()) << l["verdict"];
+  EXPECT_LE(l["entry_time_s"].get<double>(), f["entry_time_s"].get<double>() + 0.011);
+  EXPECT_LE(l["formation_error_final"].get<double>(), 1.01 * f["formation_error_final"].get<double>() + 1e-9);
+  EXPECT_TRUE(l["critics_healthy"].get<bool>());
+  EXPECT_EQ(l["nonfinite_values"].get<long>(), 0);
+  const auto& after = l["cost"]["after_handover"];
+  if (!after.is_null()) {
+    const double t_l = after["from_s"].get<double>();
+    EXPECT_NEAR(after["total"].get<double>(), cost_from(learned, t_l), 1e-6 * cost_from(learned, t_l));
+    EXPECT_LE(after["total"].get<double>(), 1.02 * cost_from(fixed, t_l)) << "from t_L = " << t_l;
+  }
+  if (c == 0) {  // the structured learner takes charge on every agent
+    for (const auto& a : l["agents"]) EXPECT_GE(a["updates_accepted"].get<long>(), 1) << "agent " << a["id"];
+    ASSERT_FALSE(after.is_null());
+    EXPECT_LE(after["total"].get<double>(), 0.7 * cost_from(fixed, after["from_s"].get<double>()));
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Ablation, CertifiedNeverWorse,
                          ::testing::Combine(::testing::Values(0, 1, 2), ::testing::Values(0.5, 1.0, 1.5, 2.0, 2.5)));
+
+// The control switch: learning.hand_over=false learns and certifies as with
+// hand-overs but never hands over, so its closed loop is the fixed critic's
+// with the same exploration, value for value; a hand-over changes the
+// commands that follow it, and none before it.
+TEST(HandOver, TheControlNeverHandsOverAndAHandOverChangesWhatFollows) {
+  const auto learned = run({}, 1.0);
+  const auto control = run({parse_override("learning.hand_over=false")}, 1.0);
+  const auto off = run({parse_override("learning.enabled=false")}, 1.0);
+  ASSERT_EQ(control.commands.size(), off.commands.size());
+  for (std::size_t k = 0; k < off.commands.size(); ++k)
+    ASSERT_EQ(control.commands[k], off.commands[k]) << "step " << k;
+  long certified = 0;
+  for (const auto& a : control.summary["agents"]) {
+    EXPECT_EQ(a["updates_accepted"].get<long>(), 0);
+    certified += a["certified_not_handed_over"].get<long>();
+    for (const auto& cand : a["candidates"]) EXPECT_FALSE(cand["installed"].get<bool>());
+  }
+  EXPECT_GT(certified, 0) << "the control certified no candidate: it is no control for learning";
+  EXPECT_TRUE(control.summary["cost"]["after_handover"].is_null());
+  // The learned run: identical up to the first hand-over's step, different after.
+  const double first = learned.summary["cost"]["after_handover"]["earliest_first_handover_s"].get<double>();
+  std::size_t k = 0;
+  for (; k < learned.t.size() && learned.t[k] <= first + 1e-9; ++k)
+    ASSERT_EQ(learned.commands[k], control.commands[k]) << "t = " << learned.t[k];
+  bool differs = false;
+  for (; k < learned.t.size() && learned.t[k] <= first + 0.05; ++k) differs = differs || learned.commands[k] != control.commands[k];
+  EXPECT_TRUE(differs) << "the hand-over at " << first << " s changed no command in the next 50 ms";
+}

@@ -22,9 +22,9 @@ struct Run {
 
 Run run(const Scenario& s, double scale) {
   sim::Simulation sim(s, scale);
-  RunStatistics stats(s);
+  RunStatistics stats(s, sim.design().lambda_x);
   Run r;
-  sim.run([&](const StepRecord& rec) {
+  sim.run([&](StepRecord& rec) {
     stats.add(rec);
     r.records.push_back(rec);
   });

@@ -67,13 +67,16 @@ TEST(RunStatistics, NotReportedIsNotNonFiniteButInfinityIs) {
     }
     return r;
   };
-  RunStatistics quiet(s);
-  quiet.add(record(nan, nan, 0.1));
+  RunStatistics quiet(s, 0.0);
+  auto r1 = record(nan, nan, 0.1);
+  quiet.add(r1);
   EXPECT_EQ(quiet.nonfinite_values(), 0);
-  RunStatistics loud(s);
-  loud.add(record(0.0, inf, 0.1));
+  RunStatistics loud(s, 0.0);
+  auto r2 = record(0.0, inf, 0.1);
+  loud.add(r2);
   EXPECT_EQ(loud.nonfinite_values(), s.followers_count());
-  RunStatistics broken(s);
-  broken.add(record(0.0, 1.0, nan));
+  RunStatistics broken(s, 0.0);
+  auto r3 = record(0.0, 1.0, nan);
+  broken.add(r3);
   EXPECT_EQ(broken.nonfinite_values(), s.followers_count());
 }

@@ -79,13 +79,27 @@ json FollowerController::checkpoint(long step) const {
   json recent = json::array();
   for (const auto& c : recent_chi_) recent.push_back(vec(c));
   j["recent_chi"] = recent;
+  json recent_u = json::array(), recent_g = json::array();
+  for (const auto& u : recent_command_) recent_u.push_back(vec(u));
+  for (const auto& g : recent_gain_) recent_g.push_back(vec(g));
+  j["recent_command"] = recent_u;
+  j["recent_gain"] = recent_g;
+  j["learned_in_charge"] = charge_learned_;
+  j["learned_weights"] = vec(learned_weights_);
+
+  json cands = json::array();
+  for (const auto& c : handovers_.candidates)
+    cands.push_back({{"t", c.t}, {"weights", vec(c.weights)}, {"certified", c.certified}, {"installed", c.installed},
+                     {"reason", c.reason}, {"residual_ratio", c.residual_ratio}});
   j["pending"] = pending_ ? point(*pending_) : json(nullptr);
   json gains = json::array();
   for (const auto& g : previous_neighbour_gains_) gains.push_back(vec(g));
   j["previous_neighbour_gains"] = gains;
   j["handovers"] = {{"accepted", handovers_.accepted}, {"rejected", handovers_.rejected},
                     {"rejections", handovers_.rejections}, {"last_reason", handovers_.last_reason},
-                    {"accepted_at", handovers_.accepted_at}};
+                    {"accepted_at", handovers_.accepted_at},
+                    {"certified_not_handed_over", handovers_.certified_not_handed_over},
+                    {"candidates", cands}};
   return j;
 }
 
@@ -95,10 +109,12 @@ void FollowerController::restore(const json& j, bool contiguous) {
     if (j.at("follower").get<int>() != index_ + 1)
       throw std::invalid_argument("checkpoint: it is follower " + std::to_string(j.at("follower").get<int>()) + "'s, not " +
                                   std::to_string(index_ + 1) + "'s");
-    const Eigen::Index K = basis_.size(), n = scenario_.n, m = scenario_.m;
+    const Eigen::Index K = basis_.size(), KL = learner_basis_.size(), n = scenario_.n, m = scenario_.m;
     if (j.at("basis_size").get<int>() != K) throw std::invalid_argument("checkpoint: a critic of another basis size");
     weights_ = vec(j.at("weights"), K, "weights");
-    learner_ = vec(j.at("learner"), K, "learner");
+    learner_ = vec(j.at("learner"), KL, "learner");
+    charge_learned_ = j.at("learned_in_charge").get<bool>();
+    learned_weights_ = vec(j.at("learned_weights"), charge_learned_ ? KL : -1, "learned weights");
     last_command_ = vec(j.at("last_command"), m, "last_command");
     learning_ = j.at("learning").get<bool>();
     sigma_min_ = j.at("sigma_min").get<double>();
@@ -124,9 +140,15 @@ void FollowerController::restore(const json& j, bool contiguous) {
       windows_.push_back(std::move(pts));
     }
     samples_.clear();
-    for (const auto& smp : j.at("off_policy_samples")) samples_.push_back({vec(smp.at("delta_psi"), K, "off-policy sample"), smp.at("rho").get<double>()});
+    for (const auto& smp : j.at("off_policy_samples")) samples_.push_back({vec(smp.at("delta_psi"), KL, "off-policy sample"), smp.at("rho").get<double>()});
     recent_chi_.clear();
     for (const auto& c : j.at("recent_chi")) recent_chi_.push_back(vec(c, n, "recent chi"));
+    recent_command_.clear();
+    for (const auto& u : j.at("recent_command")) recent_command_.push_back(vec(u, m, "recent command"));
+    recent_gain_.clear();
+    for (const auto& g : j.at("recent_gain")) recent_gain_.push_back(vec(g, m, "recent gain"));
+    if (recent_command_.size() != recent_chi_.size() || recent_gain_.size() != recent_chi_.size())
+      throw std::invalid_argument("checkpoint: the recent closed-loop histories differ in length");
     pending_ = j.at("pending").is_null() ? std::nullopt : std::optional<WindowPoint>(point(j.at("pending")));
     previous_neighbour_gains_.clear();
     for (const auto& g : j.at("previous_neighbour_gains")) previous_neighbour_gains_.push_back(vec(g, m, "neighbour gain"));
@@ -136,6 +158,12 @@ void FollowerController::restore(const json& j, bool contiguous) {
     handovers_.rejections = ho.at("rejections").get<std::map<std::string, long>>();
     handovers_.last_reason = ho.at("last_reason").get<std::string>();
     handovers_.accepted_at = ho.at("accepted_at").get<std::vector<double>>();
+    handovers_.certified_not_handed_over = ho.at("certified_not_handed_over").get<long>();
+    handovers_.candidates.clear();
+    for (const auto& c : ho.at("candidates"))
+      handovers_.candidates.push_back({c.at("t").get<double>(), vec(c.at("weights"), -1, "candidate"),
+                                       c.at("certified").get<bool>(), c.at("installed").get<bool>(),
+                                       c.at("reason").get<std::string>(), c.at("residual_ratio").get<double>()});
   } catch (const nlohmann::json::exception& e) {
     throw std::invalid_argument(std::string("checkpoint: malformed (") + e.what() + ")");
   }
@@ -147,6 +175,8 @@ void FollowerController::discontinuity() {
   window_points_.clear();
   pending_.reset();
   recent_chi_.clear();
+  recent_command_.clear();
+  recent_gain_.clear();
 }
 
 }  // namespace kairos::agent

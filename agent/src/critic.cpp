@@ -8,8 +8,11 @@ namespace kairos::agent {
 CriticBasis::CriticBasis(const CriticSpec& spec)
     : basis_(spec.basis), scale_(spec.normalisation), centres_(spec.centres), widths_(spec.widths) {
   const auto n = scale_.size();
-  size_ = basis_ == CriticSpec::Basis::Quadratic ? static_cast<int>(n * (n + 1) / 2)
-                                                  : static_cast<int>(centres_.rows());
+  size_ = basis_ == CriticSpec::Basis::Quadratic       ? static_cast<int>(n * (n + 1) / 2)
+          : basis_ == CriticSpec::Basis::QuadraticBowl ? 3
+                                                       : static_cast<int>(centres_.rows());
+  if (basis_ == CriticSpec::Basis::QuadraticBowl && n % 2 != 0)
+    throw std::invalid_argument("critic: the quadratic_bowl basis needs chi = (position, velocity) of even dimension");
 }
 
 void CriticBasis::evaluate(const Vec& chi, Vec& phi, Mat& jac) const {
@@ -18,6 +21,21 @@ void CriticBasis::evaluate(const Vec& chi, Vec& phi, Mat& jac) const {
   const Vec x = chi.cwiseQuotient(scale_);
   phi.resize(size_);
   jac.resize(size_, n);
+  if (basis_ == CriticSpec::Basis::QuadraticBowl) {
+    // phi = (|p_bar|^2, p_bar . v_bar, |v_bar|^2), chi_bar = (p_bar, v_bar)
+    const Eigen::Index m = n / 2;
+    phi(0) = x.head(m).squaredNorm();
+    phi(1) = x.head(m).dot(x.tail(m));
+    phi(2) = x.tail(m).squaredNorm();
+    jac.setZero();
+    for (Eigen::Index l = 0; l < m; ++l) {
+      jac(0, l) = 2.0 * x(l) / scale_(l);
+      jac(1, l) = x(m + l) / scale_(l);
+      jac(1, m + l) = x(l) / scale_(m + l);
+      jac(2, m + l) = 2.0 * x(m + l) / scale_(m + l);
+    }
+    return;
+  }
   if (basis_ == CriticSpec::Basis::Quadratic) {
     jac.setZero();
     int k = 0;

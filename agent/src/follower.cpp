@@ -1,5 +1,6 @@
 #include "kairos/agent/follower.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -7,6 +8,7 @@
 
 #include "kairos/agent/policy.hpp"
 #include "kairos/agent/certification.hpp"
+#include "kairos/agent/policy_iteration.hpp"
 #include "kairos/graph.hpp"
 #include "kairos/input_model.hpp"
 
@@ -17,8 +19,7 @@ FollowerController::FollowerController(const Scenario& s, int index, const Deadl
       index_(index),
       design_(design),
       basis_(s.critic),
-      penalty_{s.cost.q, design.lambda_x, s.cost.kappa1, s.cost.kappa2, s.learning.gamma1,
-               0.5 * (s.learning.gamma2 + 1.0)},
+      penalty_(state_penalty(s, design.lambda_x)),
       window_(static_cast<int>(std::llround(s.learning.window / s.time.dt)), basis_.size(), s.time.dt),
       replay_(s.learning.replay.capacity, basis_.size(), s.learning.replay.selection),
       objective_(design.exponents),
@@ -27,7 +28,8 @@ FollowerController::FollowerController(const Scenario& s, int index, const Deadl
       last_command_(Vec::Zero(s.m)),
       learning_(s.learning.enabled),
       replay_period_steps_(std::llround(s.learning.replay.period / s.time.dt)),
-      learner_(s.critic.initial_weights),
+      learner_basis_(s.learner_critic()),
+      learner_(s.learner_critic().initial_weights),
       certification_period_steps_(std::llround(s.learning.certification.period / s.time.dt)) {
   if (index < 0 || index >= s.followers_count()) throw std::out_of_range("FollowerController: bad follower index");
 }
@@ -54,9 +56,9 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
   FollowerOutput out;
   out.chi = coordination_error(g, index_, x - f.offset, shifted, leader_state);
 
-  // 2. policy and running cost with W_k
+  // 2. policy and running cost with W_k (the critic in charge)
   basis_.evaluate(out.chi, phi_, jac_);
-  const Vec grad = jac_.transpose() * weights_;
+  const Vec grad = charge_learned_ ? gradient_in_charge(out.chi) : Vec(jac_.transpose() * weights_);
   const double kappa = g.kappa(index_);
   const Vec gi = input_diagonal(scenario_.input_matrix, index_, x);
   const Vec di = input_diagonal(scenario_.disturbance_matrix, index_, x);
@@ -71,7 +73,7 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
 
   // The off-policy learner evaluates its own running cost from the stored windows.
   if (scenario_.learning.method == LearningSpec::Method::CertifiedOffPolicy) {
-    out.weights = weights_;
+    out.weights = published_weights();
     off_policy_step(k, t, out.chi, out.command, kappa * gi, nbs, out);
     if (!out.command.allFinite()) throw std::runtime_error("follower " + std::to_string(index_ + 1) + ": non-finite command");
     last_command_ = out.command;
@@ -127,14 +129,27 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
   return out;
 }
 
+Vec FollowerController::published_weights() const {
+  if (!scenario_.separate_learner()) return weights_;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Vec w = Vec::Constant(basis_.size() + learner_basis_.size(), nan);
+  if (charge_learned_) w.tail(learner_basis_.size()) = learned_weights_;
+  else w.head(basis_.size()) = weights_;
+  return w;
+}
+
+Vec FollowerController::gradient_in_charge(const Vec& chi) const {
+  Vec phi;
+  Mat jac;
+  basis_in_charge().evaluate(chi, phi, jac);
+  return jac.transpose() * weights_in_charge();
+}
+
 TargetPolicy FollowerController::target_policy() const {
   // The policy of the certified critic (the one in charge).
   return [this](const Vec& chi, const Vec& gain) {
-    Vec phi;
-    Mat jac;
-    basis_.evaluate(chi, phi, jac);
     return saturated_policy(scenario_.control.u_bar, scenario_.control.r, velocity_channel_matrix(gain),
-                            jac.transpose() * weights_);
+                            gradient_in_charge(chi));
   };
 }
 
@@ -142,7 +157,7 @@ void FollowerController::reevaluate_samples() {
   samples_.clear();
   const auto pi = target_policy();
   for (const auto& w : windows_)
-    samples_.push_back(off_policy_sample(basis_, w, scenario_.time.dt, pi, penalty_, scenario_.control.u_bar,
+    samples_.push_back(off_policy_sample(learner_basis_, w, scenario_.time.dt, pi, penalty_, scenario_.control.u_bar,
                                          scenario_.control.r));
 }
 
@@ -167,17 +182,17 @@ void FollowerController::off_policy_step(long k, double t, const Vec& chi, const
     if (window_points_.size() == w_steps + 1 && tp >= L.replay.start - 1e-12 && tp <= L.replay.stop + 1e-12 &&
         kp % replay_period_steps_ == 0) {
       windows_.emplace_back(window_points_.begin(), window_points_.end());
-      samples_.push_back(off_policy_sample(basis_, windows_.back(), scenario_.time.dt, target_policy(), penalty_,
+      samples_.push_back(off_policy_sample(learner_basis_, windows_.back(), scenario_.time.dt, target_policy(), penalty_,
                                            scenario_.control.u_bar, scenario_.control.r));
       if (static_cast<int>(windows_.size()) > L.replay.capacity) {
         windows_.erase(windows_.begin());
         samples_.erase(samples_.begin());
       }
-      if (static_cast<int>(samples_.size()) >= basis_.size()) {
-        Mat psi(basis_.size(), static_cast<Eigen::Index>(samples_.size()));
+      if (static_cast<int>(samples_.size()) >= learner_basis_.size()) {
+        Mat psi(learner_basis_.size(), static_cast<Eigen::Index>(samples_.size()));
         for (std::size_t q = 0; q < samples_.size(); ++q)
           psi.col(static_cast<Eigen::Index>(q)) = samples_[q].delta_psi / regressor_norm(samples_[q].delta_psi);
-        sigma_min_ = Eigen::JacobiSVD<Mat>(psi).singularValues()(basis_.size() - 1);
+        sigma_min_ = Eigen::JacobiSVD<Mat>(psi).singularValues()(learner_basis_.size() - 1);
         if (!informativity_time_ && sigma_min_ > L.replay.informativity_threshold) informativity_time_ = tp;
       }
     }
@@ -185,15 +200,25 @@ void FollowerController::off_policy_step(long k, double t, const Vec& chi, const
   pending_ = WindowPoint{chi, command, gain, Vec()};
   previous_neighbour_gains_.clear();
   for (const auto& n : nbs) previous_neighbour_gains_.push_back(n.input_diagonal);
+  const auto recent_steps = static_cast<std::size_t>(std::llround(L.certification.recent / scenario_.time.dt));
   recent_chi_.push_back(chi);
-  while (recent_chi_.size() > static_cast<std::size_t>(std::llround(L.certification.recent / scenario_.time.dt)))
-    recent_chi_.pop_front();
+  recent_command_.push_back(command);
+  recent_gain_.push_back(gain);
+  while (recent_chi_.size() > recent_steps) recent_chi_.pop_front();
+  while (recent_command_.size() > recent_steps) recent_command_.pop_front();
+  while (recent_gain_.size() > recent_steps) recent_gain_.pop_front();
 
   out.sigma_min = sigma_min_;
   out.residual = samples_.empty() ? std::numeric_limits<double>::quiet_NaN()
                                   : bellman_residual(learner_, samples_.back().delta_psi, samples_.back().rho);
+  const bool gradient_flow = L.learner.evaluation == LearnerSpec::Evaluation::GradientFlow;
+  if (learning_ && !samples_.empty() && !gradient_flow) {
+    if (k > 0 && k % certification_period_steps_ == 0 && static_cast<int>(samples_.size()) >= L.replay.capacity &&
+        ready_for_attempt(t))
+      try_handover(t);
+  }
   // The learner: the two-power update on the off-policy residuals.
-  if (learning_ && !samples_.empty()) {
+  if (learning_ && !samples_.empty() && gradient_flow) {
     objective_.clear();
     for (const auto& smp : samples_) objective_.add(smp.delta_psi, smp.rho, L.k1_replay, L.k2_replay);
     alpha_c_ = alpha_for_current_stack();
@@ -203,12 +228,14 @@ void FollowerController::off_policy_step(long k, double t, const Vec& chi, const
                    : euler_update(objective_, learner_, h);
     if (!next.allFinite() || next.norm() > L.health.max_weight_norm) {
       ++health_.rejected_updates;
-      next = weights_;  // restart the learner from the certified critic
+      // restart the learner from the certified critic (or where it started, for a learner basis of its own)
+      next = !scenario_.separate_learner() ? weights_ : charge_learned_ ? learned_weights_ : learner_basis_initial();
     }
     learner_ = next;
     // Hand-overs only from a full replay stack: a fit to a few windows passes
     // any residual check and says nothing about the rest of the region.
-    if (k > 0 && k % certification_period_steps_ == 0 && static_cast<int>(samples_.size()) >= L.replay.capacity)
+    if (k > 0 && k % certification_period_steps_ == 0 && static_cast<int>(samples_.size()) >= L.replay.capacity &&
+        ready_for_attempt(t))
       try_handover(t);
   }
   out.alpha_c = learning_ ? alpha_c_ : 0.0;
@@ -216,54 +243,236 @@ void FollowerController::off_policy_step(long k, double t, const Vec& chi, const
   out.handovers_rejected = handovers_.rejected;
 }
 
-void FollowerController::try_handover(double t) {
+bool FollowerController::ready_for_attempt(double t) const {
   const auto& C = scenario_.learning.certification;
-  Certificate cert;
-  if (C.enabled) {
-    std::vector<Vec> probes;
-    for (const auto& w : windows_) probes.push_back(w.front().chi);
-    probes.insert(probes.end(), recent_chi_.begin(), recent_chi_.end());
-    // And the operating region itself: fixed pseudo-random directions (the
-    // same in every run) at radii up to r_Omega.
-    std::uint64_t seed = 0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(index_ + 1);
-    auto next = [&seed] {
-      seed ^= seed << 13;
-      seed ^= seed >> 7;
-      seed ^= seed << 17;
-      return static_cast<double>(seed % 2000001) / 1000000.0 - 1.0;
-    };
-    for (int d = 0; d < 48; ++d) {
-      Vec dir(scenario_.n);
-      for (int c = 0; c < scenario_.n; ++c) dir(c) = next() * scenario_.critic.normalisation(c);
-      if (dir.norm() == 0) continue;
-      dir.normalize();
-      for (double r : {0.1, 0.25, 0.5, 1.0}) probes.push_back(r * scenario_.deadline.operating_radius * dir);
-    }
-    const std::vector<Vec> recent(recent_chi_.begin(), recent_chi_.end());
-    // Trust: how far the candidate's policy would move the commands on the recent closed loop.
-    const Vec gain = window_points_.empty() ? Vec(scenario_.graph.kappa(index_) * Vec::Ones(scenario_.m))
-                                            : window_points_.back().input_gain;
-    auto change = [&](const Vec& w) {
-      double worst = 0.0;
-      Vec phi;
-      Mat jac;
-      for (const auto& chi : recent) {
-        basis_.evaluate(chi, phi, jac);
-        const Mat G = velocity_channel_matrix(gain);
-        const Vec a = saturated_policy(scenario_.control.u_bar, scenario_.control.r, G, jac.transpose() * w);
-        const Vec b = saturated_policy(scenario_.control.u_bar, scenario_.control.r, G, jac.transpose() * weights_);
-        worst = std::max(worst, ((a - b).cwiseAbs().cwiseQuotient(scenario_.control.u_bar)).maxCoeff());
-      }
-      return worst;
-    };
-    cert = certify(basis_, learner_, samples_, probes, recent, window_.window_steps(),
-                   {C.radius_min, C.residual_tolerance, C.decrease_fraction, C.policy_trust}, change);
-  } else {
+  if (t < C.start - 1e-12 || t > C.stop + 1e-12) return false;
+  // Ready when the recent loop is out of saturation: while saturated the
+  // applied input is the policy's sign, and the data say nothing of dV/dchi_v.
+  if (C.ready_saturation < 1.0)
+    for (const auto& u : recent_command_)
+      if ((u.cwiseAbs().cwiseQuotient(scenario_.control.u_bar)).maxCoeff() >= C.ready_saturation) return false;
+  return true;
+}
+
+Vec FollowerController::learner_basis_initial() const { return scenario_.learner_critic().initial_weights; }
+
+double FollowerController::policy_change(const Vec& w) const {
+  // Trust: how far the candidate's policy would move the commands on the recent closed loop.
+  double worst = 0.0;
+  Vec phi;
+  Mat jac;
+  for (std::size_t q = 0; q < recent_chi_.size(); ++q) {
+    learner_basis_.evaluate(recent_chi_[q], phi, jac);
+    const Mat G = velocity_channel_matrix(recent_gain_[q]);
+    const Vec a = saturated_policy(scenario_.control.u_bar, scenario_.control.r, G, jac.transpose() * w);
+    const Vec b = saturated_policy(scenario_.control.u_bar, scenario_.control.r, G, gradient_in_charge(recent_chi_[q]));
+    worst = std::max(worst, ((a - b).cwiseAbs().cwiseQuotient(scenario_.control.u_bar)).maxCoeff());
+  }
+  return worst;
+}
+
+std::vector<Vec> FollowerController::certification_probes() const {
+  std::vector<Vec> probes;
+  for (const auto& w : windows_) probes.push_back(w.front().chi);
+  probes.insert(probes.end(), recent_chi_.begin(), recent_chi_.end());
+  // And the operating region itself: fixed pseudo-random directions (the
+  // same in every run) at radii up to r_Omega.
+  std::uint64_t seed = 0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(index_ + 1);
+  auto next = [&seed] {
+    seed ^= seed << 13;
+    seed ^= seed >> 7;
+    seed ^= seed << 17;
+    return static_cast<double>(seed % 2000001) / 1000000.0 - 1.0;
+  };
+  for (int d = 0; d < 48; ++d) {
+    Vec dir(scenario_.n);
+    for (int c = 0; c < scenario_.n; ++c) dir(c) = next() * scenario_.critic.normalisation(c);
+    if (dir.norm() == 0) continue;
+    dir.normalize();
+    for (double r : {0.1, 0.25, 0.5, 1.0}) probes.push_back(r * scenario_.deadline.operating_radius * dir);
+  }
+  return probes;
+}
+
+Certificate FollowerController::gradient_flow_candidate(Vec& candidate) {
+  const auto& C = scenario_.learning.certification;
+  candidate = learner_;
+  if (!C.enabled) {
+    Certificate cert;
     cert.accepted = learner_.allFinite();
     if (!cert.accepted) cert.reason = "non-finite weights";
+    return cert;
+  }
+  const std::vector<Vec> recent(recent_chi_.begin(), recent_chi_.end());
+  return certify(learner_basis_, learner_, samples_, certification_probes(), recent, window_.window_steps(),
+                 {C.radius_min, C.residual_tolerance, C.decrease_fraction, C.policy_trust},
+                 [this](const Vec& w) { return policy_change(w); });
+}
+
+Certificate FollowerController::least_squares_candidate(Vec& candidate) {
+  const auto& C = scenario_.learning.certification;
+  const auto& u_bar = scenario_.control.u_bar;
+  Certificate cert;
+  // 1. Evaluation of the policy in charge on the unsaturated windows.
+  std::vector<OffPolicySample> used;
+  std::vector<std::size_t> used_index;
+  for (std::size_t w = 0; w < windows_.size(); ++w) {
+    double worst = 0.0;
+    for (const auto& p : windows_[w]) worst = std::max(worst, (p.command.cwiseAbs().cwiseQuotient(u_bar)).maxCoeff());
+    if (worst < C.unsaturated) {
+      used.push_back(samples_[w]);
+      used_index.push_back(w);
+    }
+  }
+  const auto eval = evaluate_policy(used);
+  if (!eval) {
+    cert.reason = "too few unsaturated windows: " + std::to_string(used.size());
+    return cert;
+  }
+  if (!(eval->inverse_condition > C.min_informativity)) {
+    cert.reason = "uninformative windows: inverse condition " + std::to_string(eval->inverse_condition);
+    return cert;
+  }
+  cert.residual_ratio = eval->residual_ratio;
+  // 2. Improvement: the greedy policy of the fitted value, projected onto the certifiable set.
+  const bool structured = learner_basis_.kind() == CriticSpec::Basis::QuadraticBowl;
+  const int m = scenario_.m;
+  const double kappa = scenario_.graph.kappa(index_);
+  const Vec gain_bound = kappa * input_diagonal_bound(scenario_.input_matrix);
+  candidate = eval->weights;
+  if (structured) {
+    const double c_max = C.gain_margin > 0
+                             ? velocity_weight_cap(C.gain_margin, scenario_.time.dt, u_bar, scenario_.control.r, gain_bound,
+                                                   scenario_.critic.normalisation.tail(m))
+                             : std::numeric_limits<double>::infinity();
+    const auto proj = project_to_bowl(eval->weights, c_max);
+    if (!proj.refusal.empty()) {
+      cert.reason = proj.refusal;
+      return cert;
+    }
+    candidate = proj.weights;
+  }
+  if (!C.enabled) {
+    cert.accepted = candidate.allFinite();
+    if (!cert.accepted) cert.reason = "non-finite weights";
+    return cert;
+  }
+  if (!(eval->residual_ratio <= C.residual_tolerance)) {
+    cert.reason = "Bellman residual too large: rms ratio " + std::to_string(eval->residual_ratio) + " > " +
+                  std::to_string(C.residual_tolerance);
+    return cert;
+  }
+  // 3. The structural and closed-loop checks.
+  if (structured && C.position_feedback > 0 &&
+      !(candidate(1) >= C.position_feedback * 2.0 * std::sqrt(candidate(0) * candidate(2)))) {
+    cert.reason = "too little position feedback: b = " + std::to_string(candidate(1));
+    return cert;
+  }
+  const std::vector<Vec> recent(recent_chi_.begin(), recent_chi_.end());
+  Vec phi;
+  Mat jac;
+  if (C.command_limit > 0)
+    for (std::size_t q = 0; q < recent.size(); ++q) {
+      learner_basis_.evaluate(recent[q], phi, jac);
+      const Vec u = saturated_policy(u_bar, scenario_.control.r, velocity_channel_matrix(recent_gain_[q]),
+                                     jac.transpose() * candidate);
+      const double share = (u.cwiseAbs().cwiseQuotient(u_bar)).maxCoeff();
+      if (!(share <= C.command_limit)) {
+        cert.reason = "command too large on the recent closed loop: " + std::to_string(share) + " of u_bar";
+        return cert;
+      }
+    }
+  if (C.predicted_decrease) {
+    // Under its own policy, the candidate's value changes over a window by
+    // W^T Delta psi(candidate policy) (the off-policy identity, first order):
+    // it must fall on average over the recent windows.
+    const auto own = [this, &candidate](const Vec& chi, const Vec& gain) {
+      Vec ph;
+      Mat jc;
+      learner_basis_.evaluate(chi, ph, jc);
+      return saturated_policy(scenario_.control.u_bar, scenario_.control.r, velocity_channel_matrix(gain),
+                              jc.transpose() * candidate);
+    };
+    // The stored windows end every replay period: the last recent/period of them.
+    const auto last = static_cast<std::size_t>(
+        std::max(1LL, std::llround(scenario_.learning.certification.recent / scenario_.learning.replay.period)));
+    double sum = 0.0;
+    int count = 0;
+    const double dt = scenario_.time.dt;
+    for (std::size_t w = windows_.size() > last ? windows_.size() - last : 0; w < windows_.size(); ++w) {
+      const auto smp = off_policy_sample(learner_basis_, windows_[w], dt, own, penalty_, u_bar, scenario_.control.r);
+      sum += candidate.dot(smp.delta_psi);
+      ++count;
+    }
+    if (count == 0 || !(sum < 0.0)) {
+      cert.reason = "no predicted decrease: the candidate's value would not fall along the recent windows";
+      return cert;
+    }
+  }
+  if (C.improvement) {
+    // V' of the candidate's own policy from the same windows: the greedy step
+    // must not raise the value on the recent states (V' <= V on average).
+    const auto own = [this, &candidate](const Vec& chi, const Vec& gain) {
+      Vec ph;
+      Mat jc;
+      learner_basis_.evaluate(chi, ph, jc);
+      return saturated_policy(scenario_.control.u_bar, scenario_.control.r, velocity_channel_matrix(gain),
+                              jc.transpose() * candidate);
+    };
+    std::vector<OffPolicySample> theirs;
+    for (std::size_t w = 0; w < windows_.size(); ++w)
+      if (std::find(used_index.begin(), used_index.end(), w) != used_index.end())
+        theirs.push_back(off_policy_sample(learner_basis_, windows_[w], scenario_.time.dt, own, penalty_, u_bar,
+                                           scenario_.control.r));
+    const auto next = evaluate_policy(theirs);
+    if (!next) {
+      cert.reason = "no improvement: the candidate's policy cannot be evaluated";
+      return cert;
+    }
+    double now = 0.0, then = 0.0;
+    for (const auto& chi : recent) {
+      const Vec phi_r = learner_basis_.features(chi);
+      now += eval->weights.dot(phi_r);
+      then += next->weights.dot(phi_r);
+    }
+    if (!(then <= now)) {
+      cert.reason = "no improvement: the candidate's own value is above the value in charge on the recent states (" +
+                    std::to_string(then / std::max(1e-300, std::abs(now))) + ")";
+      return cert;
+    }
+  }
+  if (C.policy_trust < 1.0) {
+    cert.policy_change = policy_change(candidate);
+    if (!(cert.policy_change <= C.policy_trust)) {
+      cert.reason = "outside the trust region: the policy would change by " + std::to_string(cert.policy_change) +
+                    " of u_bar (> " + std::to_string(C.policy_trust) + ")";
+      return cert;
+    }
+  }
+  cert.accepted = true;
+  return cert;
+}
+
+void FollowerController::try_handover(double t) {
+  const auto& L = scenario_.learning;
+  Vec candidate;
+  const Certificate cert = L.learner.evaluation == LearnerSpec::Evaluation::LeastSquares
+                               ? least_squares_candidate(candidate)
+                               : gradient_flow_candidate(candidate);
+  CandidateRecord rec{t, candidate, cert.accepted, cert.accepted && L.hand_over, cert.reason, cert.residual_ratio};
+  handovers_.candidates.push_back(rec);
+  if (cert.accepted && !L.hand_over) {
+    ++handovers_.certified_not_handed_over;
+    return;
   }
   if (cert.accepted) {
-    weights_ = learner_;
+    if (scenario_.separate_learner()) {
+      learned_weights_ = candidate;
+      charge_learned_ = true;
+    } else {
+      weights_ = candidate;
+    }
+    if (L.learner.evaluation == LearnerSpec::Evaluation::LeastSquares) learner_ = candidate;
     ++handovers_.accepted;
     handovers_.accepted_at.push_back(t);
     reevaluate_samples();  // the data stay valid; the target policy changed

@@ -17,6 +17,11 @@ Vec input_diagonal(const InputModelSpec& spec, int index, const Vec& x) {
   return g;
 }
 
+Vec input_diagonal_bound(const InputModelSpec& spec) {
+  if (spec.model == InputModelSpec::Model::Constant) return spec.base.cwiseAbs();
+  return spec.base.cwiseAbs() + spec.amplitude.cwiseAbs();
+}
+
 Mat velocity_channel_matrix(const Vec& diagonal) {
   const auto m = diagonal.size();
   Mat g = Mat::Zero(2 * m, m);

@@ -18,6 +18,11 @@ namespace {
 constexpr int kMaxFollowers = 64;
 constexpr int kMaxInputDim = 8;
 constexpr int kMaxBasis = 512;
+const std::vector<std::pair<std::string, CriticSpec::Basis>> kBasisNames{
+    {"gaussian", CriticSpec::Basis::Gaussian},
+    {"gaussian_bowl", CriticSpec::Basis::GaussianBowl},
+    {"quadratic", CriticSpec::Basis::Quadratic},
+    {"quadratic_bowl", CriticSpec::Basis::QuadraticBowl}};
 constexpr long kMaxSteps = 100'000'000;
 
 std::string describe(const YAML::Node& node) {
@@ -677,16 +682,16 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
     auto c = top.map("critic");
     using B = CriticSpec::Basis;
     s.critic.basis = c.choice<B>(
-        "basis", {{"gaussian", B::Gaussian}, {"gaussian_bowl", B::GaussianBowl}, {"quadratic", B::Quadratic}},
-        B::Gaussian);
+        "basis", kBasisNames, B::Gaussian);
     s.critic.normalisation = positive_vector(c, "normalisation", n, Vec::Ones(n));
     int k = 0;
-    if (s.critic.basis == B::Quadratic) {
-      if (c.has("centres")) c.fail("centres", "the quadratic basis has no centres");
-      if (c.has("widths")) c.fail("widths", "the quadratic basis has no widths");
+    if (s.critic.basis == B::Quadratic || s.critic.basis == B::QuadraticBowl) {
+      const std::string which = s.critic.basis == B::Quadratic ? "quadratic" : "quadratic_bowl";
+      if (c.has("centres")) c.fail("centres", "the " + which + " basis has no centres");
+      if (c.has("widths")) c.fail("widths", "the " + which + " basis has no widths");
       c.raw("centres");
       c.raw("widths");
-      k = n * (n + 1) / 2;
+      k = s.critic.basis == B::Quadratic ? n * (n + 1) / 2 : 3;
     } else {
       s.critic.centres = c.read_matrix(c.required("centres"), c.join("centres"), -1, n);
       k = static_cast<int>(s.critic.centres.rows());
@@ -702,6 +707,11 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
     const auto w0 = c.required("initial_weights");
     if (w0.IsScalar()) s.critic.initial_weights = Vec::Constant(k, c.scalar_number(w0, c.join("initial_weights")));
     else s.critic.initial_weights = c.read_vector(w0, c.join("initial_weights"), k);
+    if (s.critic.basis == B::QuadraticBowl) {
+      const auto& w = s.critic.initial_weights;
+      if (!(w(0) > 0 && w(2) > 0 && std::abs(w(1)) < 2.0 * std::sqrt(w(0) * w(2))))
+        c.fail("initial_weights", "a quadratic_bowl critic [a, b, c] must be a bowl: a > 0, c > 0, |b| < 2 sqrt(a c)");
+    }
     c.done();
   }
 
@@ -737,7 +747,57 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
               "a number in [0, 1]", L.certification.decrease_fraction);
       L.certification.recent = positive(c, "recent", 2.0);
       L.certification.policy_trust = positive(c, "policy_trust", 0.1);
+      auto& C = L.certification;
+      C.start = nonnegative(c, "start", 0.0);
+      C.stop = c.number("stop", std::numeric_limits<double>::infinity());
+      require(c, "stop", C.stop > C.start, "a time after certification.start", C.stop);
+      auto fraction = [&c](const char* key, double def, bool zero_ok) {
+        const double v = c.number(key, def);
+        require(c, key, (zero_ok ? v >= 0 : v > 0) && v <= 1, zero_ok ? "a number in [0, 1]" : "a number in (0, 1]", v);
+        return v;
+      };
+      C.ready_saturation = fraction("ready_saturation", 1.0, false);
+      C.unsaturated = fraction("unsaturated", 1.0, false);
+      C.min_informativity = fraction("min_informativity", 0.0, true);
+      C.gain_margin = fraction("gain_margin", 0.0, true);
+      C.position_feedback = fraction("position_feedback", 0.0, true);
+      C.command_limit = fraction("command_limit", 0.0, true);
+      C.predicted_decrease = c.boolean("predicted_decrease", false);
+      C.improvement = c.boolean("improvement", false);
       c.done();
+    }
+    L.hand_over = l.boolean("hand_over", true);
+    {
+      auto r = l.map("learner");
+      using B = CriticSpec::Basis;
+      const std::string basis = r.text("basis", std::string("same"));
+      if (basis != "same") {
+        bool found = false;
+        for (const auto& [name, b] : kBasisNames)
+          if (name == basis) {
+            L.learner.basis = b;
+            found = true;
+          }
+        if (!found || *L.learner.basis != B::QuadraticBowl)
+          r.fail("basis", "expected same or quadratic_bowl (a learner basis of its own), got '" + basis + "'");
+        if (*L.learner.basis == s.critic.basis) L.learner.basis.reset();
+      }
+      using E = LearnerSpec::Evaluation;
+      L.learner.evaluation =
+          r.choice<E>("evaluation", {{"gradient_flow", E::GradientFlow}, {"least_squares", E::LeastSquares}}, E::GradientFlow);
+      if (L.learner.basis) {
+        L.learner.initial_weights = r.has("initial_weights") ? r.vector("initial_weights", 3) : Vec(Vec::Ones(3));
+        const auto& w = L.learner.initial_weights;
+        if (!(w(0) > 0 && w(2) > 0 && std::abs(w(1)) < 2.0 * std::sqrt(w(0) * w(2))))
+          r.fail("initial_weights", "a quadratic_bowl learner [a, b, c] must start as a bowl: a > 0, c > 0, |b| < 2 sqrt(a c)");
+      } else if (r.has("initial_weights")) {
+        r.fail("initial_weights", "only with a learner basis of its own (basis: quadratic_bowl)");
+      } else {
+        r.raw("initial_weights");
+      }
+      r.done();
+      if (L.method != LM::CertifiedOffPolicy && (L.learner.basis || L.learner.evaluation != E::GradientFlow))
+        l.fail("learner", "a learner of its own needs method: certified_off_policy");
     }
     L.window = positive(l, "window", 0.25);
     steps_of(l, "window", L.window, s.time.dt);
@@ -943,6 +1003,19 @@ const char* attack_shape_name(AttackSpec::Shape s) {
 long TimeSpec::steps() const { return static_cast<long>(std::llround(horizon / dt)); }
 
 int CriticSpec::size() const { return static_cast<int>(initial_weights.size()); }
+
+CriticSpec Scenario::learner_critic() const {
+  if (!learning.learner.basis) return critic;
+  CriticSpec c;
+  c.basis = *learning.learner.basis;
+  c.normalisation = critic.normalisation;
+  c.initial_weights = learning.learner.initial_weights;
+  return c;
+}
+
+bool Scenario::separate_learner() const { return learning.learner.basis.has_value(); }
+
+int Scenario::weight_columns() const { return critic.size() + (separate_learner() ? learner_critic().size() : 0); }
 
 Vec Scenario::scaled_initial_state(int index, double scale) const {
   const auto& f = followers[static_cast<std::size_t>(index)];

@@ -45,6 +45,7 @@ std::vector<std::string> telemetry_header(int followers, int n, int m, int basis
     h.push_back("residual" + id);
     h.push_back("sigma" + id);
     h.push_back("handovers" + id);
+    h.push_back("cost" + id);
   }
   return h;
 }
@@ -95,6 +96,8 @@ void TelemetryWriter::write(const StepRecord& r) {
     append_number(line_, f.sigma_min);
     line_ += ',';
     line_ += std::to_string(f.handovers);
+    line_ += ',';
+    append_number(line_, f.cost);
   }
   line_ += '\n';
   if (std::fputs(line_.c_str(), file_) < 0) throw std::runtime_error("write failed: " + path_);
@@ -105,9 +108,36 @@ void TelemetryWriter::flush() {
   if (std::fflush(file_) != 0) throw std::runtime_error("flush failed: " + path_);
 }
 
-RunStatistics::RunStatistics(const Scenario& s) : scenario_(s), dt_(s.time.dt) {}
+RunStatistics::RunStatistics(const Scenario& s, double lambda_x)
+    : scenario_(s),
+      dt_(s.time.dt),
+      penalty_(state_penalty(s, lambda_x)),
+      cost_(static_cast<std::size_t>(s.followers_count()), 0.0),
+      last_state_cost_(cost_.size(), 0.0),
+      last_input_cost_(cost_.size(), 0.0),
+      first_handover_(cost_.size()),
+      cost_at_latest_first_(cost_.size(), 0.0) {}
 
-void RunStatistics::add(const StepRecord& r) {
+CostFigures RunStatistics::cost() const {
+  CostFigures c;
+  c.per_agent = cost_;
+  for (double v : cost_) c.total += v;
+  for (const auto& h : first_handover_)
+    if (h) {
+      ++c.agents_handed_over;
+      c.latest_first_handover_s = std::max(c.latest_first_handover_s.value_or(*h), *h);
+      c.earliest_first_handover_s = std::min(c.earliest_first_handover_s.value_or(*h), *h);
+    }
+  if (c.latest_first_handover_s) {
+    for (std::size_t i = 0; i < cost_.size(); ++i) {
+      c.after_handover_per_agent.push_back(cost_[i] - cost_at_latest_first_[i]);
+      c.after_handover_total += c.after_handover_per_agent.back();
+    }
+  }
+  return c;
+}
+
+void RunStatistics::add(StepRecord& r) {
   // The deadline is judged on the true chi_i, from the plant's states and the
   // true leader: an agent's own chi (the telemetry column) is what it
   // believed, which faults on its inputs can make wrong. Same function and
@@ -119,7 +149,14 @@ void RunStatistics::add(const StepRecord& r) {
     const auto& f = r.followers[i];
     std::vector<Vec> nbs;
     for (int j : scenario_.graph.neighbours(static_cast<int>(i))) nbs.push_back(shifted[static_cast<std::size_t>(j)]);
-    chi2 += coordination_error(scenario_.graph, static_cast<int>(i), shifted[i], nbs, r.leader).squaredNorm();
+    const Vec chi_i = coordination_error(scenario_.graph, static_cast<int>(i), shifted[i], nbs, r.leader);
+    chi2 += chi_i.squaredNorm();
+    // J_i: the state term by the trapezoid rule, the held command exactly.
+    const double q = penalty_(chi_i);
+    if (steps_ > 0) cost_[i] += 0.5 * dt_ * (last_state_cost_[i] + q) + dt_ * last_input_cost_[i];
+    last_state_cost_[i] = q;
+    last_input_cost_[i] = saturated_utility(f.command, scenario_.control.u_bar, scenario_.control.r);
+    r.followers[i].cost = cost_[i];
     e2 += (f.x - r.leader - scenario_.followers[i].offset).squaredNorm();
     for (Eigen::Index l = 0; l < f.command.size(); ++l) {
       const double a = std::abs(f.command(l));
@@ -142,6 +179,12 @@ void RunStatistics::add(const StepRecord& r) {
     if (std::isinf(f.residual)) ++nonfinite_;  // NaN: no full Bellman window (yet, or again after a resume)
     if (std::isinf(f.sigma_min)) ++nonfinite_;  // NaN: not reported, as chi and weights
   }
+  // The latest first hand-over so far: J of every agent at that moment.
+  for (std::size_t i = 0; i < r.followers.size(); ++i)
+    if (!first_handover_[i] && r.followers[i].handovers > 0) {
+      first_handover_[i] = r.t;
+      cost_at_latest_first_ = cost_;
+    }
   const double chi = std::sqrt(chi2);
   if (steps_ == 0) chi_initial_ = chi;
   chi_final_ = chi;

@@ -159,34 +159,41 @@ learning:
   enabled: true
   method: certified_off_policy
   compensate_neighbours: true
+  hand_over: true           # false: the control run (learns and certifies, never hands over)
+  learner:
+    basis: quadratic_bowl   # V = a|p_bar|^2 + b p_bar.v_bar + c|v_bar|^2, a bowl by construction
+    evaluation: least_squares   # policy evaluation on the stored windows, then the greedy step
   certification:
-    period: 1.0             # a hand-over attempt every second
-    radius_min: 1.0
-    residual_tolerance: 0.2
-    decrease_fraction: 0.9
+    period: 1.0             # an attempt every second ...
+    start: 8.0              # ... from 8 s (after the exploration) ...
+    stop: 30.0              # ... to 30 s
+    ready_saturation: 0.9   # only when max |u|/u_bar < 0.9 over the last `recent` s
+    unsaturated: 0.95       # evaluate on windows with every |u|/u_bar < 0.95
+    min_informativity: 1.0e-3   # inverse condition number of those windows
+    residual_tolerance: 0.5
+    gain_margin: 0.95       # sampled-data gain limit: Ts |d(G mu)/d chi_v| <= 0.95
+    position_feedback: 0.1  # b >= 0.1 * 2 sqrt(a c)
+    command_limit: 0.5      # the candidate's command on the last 2 s within 0.5 u_bar
+    predicted_decrease: true   # its value falls along the recent windows under its own policy
+    improvement: true       # its own value, evaluated on the same windows, is not above the value in charge
     recent: 2.0
-    policy_trust: 0.1       # one hand-over moves no command by more than 10 % of u_bar
+    policy_trust: 1.0       # no trust region (1 = off with least squares)
+    radius_min: 1.0
   window: 0.25            # T_i
   gamma1: 0.65
   gamma2: 1.70
-  k1: 1.20
-  k2: 0.18
-  k1_replay: 1.20
-  k2_replay: 0.18
   replay:
-    period: 0.05          # a sample every 0.05 s
+    period: 0.1           # a window ends every 0.1 s ...
     start: 0.0
-    stop: 8.0             # over the pre-attack interval [0, 8] s
-    capacity: 80          # at most 80 samples retained
+    stop: 30.0            # ... until 30 s
+    capacity: 80          # the last 80 windows (8 s)
     selection: fifo
     informativity_threshold: 1.0e-9
-  integrator:
-    scheme: proximal      # implicit (proximal) step of the critic gradient flow
-    alpha: auto           # alpha_c from T_W and the measured sigma_min ...
-    alpha_cap: 1.0e4      # ... but never above this
-    newton_iterations: 3  # warm-started every step; 3 give the same runs as 12, 4x faster
-  excitation:
-    kind: none
+  excitation:             # exploration inside the tanh, |u| < u_bar still holds
+    kind: sines
+    amplitude: 0.075
+    frequencies: [0.7, 1.9, 3.6, 5.3]
+    stop: 8.0
   health:
     max_weight_norm: 1.0e6
     max_residual: 1.0e9
@@ -194,7 +201,7 @@ learning:
 
 deadline:
   t_p: 20.0               # the assigned deadline T_p
-  informativity_bound: auto   # bar T_E = end of the replay interval
+  informativity_bound: 8.0    # bar T_E = the end of the exploration
   allocation: 0.5         # vartheta_T
   theta_w: 0.5
   theta_j: 0.5

@@ -77,8 +77,8 @@ class PlantProcess {
     first_step_unix_s_ = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
     spdlog::info("all peers matched after {:.3f} s; {} run of {} steps", startup_s_, o_.mode, s_.time.steps());
     fs::create_directories(o_.run_dir);
-    TelemetryWriter telemetry((fs::path(o_.run_dir) / "telemetry.csv").string(), N_, s_.n, s_.m, s_.critic.size());
-    RunStatistics stats(s_);
+    TelemetryWriter telemetry((fs::path(o_.run_dir) / "telemetry.csv").string(), N_, s_.n, s_.m, s_.weight_columns());
+    RunStatistics stats(s_, agent::design_deadline(s_).lambda_x);
     const auto loop_start = Clock::now();
     const long steps = s_.time.steps();
     const bool ok = realtime_ ? run_realtime(telemetry, stats) : run_lockstep(telemetry, stats);
@@ -253,9 +253,9 @@ class PlantProcess {
         throw PeerTimeout("step " + std::to_string(k) + " (t = " + std::to_string(t) + " s): no message within " +
                           std::to_string(o_.step_timeout_s) + " s from" + who);
       }
-      const StepRecord rec = decide(k, t);
-      telemetry.write(rec);
+      StepRecord rec = decide(k, t);
       stats.add(rec);
+      telemetry.write(rec);
       steps_done_ = k;
       if (k == steps) break;
       advance(rec);
@@ -327,7 +327,7 @@ class PlantProcess {
             return false;  // poll until the end of the period
           },
           deadline, &stop_requested());
-      const StepRecord rec = decide(k, t);
+      StepRecord rec = decide(k, t);
       for (auto& c : commands_) {
         if (c.latest()) {
           const long age = k - c.latest_step();
@@ -337,8 +337,8 @@ class PlantProcess {
           ++missing_commands_;
         }
       }
-      telemetry.write(rec);
       stats.add(rec);
+      telemetry.write(rec);
       steps_done_ = k;
       if (k == steps) break;
       advance(rec);

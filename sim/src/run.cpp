@@ -11,14 +11,14 @@ nlohmann::json run_to_directory(const Scenario& s, double scale, const RunOption
   if (!o.resolved_yaml.empty()) write_atomically((fs::path(o.out_dir) / "scenario.resolved.yaml").string(), o.resolved_yaml);
   const auto t0 = std::chrono::steady_clock::now();
   Simulation sim(s, scale);
-  RunStatistics stats(s);
+  RunStatistics stats(s, sim.design().lambda_x);
   TelemetryWriter telemetry((fs::path(o.out_dir) / "telemetry.csv").string(), s.followers_count(), s.n, s.m,
-                            s.critic.size());
+                            s.weight_columns());
   const long steps = s.time.steps();
   const long every = std::max(1L, steps / 20);
-  sim.run([&](const StepRecord& r) {
-    telemetry.write(r);
+  sim.run([&](StepRecord& r) {
     stats.add(r);
+    telemetry.write(r);
     if (o.progress && r.k % every == 0) o.progress(static_cast<double>(r.k) / static_cast<double>(steps));
   });
   telemetry.flush();

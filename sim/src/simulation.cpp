@@ -144,11 +144,11 @@ StepRecord Simulation::step(long k) {
   return rec;
 }
 
-void Simulation::run(const std::function<void(const StepRecord&)>& observer) {
+void Simulation::run(const std::function<void(StepRecord&)>& observer) {
   const long steps = scenario_.time.steps();
   std::vector<Vec> applied(static_cast<std::size_t>(scenario_.followers_count()));
   for (long k = 0; k <= steps; ++k) {
-    const StepRecord rec = step(k);
+    StepRecord rec = step(k);
     observer(rec);
     if (k == steps) break;
     for (std::size_t i = 0; i < applied.size(); ++i) applied[i] = rec.followers[i].command + rec.followers[i].attack;

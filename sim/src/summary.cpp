@@ -69,15 +69,34 @@ std::string scale_dir_name(double s) {
 }
 
 std::string summary_table(const std::vector<nlohmann::json>& runs) {
-  std::string t =
-      "| scale | mode | ||chi(0)|| | entry time [s] | deadline met | max|u_c| | final ||e|| | critics | verdict |\n"
-      "|---|---|---|---|---|---|---|---|---|\n";
+  bool learning = false;
+  for (const auto& j : runs) learning = learning || j.value("learning", false);
+  std::string t = "| scale | mode | ||chi(0)|| | entry time [s] | deadline met | max|u_c| | final ||e|| | J |";
+  t += learning ? " hand-overs accepted | J after hand-over |" : "";
+  t += " critics | verdict |\n|---|---|---|---|---|---|---|---|";
+  t += learning ? "---|---|" : "";
+  t += "---|---|\n";
   for (const auto& j : runs) {
     const std::string critics = !j.contains("critics_healthy") ? "?" : j["critics_healthy"].get<bool>() ? "healthy" : "fell back";
+    const nlohmann::json cost = j.contains("cost") ? j["cost"] : nlohmann::json::object();
     t += "| " + cell(j, "scale", "%g") + " | " + (j.contains("mode") ? j["mode"].get<std::string>() : "in-process") +
          " | " + cell(j, "chi_norm_initial", "%.2f") + " | " + cell(j, "entry_time_s", "%.2f") + " | " +
          cell(j, "deadline_met", "") + " | " + cell(j, "max_abs_u", "%.10g") + " | " +
-         cell(j, "formation_error_final", "%.4f") + " | " + critics + " | " + cell(j, "verdict", "") + " |\n";
+         cell(j, "formation_error_final", "%.4f") + " | " + cell(cost, "total", "%.1f") + " |";
+    if (learning) {
+      std::string accepted;
+      if (j.contains("agents"))
+        for (const auto& a : j["agents"]) {
+          if (!accepted.empty()) accepted.push_back('/');
+          accepted.append(std::to_string(a.value("updates_accepted", 0L)));
+        }
+      const nlohmann::json after = cost.contains("after_handover") ? cost["after_handover"] : nlohmann::json::object();
+      std::string after_cell = cell(after, "total", "%.1f");
+      if (after.contains("from_s")) after_cell.append(" (from ").append(cell(after, "from_s", "%.2f")).append(" s)");
+      if (accepted.empty()) accepted = "?";
+      t.append(" ").append(accepted).append(" | ").append(after.empty() ? std::string("none") : after_cell).append(" |");
+    }
+    t += " " + critics + " | " + cell(j, "verdict", "") + " |\n";
   }
   return t;
 }
@@ -96,7 +115,19 @@ nlohmann::json agent_report(const Scenario& s, const agent::FollowerController& 
   const double w0 = a.initial_weights().norm();
   aj["weights_relative_change"] = w0 > 0 ? (a.weights() - a.initial_weights()).norm() / w0 : 0.0;
   const auto& ho = a.handovers();
+  if (s.separate_learner()) {
+    aj["learner_basis"] = "quadratic_bowl";
+    aj["learned_in_charge"] = a.learned_in_charge();
+    aj["weights_in_charge"] = to_json(a.weights_in_charge());
+  }
   aj["updates_accepted"] = ho.accepted;
+  aj["hand_over"] = s.learning.hand_over;
+  aj["certified_not_handed_over"] = ho.certified_not_handed_over;
+  auto cands = nlohmann::json::array();
+  for (const auto& c : ho.candidates)
+    cands.push_back({{"t", c.t}, {"weights", to_json(c.weights)}, {"certified", c.certified}, {"installed", c.installed},
+                     {"reason", c.reason}, {"residual_ratio", c.residual_ratio}});
+  aj["candidates"] = cands;
   aj["updates_rejected"] = ho.rejected;
   aj["rejections_by_reason"] = ho.rejections;
   aj["last_rejection"] = ho.last_reason;
@@ -153,6 +184,22 @@ nlohmann::json build_summary(const Scenario& s, double scale, const agent::Deadl
   for (const auto& f : s.followers) offsets.push_back(to_json(f.offset));
   j["offsets"] = offsets;
   j["command_bound_held"] = st.command_bound_held();
+  {
+    const auto c = st.cost();
+    nlohmann::json cost{{"total", c.total},
+                        {"per_agent", c.per_agent},
+                        {"includes", "int Q_ii(chi_i) + U(u_i) dt on the true chi_i and the applied command; "
+                                     "no adversarial or neighbour-utility terms"}};
+    if (c.latest_first_handover_s)
+      cost["after_handover"] = {{"from_s", *c.latest_first_handover_s},
+                                {"earliest_first_handover_s", *c.earliest_first_handover_s},
+                                {"agents_handed_over", c.agents_handed_over},
+                                {"total", c.after_handover_total},
+                                {"per_agent", c.after_handover_per_agent}};
+    else
+      cost["after_handover"] = nullptr;
+    j["cost"] = cost;
+  }
   j["nonfinite_values"] = st.nonfinite_values();
   j["wall_time_s"] = wall;
   j["design"] = {{"T_p", d.t_p},

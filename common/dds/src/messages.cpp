@@ -185,7 +185,7 @@ void fill_from_command(FollowerRecord& f, const kairos::msg::Command* c, const V
   f.command = applied;
   f.attack = a ? to_vec(a->u()) : Vec::Zero(s.m);
   f.chi = sized(c ? &c->chi() : nullptr, s.n);
-  f.weights = sized(c ? &c->weights() : nullptr, s.critic.size());
+  f.weights = sized(c ? &c->weights() : nullptr, s.weight_columns());
   f.residual = c ? c->residual() : nan;
   f.sigma_min = c ? c->sigma_min() : nan;
   f.handovers = c ? c->handovers_accepted() : 0;

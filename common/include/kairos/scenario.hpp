@@ -101,7 +101,7 @@ struct ControlSpec {
 };
 
 struct CriticSpec {
-  enum class Basis { Gaussian, GaussianBowl, Quadratic };
+  enum class Basis { Gaussian, GaussianBowl, Quadratic, QuadraticBowl };
   Basis basis = Basis::Gaussian;
   Vec normalisation;  ///< chi_bar = chi ./ normalisation, n
   Mat centres;        ///< K x n (gaussian bases)
@@ -161,6 +161,37 @@ struct CertificationSpec {
   double decrease_fraction = 0.9;  ///< share of recent windows along which V must fall
   double recent = 2.0;             ///< s of closed-loop history the decrease check reads
   double policy_trust = 0.1;       ///< max |u_new - u_now| / u_bar on that history
+  // When and on what the attempts run (defaults: every period once the stack is full).
+  double start = 0.0;              ///< s: no attempt before this time
+  double stop = std::numeric_limits<double>::infinity();  ///< s: no attempt after this time
+  double ready_saturation = 1.0;   ///< attempt only when max |u_l|/u_bar_l < this over `recent` (1: always)
+  double unsaturated = 1.0;        ///< least squares: use windows with every |u_l|/u_bar_l < this (1: all)
+  double min_informativity = 0.0;  ///< least squares: inverse condition number of the used windows > this
+  // Checks for the structured quadratic (quadratic_bowl) learner; 0 / off = not checked.
+  double gain_margin = 0.0;        ///< c is capped so that Ts |d(G mu)/d chi_v| <= gain_margin (0: no cap)
+  double position_feedback = 0.0;  ///< b >= this * 2 sqrt(a c)
+  double command_limit = 0.0;      ///< the candidate's command on the recent loop within this * u_bar (0: off)
+  bool predicted_decrease = false; ///< the candidate's value falls on average along the recent windows under its own policy
+  /// least squares: the candidate's policy, evaluated on the same windows,
+  /// has a value no higher than the policy in charge on the recent states
+  /// (the policy-improvement inequality, checked on data)
+  bool improvement = false;
+};
+
+/// The learner critic of certified off-policy learning and how it is fitted.
+struct LearnerSpec {
+  enum class Evaluation { GradientFlow, LeastSquares };
+  /// The learner's basis; nullopt = the critic's own (the learner starts
+  /// from the critic's weights). A quadratic_bowl learner beside another
+  /// critic basis hands over a critic of its own basis.
+  std::optional<CriticSpec::Basis> basis;
+  Vec initial_weights;  ///< with a separate basis: where the gradient flow starts
+  /// gradient_flow: the paper's two-power update on the off-policy residuals,
+  /// every step; least_squares: at every attempt, a weighted batch least-
+  /// squares evaluation of the policy in charge on the stored windows, then
+  /// the greedy policy of the fitted value as the candidate (one policy-
+  /// iteration step).
+  Evaluation evaluation = Evaluation::GradientFlow;
 };
 
 struct LearningSpec {
@@ -169,6 +200,10 @@ struct LearningSpec {
   Method method = Method::Paper;
   bool compensate_neighbours = true;  ///< off-policy: remove the neighbours' inputs too
   CertificationSpec certification;
+  LearnerSpec learner;
+  /// false: learn, certify and log candidates as with hand-overs, but never
+  /// hand one over (the control run for "learning helped").
+  bool hand_over = true;
   double window = 0.25;  ///< T_i
   double gamma1 = 0.65, gamma2 = 1.70;
   double k1 = 1.20, k2 = 0.18, k1_replay = 1.20, k2_replay = 0.18;
@@ -215,6 +250,13 @@ struct Scenario {
   /// kairos-attacker takes part: actuator attacks or spoofing.
   bool has_attacker() const { return !attacks.empty() || !faults.spoof.empty(); }
   int followers_count() const { return static_cast<int>(followers.size()); }
+  /// The learner's basis spec (the critic's when it has none of its own).
+  CriticSpec learner_critic() const;
+  /// True when the learner's basis differs from the critic's.
+  bool separate_learner() const;
+  /// Weights per agent in telemetry and in the command message: the
+  /// critic's, then (separate learner) the learned critic's in charge.
+  int weight_columns() const;
   /// x_i(0) = x0(0) + h_i + scale (x_i(0) - x0(0) - h_i).
   Vec scaled_initial_state(int index, double scale) const;
 };

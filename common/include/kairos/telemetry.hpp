@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "kairos/cost.hpp"
 #include "kairos/linalg.hpp"
 #include "kairos/scenario.hpp"
 
@@ -42,6 +43,7 @@ struct FollowerRecord {
   double residual = 0.0;
   double sigma_min = 0.0;
   long handovers = 0;  ///< certified hand-overs accepted so far
+  double cost = 0.0;   ///< J_i(t_k) = int_0^t_k Q_ii(chi_i) + U(u_i) dt, filled by RunStatistics::add
 };
 
 struct StepRecord {
@@ -52,7 +54,7 @@ struct StepRecord {
 };
 
 /// Column names: t, leader x0_*, then per follower i: x_i_*, uc_i_*, ua_i_*,
-/// w_i_* (disturbance), chi_i_*, W_i_*, residual_i, sigma_i, handovers_i.
+/// w_i_* (disturbance), chi_i_*, W_i_*, residual_i, sigma_i, handovers_i, cost_i.
 std::vector<std::string> telemetry_header(int followers, int n, int m, int basis);
 
 /// Appends `value` in shortest round-trip form.
@@ -78,12 +80,31 @@ class TelemetryWriter {
   long rows_ = 0;
 };
 
+/// The agents' cost J_i of a run so far, and where hand-overs began.
+struct CostFigures {
+  double total = 0.0;               ///< sum_i J_i(t)
+  std::vector<double> per_agent;    ///< J_i(t)
+  /// The latest of the agents' first accepted hand-overs (t_L), when any agent
+  /// had one, with J over [t_L, t] summed and per agent, and how many agents
+  /// had handed over by then.
+  std::optional<double> latest_first_handover_s, earliest_first_handover_s;
+  double after_handover_total = 0.0;
+  std::vector<double> after_handover_per_agent;
+  int agents_handed_over = 0;
+};
+
 /// The signal figures of summary.json, accumulated step by step in constant
 /// memory (a run of any length).
 class RunStatistics {
  public:
-  RunStatistics(const Scenario& scenario);
-  void add(const StepRecord& record);
+  /// `lambda_x`: the deadline design's two-power weight (Q_ii of the cost).
+  RunStatistics(const Scenario& scenario, double lambda_x);
+  /// Accumulates the record's figures and writes its cost columns
+  /// (FollowerRecord::cost, cumulative): J_i(t_k+1) = J_i(t_k) +
+  /// Ts/2 (Q_ii(chi_i(k)) + Q_ii(chi_i(k+1))) + Ts U(u_i(k)) on the true chi
+  /// (trapezoid for the state term, exact for the held command).
+  void add(StepRecord& record);
+  CostFigures cost() const;
 
   long steps() const { return steps_; }
   double chi_norm_initial() const { return chi_initial_; }
@@ -105,6 +126,10 @@ class RunStatistics {
   std::optional<double> last_outside_;  ///< time of the last step with ||chi|| > radius
   double last_t_ = 0.0;
   double dt_ = 0.0;
+  StatePenalty penalty_;
+  std::vector<double> cost_, last_state_cost_, last_input_cost_;
+  std::vector<std::optional<double>> first_handover_;      ///< per agent: its first hand-over time
+  std::vector<double> cost_at_latest_first_;               ///< J_i at the latest first hand-over so far
 };
 
 }  // namespace kairos

@@ -1,27 +1,11 @@
 #pragma once
-// The running cost of the local graphical game (eq. graphical_game_cost).
-#include "kairos/linalg.hpp"
+// The running cost of the local graphical game: defined below the agent
+// (kairos/cost.hpp), since every run accounts it too.
+#include "kairos/cost.hpp"
 
 namespace kairos::agent {
-
-/// Saturation-compatible utility (eq. sat_utility_hji), closed form:
-///   U(u) = sum_l 2 ubar_l r_l int_0^{u_l} atanh(s/ubar_l) ds
-///        = sum_l ubar_l^2 r_l [ (1+x) log(1+x) + (1-x) log(1-x) ],  x = u_l/ubar_l.
-/// +inf when some |u_l| > ubar_l.
-double saturated_utility(const Vec& u, const Vec& u_bar, const Vec& r);
-
-/// dU/du = 2 U_bar R atanh(U_bar^-1 u) (eq. utility_gradient_hji).
-Vec saturated_utility_gradient(const Vec& u, const Vec& u_bar, const Vec& r);
-
-/// Two-power state penalty (eq. predefined_time_Qii_design):
-///   Q_ii(chi) = chi^T Q chi + lambda_x kappa1 ||chi||^(2 gamma1) + lambda_x kappa2 ||chi||^(2 nu),
-///   nu = (gamma2 + 1)/2.
-struct StatePenalty {
-  Vec q;  ///< diag of Q_i
-  double lambda_x = 0.0;
-  double kappa1 = 1.0, kappa2 = 1.0;
-  double gamma1 = 0.65, nu = 1.35;
-  double operator()(const Vec& chi) const;
-};
-
+using kairos::saturated_utility;
+using kairos::saturated_utility_gradient;
+using kairos::state_penalty;
+using kairos::StatePenalty;
 }  // namespace kairos::agent

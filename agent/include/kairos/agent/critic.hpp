@@ -7,6 +7,9 @@
 //   gaussian       phi_k = exp(-||chi_bar - c_k||^2 / sigma_k^2)           (the paper's RBF)
 //   gaussian_bowl  phi_k = 1 - exp(-||chi_bar - c_k||^2 / sigma_k^2)       (a bowl for positive W)
 //   quadratic      phi = (chi_bar_a chi_bar_b), a <= b, row-major          (contains every x^T P x)
+//   quadratic_bowl phi = (|p_bar|^2, p_bar . v_bar, |v_bar|^2), chi_bar = (p_bar, v_bar):
+//                  V = a |p_bar|^2 + b p_bar.v_bar + c |v_bar|^2 = chi_bar^T ([[a, b/2], [b/2, c]] (x) I_m) chi_bar,
+//                  a bowl (positive definite) exactly when a > 0, c > 0, |b| < 2 sqrt(a c)
 #include "kairos/linalg.hpp"
 #include "kairos/scenario.hpp"
 
@@ -25,6 +28,9 @@ class CriticBasis {
   Mat jacobian(const Vec& chi) const;
   /// Both at once (shares the exponentials).
   void evaluate(const Vec& chi, Vec& phi, Mat& jacobian) const;
+
+  CriticSpec::Basis kind() const { return basis_; }
+  const Vec& scale() const { return scale_; }
 
   /// For the quadratic basis: the weights W with W^T phi(chi) = chi^T P chi.
   Vec weights_of_quadratic_form(const Mat& p) const;

@@ -65,12 +65,24 @@ struct FollowerOutput {
   long handovers_rejected = 0;
 };
 
+/// One hand-over attempt's candidate (certified off-policy learning).
+struct CandidateRecord {
+  double t = 0.0;
+  Vec weights;          ///< in the learner's basis
+  bool certified = false;
+  bool installed = false;  ///< false for a certified candidate when learning.hand_over is false
+  std::string reason;   ///< why it was refused; empty when certified
+  double residual_ratio = 0.0;  ///< least squares: the evaluation's relative Bellman residual
+};
+
 /// The record of certified hand-overs of one agent.
 struct HandoverRecord {
   long accepted = 0, rejected = 0;
+  long certified_not_handed_over = 0;      ///< learning.hand_over: false
   std::map<std::string, long> rejections;  ///< by reason (numbers stripped)
   std::string last_reason;
   std::vector<double> accepted_at;         ///< times of accepted hand-overs
+  std::vector<CandidateRecord> candidates; ///< every attempt, oldest first
 };
 
 class FollowerController {
@@ -87,7 +99,17 @@ class FollowerController {
   FollowerOutput step(long k, double t, const Vec& own_state, const std::vector<NeighbourStatus>& neighbours,
                       const Vec& leader_state);
 
+  /// The critic's own weights (the initial critic's basis).
   const Vec& weights() const { return weights_; }
+  /// True once a learned critic of a separate learner basis is in charge.
+  bool learned_in_charge() const { return charge_learned_; }
+  /// The weights in charge, in the basis in charge.
+  const Vec& weights_in_charge() const { return charge_learned_ ? learned_weights_ : weights_; }
+  const CriticBasis& basis_in_charge() const { return charge_learned_ ? learner_basis_ : basis_; }
+  /// The weights published per step (telemetry W columns, Scenario::weight_columns()):
+  /// the critic's own; with a separate learner basis followed by the learned
+  /// critic's, the part not in charge NaN.
+  Vec published_weights() const;
   const Vec& initial_weights() const { return initial_weights_; }
   const ReplayStack& replay_stack() const { return replay_; }
   const CriticHealth& health() const { return health_; }
@@ -123,6 +145,13 @@ class FollowerController {
   void off_policy_step(long k, double t, const Vec& chi, const Vec& command, const Vec& gain,
                        const std::vector<NeighbourStatus>& nbs, FollowerOutput& out);
   TargetPolicy target_policy() const;
+  Vec gradient_in_charge(const Vec& chi) const;
+  Certificate least_squares_candidate(Vec& candidate);
+  bool ready_for_attempt(double t) const;
+  Vec learner_basis_initial() const;
+  std::vector<Vec> certification_probes() const;
+  Certificate gradient_flow_candidate(Vec& candidate);
+  double policy_change(const Vec& candidate) const;
   void reevaluate_samples();
   void try_handover(double t);
   double alpha_for_current_stack();
@@ -150,7 +179,12 @@ class FollowerController {
   CriticGain gain_;
 
   // certified_off_policy state
+  CriticBasis learner_basis_;                      ///< the critic's basis, or learning.learner.basis
+  bool charge_learned_ = false;                    ///< a separate learner's critic is in charge
+  Vec learned_weights_;                            ///< that critic's weights
   Vec learner_;                                    ///< W being learned (the value of the certified policy)
+  std::deque<Vec> recent_command_;                 ///< closed-loop u for the readiness check, as recent_chi_
+  std::deque<Vec> recent_gain_;                    ///< closed-loop diag G_ii, as recent_chi_
   std::deque<WindowPoint> window_points_;          ///< the last T_i + Ts of completed steps
   std::vector<std::vector<WindowPoint>> windows_;  ///< replay windows, at most M (oldest dropped)
   std::vector<OffPolicySample> samples_;           ///< the windows evaluated for the certified policy

@@ -32,8 +32,9 @@ class Simulation {
  public:
   Simulation(const Scenario& scenario, double scale);
 
-  /// Runs every step 0..steps, calling `observer` with each step's record.
-  void run(const std::function<void(const StepRecord&)>& observer);
+  /// Runs every step 0..steps, calling `observer` with each step's record
+  /// (which it may complete, e.g. RunStatistics::add writes the cost columns).
+  void run(const std::function<void(StepRecord&)>& observer);
 
   const agent::DeadlineDesign& design() const { return design_; }
   const std::vector<agent::FollowerController>& controllers() const { return agents_; }

@@ -1,9 +1,9 @@
-#include "kairos/agent/cost.hpp"
+#include "kairos/cost.hpp"
 
 #include <cmath>
 #include <limits>
 
-namespace kairos::agent {
+namespace kairos {
 
 double saturated_utility(const Vec& u, const Vec& u_bar, const Vec& r) {
   double total = 0.0;
@@ -31,4 +31,8 @@ double StatePenalty::operator()(const Vec& chi) const {
   return v;
 }
 
-}  // namespace kairos::agent
+StatePenalty state_penalty(const Scenario& s, double lambda_x) {
+  return {s.cost.q, lambda_x, s.cost.kappa1, s.cost.kappa2, s.learning.gamma1, 0.5 * (s.learning.gamma2 + 1.0)};
+}
+
+}  // namespace kairos
