@@ -63,7 +63,24 @@ def main():
     p.add_argument("--scales", default="0.5,1,1.5,2,2.5")
     p.add_argument("--set", action="append", default=[], help="an override for the learned and control runs")
     p.add_argument("--baseline-set", action="append", default=[], help="an override for the fixed-critic runs")
+    p.add_argument("--learning-from", metavar="FILE",
+                   help="learn on the --baseline scenario with FILE's learning section (and its "
+                        "deadline.informativity_bound): e.g. a graph of your own with paper-learned.yaml's learner")
     a = p.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+    if a.learning_from:
+        import yaml
+        with open(a.baseline) as f:
+            scen = yaml.safe_load(f)
+        with open(a.learning_from) as f:
+            src = yaml.safe_load(f)
+        scen["learning"] = src["learning"]
+        if "informativity_bound" in src.get("deadline", {}):
+            scen.setdefault("deadline", {})["informativity_bound"] = src["deadline"]["informativity_bound"]
+        scen["name"] = str(scen.get("name", "scenario")) + "-learned"
+        a.scenario = os.path.join(a.out, "learned.yaml")
+        with open(a.scenario, "w") as f:
+            yaml.safe_dump(scen, f, sort_keys=False)
     scales = a.scales.split(",")
     jobs = []
     for sc in scales:

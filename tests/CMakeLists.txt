@@ -10,6 +10,7 @@ add_executable(kairos_unit_tests
   test_simulation.cpp
   test_telemetry.cpp
   test_certified_learning.cpp
+  test_policy_iteration.cpp
   test_faults.cpp
   test_security.cpp
 )

@@ -32,6 +32,17 @@ FollowerController::FollowerController(const Scenario& s, int index, const Deadl
       learner_(s.learner_critic().initial_weights),
       certification_period_steps_(std::llround(s.learning.certification.period / s.time.dt)) {
   if (index < 0 || index >= s.followers_count()) throw std::out_of_range("FollowerController: bad follower index");
+  if (!s.critic.initial_critics.empty()) {  // critic.initial_from: carried from an earlier run
+    const auto& ic = s.critic.initial_critics[static_cast<std::size_t>(index)];
+    if (ic.learned) {
+      charge_learned_ = true;
+      learned_weights_ = ic.weights;
+      learner_ = ic.weights;
+    } else {
+      weights_ = initial_weights_ = ic.weights;
+      if (!s.separate_learner()) learner_ = ic.weights;
+    }
+  }
 }
 
 NeighbourStatus FollowerController::status(const Vec& x) const {

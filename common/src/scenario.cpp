@@ -1,5 +1,6 @@
 #include "kairos/scenario.hpp"
 
+#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -382,6 +383,61 @@ void load_recording(AttackSpec& a, MapReader& r, int m) {
   if (!(a.recording_dt > 0)) r.fail("file", "'" + a.file + "': the time column does not increase");
 }
 
+// critic.initial_from: the critic in charge of every agent at the end of an earlier run.
+void load_initial_critics(Scenario& s, const std::string& file) {
+  namespace fs = std::filesystem;
+  const std::string field = "critic.initial_from";
+  fs::path p = s.critic.initial_from;
+  if (fs::is_directory(p)) p /= "summary.json";
+  const std::string where = fs::absolute(p).string();
+  std::ifstream in(p);
+  if (!in) throw ScenarioError(file, field, "cannot open '" + where + "' (a run directory or its summary.json)");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const std::exception& e) {
+    throw ScenarioError(file, field, "'" + where + "' is not JSON: " + e.what());
+  }
+  if (!j.contains("agents") || !j["agents"].is_array())
+    throw ScenarioError(file, field, "'" + where + "' has no agents[] (is it a summary.json?)");
+  const int N = s.followers_count();
+  s.critic.initial_critics.assign(static_cast<std::size_t>(N), InitialCritic{});
+  std::vector<bool> seen(static_cast<std::size_t>(N), false);
+  const int kl = s.learning.learner.basis ? 3 : s.critic.size();
+  for (const auto& a : j["agents"]) {
+    const int id = a.value("id", 0);
+    if (id < 1 || id > N) throw ScenarioError(file, field, "'" + where + "': agent id " + std::to_string(id) + " is not a follower of this scenario");
+    auto& ic = s.critic.initial_critics[static_cast<std::size_t>(id - 1)];
+    ic.learned = a.value("learned_in_charge", false);
+    const char* key = ic.learned ? "weights_in_charge" : "weights_final";
+    if (!a.contains(key) || !a[key].is_array())
+      throw ScenarioError(file, field, "'" + where + "': agent " + std::to_string(id) + " has no " + key);
+    std::vector<double> w;
+    for (const auto& x : a[key]) {
+      if (!x.is_number()) throw ScenarioError(file, field, "'" + where + "': agent " + std::to_string(id) + ": " + key + " holds a non-number");
+      w.push_back(x.get<double>());
+    }
+    ic.weights = Eigen::Map<const Vec>(w.data(), static_cast<Eigen::Index>(w.size()));
+    const int expect = ic.learned ? kl : s.critic.size();
+    if (ic.learned && !s.learning.learner.basis)
+      throw ScenarioError(file, field, "'" + where + "': agent " + std::to_string(id) +
+                                           " ended with a learned critic of its own basis; this scenario has no learning.learner.basis");
+    if (ic.weights.size() != expect || !ic.weights.allFinite())
+      throw ScenarioError(file, field, "'" + where + "': agent " + std::to_string(id) + ": " + key + " has " +
+                                           std::to_string(ic.weights.size()) + " finite numbers, this scenario's critic needs " +
+                                           std::to_string(expect));
+    if (ic.learned) {
+      const auto& v = ic.weights;
+      if (!(v(0) > 0 && v(2) > 0 && std::abs(v(1)) < 2.0 * std::sqrt(v(0) * v(2))))
+        throw ScenarioError(file, field, "'" + where + "': agent " + std::to_string(id) + "'s learned critic is not a bowl");
+    }
+    seen[static_cast<std::size_t>(id - 1)] = true;
+  }
+  for (int i = 0; i < N; ++i)
+    if (!seen[static_cast<std::size_t>(i)])
+      throw ScenarioError(file, field, "'" + where + "' has no critic for agent " + std::to_string(i + 1));
+}
+
 AttackSpec read_attack(const YAML::Node& node, const std::string& path, const std::string& file, int N, int m, double dt) {
   YAML::Node copy = YAML::Clone(node);
   MapReader a(copy, path, file);
@@ -707,6 +763,7 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
     const auto w0 = c.required("initial_weights");
     if (w0.IsScalar()) s.critic.initial_weights = Vec::Constant(k, c.scalar_number(w0, c.join("initial_weights")));
     else s.critic.initial_weights = c.read_vector(w0, c.join("initial_weights"), k);
+    s.critic.initial_from = c.text("initial_from", std::string());
     if (s.critic.basis == B::QuadraticBowl) {
       const auto& w = s.critic.initial_weights;
       if (!(w(0) > 0 && w(2) > 0 && std::abs(w(1)) < 2.0 * std::sqrt(w(0) * w(2))))
@@ -799,6 +856,7 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
       if (L.method != LM::CertifiedOffPolicy && (L.learner.basis || L.learner.evaluation != E::GradientFlow))
         l.fail("learner", "a learner of its own needs method: certified_off_policy");
     }
+    if (!s.critic.initial_from.empty()) load_initial_critics(s, file);
     L.window = positive(l, "window", 0.25);
     steps_of(l, "window", L.window, s.time.dt);
     L.gamma1 = l.number("gamma1", 0.65);

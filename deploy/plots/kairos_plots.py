@@ -121,6 +121,8 @@ def plot_run(run_dir):
         plt.close(fig)
 
     per_follower("W", basis, "critic_weights.png", "Critic weights", "W", log=True)
+    plot_learning(run_dir, data, s, followers, basis, title, ta)
+    plot_cost(run_dir, data, s, followers, title, ta)
     per_follower("uc", m, "secure_inputs.png", r"Secure inputs $u_{ci}$ (dashed: $\pm\bar u$)", "u_c",
                  bound=s.get("u_bar"))
     per_follower("ua", m, "fdi_attacks.png", r"Actuator FDI signals $u_{ai}$", "u_a")
@@ -157,6 +159,77 @@ def plot_run(run_dir):
     ax.set_title("Coordination error\n" + title, fontsize=9)
     fig.tight_layout()
     fig.savefig(os.path.join(run_dir, "chi_norm.png"), dpi=110)
+    plt.close(fig)
+
+
+def plot_learning(run_dir, data, s, followers, basis, title, ta):
+    """Certified off-policy learning: per agent and learner weight, the
+    weights in charge (a step at every accepted hand-over) and every
+    candidate (filled: certified, hollow: refused), each weight on its own
+    scale."""
+    agents = s.get("agents", [])
+    if not any(a.get("candidates") for a in agents):
+        return
+    t = data["t"]
+    k = max(len(c["weights"]) for a in agents for c in a.get("candidates", []) if c.get("weights"))
+    names = ["a (position)", "b (cross)", "c (velocity)"] if k == 3 else [f"W{c}" for c in range(k)]
+    fig, axes = plt.subplots(len(followers), k, figsize=(3.6 * k, 1.9 * len(followers) + 1), sharex=True, squeeze=False)
+    for r, i in enumerate(followers):
+        ag = next((a for a in agents if a.get("id") == i), {})
+        cands = ag.get("candidates", [])
+        for c in range(k):
+            ax = axes[r][c]
+            if basis >= k:  # the learned critic in charge: the last k W columns (NaN while another is in charge)
+                w = data[f"W{i}_{basis - k + c}"]
+                ax.plot(t, w, "C0", lw=1.4, label="in charge")
+            ok = [(x["t"], x["weights"][c]) for x in cands if x.get("weights") and x.get("certified")]
+            bad = [(x["t"], x["weights"][c]) for x in cands if x.get("weights") and not x.get("certified")]
+            if ok:
+                ax.plot(*zip(*ok), "o", color="C2", ms=3.5, label="certified candidate")
+            if bad:
+                ax.plot(*zip(*bad), "o", mfc="none", color="C3", ms=3.5, label="refused candidate")
+            for h in ag.get("accepted_at_s", []):
+                ax.axvline(h, color="C2", lw=0.4, alpha=0.5)
+            milestones(ax, s, ta)
+            if r == 0:
+                ax.set_title(names[c], fontsize=8)
+            if c == 0:
+                ax.set_ylabel(f"agent {i}")
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    axes[0][0].legend(fontsize=6)
+    fig.suptitle("Learned critic: weights in charge, candidates, hand-overs (green lines)\n" + title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(run_dir, "learning.png"), dpi=110)
+    plt.close(fig)
+
+
+def plot_cost(run_dir, data, s, followers, title, ta):
+    """The cumulative cost J_i(t) of every agent (telemetry cost<i>)."""
+    if f"cost{followers[0]}" not in data.dtype.names:
+        return
+    t = data["t"]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    total = sum(data[f"cost{i}"] for i in followers)
+    for i in followers:
+        axes[0].plot(t, data[f"cost{i}"], lw=1, label=f"agent {i}")
+    axes[0].plot(t, total, "k", lw=1.4, label="sum")
+    axes[0].set_yscale("log")
+    axes[0].set_ylabel(r"$J_i(t) = \int_0^t Q_{ii} + U\,d\tau$")
+    after = (s.get("cost") or {}).get("after_handover")
+    t0 = after["from_s"] if after else 8.0
+    mask = t >= t0
+    for i in followers:
+        c = data[f"cost{i}"]
+        axes[1].plot(t[mask], c[mask] - c[mask][0], lw=1, label=f"agent {i}")
+    axes[1].set_ylabel(f"J over [{t0:g} s, t]" + (" (from the latest first hand-over)" if after else ""))
+    for ax in axes:
+        milestones(ax, s, ta)
+        ax.set_xlabel("t [s]")
+        ax.legend(fontsize=7)
+    fig.suptitle("Cumulative cost\n" + title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(run_dir, "cost.png"), dpi=110)
     plt.close(fig)
 
 

@@ -102,7 +102,7 @@ with open(os.path.join(ck, "agent-2.at-kill.json")) as f:
     at_kill = json.load(f)
 with open(os.path.join(ck, "agent-2.restored.json")) as f:
     restored = json.load(f)
-cleared = {"window", "window_points", "pending", "recent_chi"}  # not contiguous: a Bellman integral cannot span the gap
+cleared = {"window", "window_points", "pending", "recent_chi", "recent_command", "recent_gain"}  # not contiguous: a Bellman integral cannot span the gap
 for key in at_kill:
     if key not in cleared and at_kill[key] != restored[key]:
         fail(f"the restored agent's {key} differs from its checkpoint at the kill")

@@ -100,6 +100,12 @@ struct ControlSpec {
   Vec r_neighbour; ///< diag of R_ij, m
 };
 
+/// One agent's starting critic carried from an earlier run (critic.initial_from).
+struct InitialCritic {
+  bool learned = false;  ///< a critic of the learner's basis (learning.learner.basis) is in charge from t = 0
+  Vec weights;           ///< in that basis, or the critic's own
+};
+
 struct CriticSpec {
   enum class Basis { Gaussian, GaussianBowl, Quadratic, QuadraticBowl };
   Basis basis = Basis::Gaussian;
@@ -107,6 +113,11 @@ struct CriticSpec {
   Mat centres;        ///< K x n (gaussian bases)
   Vec widths;         ///< K (gaussian bases)
   Vec initial_weights;  ///< K
+  /// critic.initial_from: a run directory (its summary.json) or a JSON file
+  /// with the same `agents` records; each agent starts from the critic that
+  /// was in charge there at the end. Empty: every agent starts from initial_weights.
+  std::string initial_from;
+  std::vector<InitialCritic> initial_critics;  ///< per follower, from initial_from
   int size() const;     ///< number of basis functions K
 };
 
