@@ -8,6 +8,8 @@
 #   runs/paper/           the paper as written (learning on, literal update law)
 #   runs/paper-learned-secure/  the learned run at s = 1 on a secure bus
 #                         (DDS-Security), checked equal to the insecure one
+#   runs/learning/        fixed / control / learned: J after the hand-over (in process)
+#   runs/episodes/        five episodes at s = 1, each starting from the critics the last ended with
 # Each run is lockstep, so its telemetry equals kairos-sim's value for value.
 # Usage: bash deploy/run-paper.sh [OUT_DIR] [extra kairos-launch options, e.g. --mode realtime]
 set -euo pipefail
@@ -38,6 +40,15 @@ if [ $# -eq 0 ]; then
     exit 1
   fi
 fi
+py="${KAIROS_PYTHON:-/usr/bin/python3}"
+[ -x "$py" ] || py=python3
+echo
+echo "== did learning help? fixed critic / control (learning.hand_over=false) / learned, in process (equal to lockstep) =="
+"$py" "$here/deploy/learning-table.py" --bin "$build/bin" --out "$out/learning"
+echo
+echo "== episode to episode at s = 1: each agent starts from the critic it ended with (guarded) =="
+"$py" "$here/deploy/episodes.py" --scenario "$here/deploy/scenarios/paper-learned.yaml" --episodes 5 --scale 1 \
+  --bin "$build/bin" --out "$out/episodes"
 echo
 echo "Per run: telemetry.csv, summary.json, logs/ (one per process) and figures in $out/<scenario>/scale-<s>/;"
 echo "the ||chi(t)|| overlay of all scalings in $out/<scenario>/chi_norm_sweep.png."
