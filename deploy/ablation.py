@@ -1,31 +1,61 @@
 #!/usr/bin/env python3
 """The learning ablation: configuration x scaling -> deadline met, entry
-time, final ||e||, max |u|, relative weight change, hand-overs accepted /
-rejected. In process (kairos-sim), so it takes seconds.
+time, final ||e||, max |u|, total J, J over [8 s, T] (after the
+exploration, the attack on), hand-overs accepted / rejected, the most
+frequent rejection. In process (kairos-sim), about a minute.
 
     ablation.py --bin BUILD/bin --out DIR
 Writes DIR/ablation.json and DIR/ablation.md and prints the table.
 """
 import argparse
+import csv
 import json
 import os
 import subprocess
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 S = os.path.join(HERE, "scenarios")
-PROBE = ["learning.excitation.kind=sines", "learning.excitation.amplitude=0.05",
-         "learning.excitation.frequencies=[1.3, 2.9, 4.7]", "learning.excitation.stop=8.0"]
+# The previous learner: the paper's two-power gradient flow on the off-policy
+# residual, in the critic's own (Gaussian bowl) basis, certified as before.
+GRADIENT_FLOW = ["learning.learner.basis=same", "learning.learner.evaluation=gradient_flow", "learning.replay.period=0.05",
+                 "learning.replay.stop=8", "learning.certification.start=0", "learning.certification.stop=60",
+                 "learning.certification.ready_saturation=1", "learning.certification.policy_trust=0.1",
+                 "learning.certification.residual_tolerance=0.2", "learning.integrator.newton_iterations=3"]
 CONFIGS = [
     ("baseline (fixed critic)", "paper-baseline.yaml", []),
     ("paper, literal learning", "paper.yaml", []),
-    ("certified off-policy", "paper-learned.yaml", []),
-    ("certified off-policy + probe", "paper-learned.yaml", PROBE),
-    ("certified, no neighbour compensation", "paper-learned.yaml", ["learning.compensate_neighbours=false"]),
-    ("certified + probe, no two-power shaping", "paper-learned.yaml", PROBE + ["cost.lambda_x=0"]),
-    ("uncertified off-policy (every candidate handed over)", "paper-learned.yaml", ["learning.certification.enabled=false"]),
-    ("uncertified + probe", "paper-learned.yaml", PROBE + ["learning.certification.enabled=false"]),
+    ("control: learns and certifies, never hands over", "paper-learned.yaml", ["learning.hand_over=false"]),
+    ("least squares + greedy step (paper-learned)", "paper-learned.yaml", []),
+    ("  without the improvement check", "paper-learned.yaml", ["learning.certification.improvement=false"]),
+    ("  without the sampled-data gain cap", "paper-learned.yaml", ["learning.certification.gain_margin=0"]),
+    ("  without the position-feedback check", "paper-learned.yaml", ["learning.certification.position_feedback=0"]),
+    ("  without the command check", "paper-learned.yaml", ["learning.certification.command_limit=0"]),
+    ("  without the readiness rule (attempts while saturated)", "paper-learned.yaml",
+     ["learning.certification.ready_saturation=1", "learning.certification.unsaturated=1"]),
+    ("  without exploration", "paper-learned.yaml", ["learning.excitation={kind: none}"]),
+    ("  no neighbour compensation", "paper-learned.yaml", ["learning.compensate_neighbours=false"]),
+    ("  no two-power shaping (lambda_x = 0)", "paper-learned.yaml", ["cost.lambda_x=0"]),
+    ("  uncertified (every candidate handed over)", "paper-learned.yaml", ["learning.certification.enabled=false"]),
+    ("gradient flow, quadratic_bowl learner", "paper-learned.yaml", ["learning.learner.evaluation=gradient_flow"]),
+    ("gradient flow in the critic's basis (the previous learner)", "paper-learned.yaml", GRADIENT_FLOW),
+    ("  the same, uncertified", "paper-learned.yaml", GRADIENT_FLOW + ["learning.certification.enabled=false"]),
 ]
 SCALES = ["0.5", "1", "1.5", "2", "2.5"]
+
+
+def cost_after(telemetry, t0):
+    """sum_i J_i(T) - J_i(t0), from the cumulative cost<i> columns."""
+    with open(telemetry) as f:
+        rows = csv.reader(f)
+        header = next(rows)
+        cols = [k for k, h in enumerate(header) if h.startswith("cost")]
+        at = last = None
+        for row in rows:
+            v = sum(float(row[k]) for k in cols)
+            if at is None and float(row[0]) >= t0 - 1e-9:
+                at = v
+            last = v
+    return last - at
 
 
 def main():
@@ -43,6 +73,7 @@ def main():
         subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=600)
         for sc in SCALES:
             j = json.load(open(os.path.join(out, f"scale-{sc}", "summary.json")))
+            j8 = cost_after(os.path.join(out, f"scale-{sc}", "telemetry.csv"), 8.0)
             ag = j["agents"]
             reasons = {}
             for x in ag:
@@ -55,18 +86,18 @@ def main():
                          "accepted": sum(x.get("updates_accepted", 0) for x in ag),
                          "rejected": sum(x.get("updates_rejected", 0) for x in ag),
                          "rejections_by_reason": reasons,
-                         "sigma_min_max": max(x["sigma_min"] for x in ag)})
+                         "sigma_min_max": max(x["sigma_min"] for x in ag),
+                         "J": j["cost"]["total"], "J_after_8s": j8})
     os.makedirs(a.out, exist_ok=True)
     json.dump(rows, open(os.path.join(a.out, "ablation.json"), "w"), indent=2)
-    lines = ["| configuration | s | deadline met | entry [s] | final ‖e‖ | max \\|u\\| | ΔW/W (max) | hand-overs acc./rej. | top rejection | max σ_min |",
+    lines = ["| configuration | s | deadline met | entry [s] | final ‖e‖ | max \\|u\\| | J | J[8 s, T] | hand-overs acc./rej. | top rejection |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         top = max(r["rejections_by_reason"].items(), key=lambda kv: kv[1])[0] if r["rejections_by_reason"] else ""
         entry = "never" if r["entry_time_s"] is None else f"{r['entry_time_s']:.2f}"
         fe = "n/a" if r["formation_error_final"] is None else f"{r['formation_error_final']:.3f}"
         lines.append(f"| {r['config']} | {r['scale']:g} | {'yes' if r['deadline_met'] else 'NO'} | {entry} | {fe} | "
-                     f"{r['max_abs_u']:.4g} | {r['weights_relative_change_max']:.3g} | {r['accepted']}/{r['rejected']} | {top} | "
-                     f"{r['sigma_min_max']:.2g} |")
+                     f"{r['max_abs_u']:.4g} | {r['J']:.4g} | {r['J_after_8s']:.4g} | {r['accepted']}/{r['rejected']} | {top} |")
     md = "\n".join(lines) + "\n"
     open(os.path.join(a.out, "ablation.md"), "w").write(md)
     print(md)

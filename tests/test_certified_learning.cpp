@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 #include "kairos/agent/certification.hpp"
 #include "kairos/agent/off_policy.hpp"
@@ -174,7 +176,9 @@ TEST_P(CertifiedNeverWorse, ThanThePolicyItStartedFrom) {
       {"learning.learner.basis=same", "learning.learner.evaluation=gradient_flow", "learning.replay.period=0.05",
        "learning.replay.stop=8", "learning.certification.start=0", "learning.certification.stop=60",
        "learning.certification.ready_saturation=1", "learning.certification.policy_trust=0.1",
-       "learning.certification.residual_tolerance=0.2", "learning.integrator.newton_iterations=3"}};
+       "learning.certification.residual_tolerance=0.2", "learning.integrator.newton_iterations=3"},
+      // the gradient flow with the structured learner: the same projection and closed-loop checks
+      {"learning.learner.evaluation=gradient_flow"}};
   const auto [c, scale] = GetParam();
   std::vector<Override> ov;
   for (const auto& x : configs[static_cast<std::size_t>(c)]) ov.push_back(parse_override(x));
@@ -203,7 +207,7 @@ TEST_P(CertifiedNeverWorse, ThanThePolicyItStartedFrom) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Ablation, CertifiedNeverWorse,
-                         ::testing::Combine(::testing::Values(0, 1, 2), ::testing::Values(0.5, 1.0, 1.5, 2.0, 2.5)));
+                         ::testing::Combine(::testing::Values(0, 1, 2, 3), ::testing::Values(0.5, 1.0, 1.5, 2.0, 2.5)));
 
 // The control switch: learning.hand_over=false learns and certifies as with
 // hand-overs but never hands over, so its closed loop is the fixed critic's
@@ -232,4 +236,57 @@ TEST(HandOver, TheControlNeverHandsOverAndAHandOverChangesWhatFollows) {
   bool differs = false;
   for (; k < learned.t.size() && learned.t[k] <= first + 0.05; ++k) differs = differs || learned.commands[k] != control.commands[k];
   EXPECT_TRUE(differs) << "the hand-over at " << first << " s changed no command in the next 50 ms";
+}
+
+// critic.initial_from: each agent starts from the critic in charge at the end
+// of an earlier run (a learned quadratic_bowl one, or the critic's own), and
+// a file that does not fit the scenario is refused with what was wrong.
+TEST(InitialFrom, AgentsStartFromTheCriticsAnEarlierRunEndedWith) {
+  const std::string dir = ::testing::TempDir() + "/kairos-initial-from";
+  std::filesystem::create_directories(dir);
+  nlohmann::json summary;
+  summary["agents"] = nlohmann::json::array();
+  for (int id = 1; id <= 4; ++id) {
+    if (id == 3)
+      summary["agents"].push_back({{"id", id}, {"learned_in_charge", false}, {"weights_final", std::vector<double>(6, 250.0)}});
+    else
+      summary["agents"].push_back({{"id", id}, {"learned_in_charge", true}, {"weights_in_charge", {1000.0 * id, 40.0, 5.0}}});
+  }
+  std::ofstream(dir + "/summary.json") << summary.dump();
+  const Scenario s = load_scenario(KAIROS_SOURCE_DIR "/deploy/scenarios/paper-learned.yaml",
+                                   {parse_override("critic.initial_from=" + dir)});
+  const auto design = design_deadline(s);
+  for (int i = 0; i < 4; ++i) {
+    FollowerController a(s, i, design);
+    if (i == 2) {
+      EXPECT_FALSE(a.learned_in_charge());
+      EXPECT_EQ(a.weights_in_charge(), Vec::Constant(6, 250.0));
+    } else {
+      EXPECT_TRUE(a.learned_in_charge());
+      EXPECT_EQ(a.weights_in_charge(), (Vec{{1000.0 * (i + 1), 40.0, 5.0}}));
+    }
+  }
+  summary["agents"][0]["weights_in_charge"] = {1.0, 5.0, 1.0};  // a saddle
+  std::ofstream(dir + "/summary.json") << summary.dump();
+  try {
+    load_scenario(KAIROS_SOURCE_DIR "/deploy/scenarios/paper-learned.yaml", {parse_override("critic.initial_from=" + dir)});
+    ADD_FAILURE() << "a saddle was accepted as a starting critic";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("agent 1's learned critic is not a bowl"), std::string::npos) << e.what();
+  }
+  summary["agents"].erase(3);
+  summary["agents"][0]["weights_in_charge"] = {1.0, 0.5, 1.0};
+  std::ofstream(dir + "/summary.json") << summary.dump();
+  try {
+    load_scenario(KAIROS_SOURCE_DIR "/deploy/scenarios/paper-learned.yaml", {parse_override("critic.initial_from=" + dir)});
+    ADD_FAILURE() << "a file without agent 4 was accepted";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("no critic for agent 4"), std::string::npos) << e.what();
+  }
+  try {
+    load_scenario(KAIROS_SOURCE_DIR "/deploy/scenarios/paper-baseline.yaml", {parse_override("critic.initial_from=" + dir)});
+    ADD_FAILURE() << "a learned critic was accepted by a scenario without a learner basis";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("no learning.learner.basis"), std::string::npos) << e.what();
+  }
 }

@@ -314,10 +314,87 @@ Certificate FollowerController::gradient_flow_candidate(Vec& candidate) {
     if (!cert.accepted) cert.reason = "non-finite weights";
     return cert;
   }
+  Certificate cert;
+  if (const auto refusal = project_candidate(candidate); !refusal.empty()) {
+    cert.reason = refusal;
+    return cert;
+  }
   const std::vector<Vec> recent(recent_chi_.begin(), recent_chi_.end());
-  return certify(learner_basis_, learner_, samples_, certification_probes(), recent, window_.window_steps(),
+  cert = certify(learner_basis_, candidate, samples_, certification_probes(), recent, window_.window_steps(),
                  {C.radius_min, C.residual_tolerance, C.decrease_fraction, C.policy_trust},
                  [this](const Vec& w) { return policy_change(w); });
+  if (cert.accepted)
+    if (const auto refusal = closed_loop_refusal(candidate); !refusal.empty()) {
+      cert.accepted = false;
+      cert.reason = refusal;
+    }
+  return cert;
+}
+
+TargetPolicy FollowerController::learner_policy(const Vec& w) const {
+  return [this, w](const Vec& chi, const Vec& gain) {
+    Vec phi;
+    Mat jac;
+    learner_basis_.evaluate(chi, phi, jac);
+    return saturated_policy(scenario_.control.u_bar, scenario_.control.r, velocity_channel_matrix(gain), jac.transpose() * w);
+  };
+}
+
+std::string FollowerController::project_candidate(Vec& candidate) const {
+  if (learner_basis_.kind() != CriticSpec::Basis::QuadraticBowl) return {};
+  const auto& C = scenario_.learning.certification;
+  const Vec gain_bound = scenario_.graph.kappa(index_) * input_diagonal_bound(scenario_.input_matrix);
+  const double c_max = C.gain_margin > 0
+                           ? velocity_weight_cap(C.gain_margin, scenario_.time.dt, scenario_.control.u_bar, scenario_.control.r,
+                                                 gain_bound, scenario_.critic.normalisation.tail(scenario_.m))
+                           : std::numeric_limits<double>::infinity();
+  const auto proj = project_to_bowl(candidate, c_max);
+  if (proj.refusal.empty()) candidate = proj.weights;
+  return proj.refusal;
+}
+
+std::string FollowerController::closed_loop_refusal(const Vec& candidate) const {
+  const auto& C = scenario_.learning.certification;
+  const auto& u_bar = scenario_.control.u_bar;
+  const bool structured = learner_basis_.kind() == CriticSpec::Basis::QuadraticBowl;
+  if (structured && C.position_feedback > 0 &&
+      !(candidate(1) >= C.position_feedback * 2.0 * std::sqrt(candidate(0) * candidate(2)))) {
+    return "too little position feedback: b = " + std::to_string(candidate(1));
+  }
+  const std::vector<Vec> recent(recent_chi_.begin(), recent_chi_.end());
+  Vec phi;
+  Mat jac;
+  if (C.command_limit > 0)
+    for (std::size_t q = 0; q < recent.size(); ++q) {
+      learner_basis_.evaluate(recent[q], phi, jac);
+      const Vec u = saturated_policy(u_bar, scenario_.control.r, velocity_channel_matrix(recent_gain_[q]),
+                                     jac.transpose() * candidate);
+      const double share = (u.cwiseAbs().cwiseQuotient(u_bar)).maxCoeff();
+      if (!(share <= C.command_limit)) {
+        return "command too large on the recent closed loop: " + std::to_string(share) + " of u_bar";
+      }
+    }
+  if (C.predicted_decrease) {
+    // Under its own policy, the candidate's value changes over a window by
+    // W^T Delta psi(candidate policy) (the off-policy identity, first order):
+    // it must fall on average over the recent windows.
+    const TargetPolicy own = learner_policy(candidate);
+    // The stored windows end every replay period: the last recent/period of them.
+    const auto last = static_cast<std::size_t>(
+        std::max(1LL, std::llround(scenario_.learning.certification.recent / scenario_.learning.replay.period)));
+    double sum = 0.0;
+    int count = 0;
+    const double dt = scenario_.time.dt;
+    for (std::size_t w = windows_.size() > last ? windows_.size() - last : 0; w < windows_.size(); ++w) {
+      const auto smp = off_policy_sample(learner_basis_, windows_[w], dt, own, penalty_, u_bar, scenario_.control.r);
+      sum += candidate.dot(smp.delta_psi);
+      ++count;
+    }
+    if (count == 0 || !(sum < 0.0)) {
+      return "no predicted decrease: the candidate's value would not fall along the recent windows";
+    }
+  }
+  return {};
 }
 
 Certificate FollowerController::least_squares_candidate(Vec& candidate) {
@@ -346,22 +423,10 @@ Certificate FollowerController::least_squares_candidate(Vec& candidate) {
   }
   cert.residual_ratio = eval->residual_ratio;
   // 2. Improvement: the greedy policy of the fitted value, projected onto the certifiable set.
-  const bool structured = learner_basis_.kind() == CriticSpec::Basis::QuadraticBowl;
-  const int m = scenario_.m;
-  const double kappa = scenario_.graph.kappa(index_);
-  const Vec gain_bound = kappa * input_diagonal_bound(scenario_.input_matrix);
   candidate = eval->weights;
-  if (structured) {
-    const double c_max = C.gain_margin > 0
-                             ? velocity_weight_cap(C.gain_margin, scenario_.time.dt, u_bar, scenario_.control.r, gain_bound,
-                                                   scenario_.critic.normalisation.tail(m))
-                             : std::numeric_limits<double>::infinity();
-    const auto proj = project_to_bowl(eval->weights, c_max);
-    if (!proj.refusal.empty()) {
-      cert.reason = proj.refusal;
-      return cert;
-    }
-    candidate = proj.weights;
+  if (const auto refusal = project_candidate(candidate); !refusal.empty()) {
+    cert.reason = refusal;
+    return cert;
   }
   if (!C.enabled) {
     cert.accepted = candidate.allFinite();
@@ -374,62 +439,15 @@ Certificate FollowerController::least_squares_candidate(Vec& candidate) {
     return cert;
   }
   // 3. The structural and closed-loop checks.
-  if (structured && C.position_feedback > 0 &&
-      !(candidate(1) >= C.position_feedback * 2.0 * std::sqrt(candidate(0) * candidate(2)))) {
-    cert.reason = "too little position feedback: b = " + std::to_string(candidate(1));
+  if (const auto refusal = closed_loop_refusal(candidate); !refusal.empty()) {
+    cert.reason = refusal;
     return cert;
   }
   const std::vector<Vec> recent(recent_chi_.begin(), recent_chi_.end());
-  Vec phi;
-  Mat jac;
-  if (C.command_limit > 0)
-    for (std::size_t q = 0; q < recent.size(); ++q) {
-      learner_basis_.evaluate(recent[q], phi, jac);
-      const Vec u = saturated_policy(u_bar, scenario_.control.r, velocity_channel_matrix(recent_gain_[q]),
-                                     jac.transpose() * candidate);
-      const double share = (u.cwiseAbs().cwiseQuotient(u_bar)).maxCoeff();
-      if (!(share <= C.command_limit)) {
-        cert.reason = "command too large on the recent closed loop: " + std::to_string(share) + " of u_bar";
-        return cert;
-      }
-    }
-  if (C.predicted_decrease) {
-    // Under its own policy, the candidate's value changes over a window by
-    // W^T Delta psi(candidate policy) (the off-policy identity, first order):
-    // it must fall on average over the recent windows.
-    const auto own = [this, &candidate](const Vec& chi, const Vec& gain) {
-      Vec ph;
-      Mat jc;
-      learner_basis_.evaluate(chi, ph, jc);
-      return saturated_policy(scenario_.control.u_bar, scenario_.control.r, velocity_channel_matrix(gain),
-                              jc.transpose() * candidate);
-    };
-    // The stored windows end every replay period: the last recent/period of them.
-    const auto last = static_cast<std::size_t>(
-        std::max(1LL, std::llround(scenario_.learning.certification.recent / scenario_.learning.replay.period)));
-    double sum = 0.0;
-    int count = 0;
-    const double dt = scenario_.time.dt;
-    for (std::size_t w = windows_.size() > last ? windows_.size() - last : 0; w < windows_.size(); ++w) {
-      const auto smp = off_policy_sample(learner_basis_, windows_[w], dt, own, penalty_, u_bar, scenario_.control.r);
-      sum += candidate.dot(smp.delta_psi);
-      ++count;
-    }
-    if (count == 0 || !(sum < 0.0)) {
-      cert.reason = "no predicted decrease: the candidate's value would not fall along the recent windows";
-      return cert;
-    }
-  }
   if (C.improvement) {
     // V' of the candidate's own policy from the same windows: the greedy step
     // must not raise the value on the recent states (V' <= V on average).
-    const auto own = [this, &candidate](const Vec& chi, const Vec& gain) {
-      Vec ph;
-      Mat jc;
-      learner_basis_.evaluate(chi, ph, jc);
-      return saturated_policy(scenario_.control.u_bar, scenario_.control.r, velocity_channel_matrix(gain),
-                              jc.transpose() * candidate);
-    };
+    const TargetPolicy own = learner_policy(candidate);
     std::vector<OffPolicySample> theirs;
     for (std::size_t w = 0; w < windows_.size(); ++w)
       if (std::find(used_index.begin(), used_index.end(), w) != used_index.end())

@@ -145,11 +145,18 @@ class FollowerController {
   void off_policy_step(long k, double t, const Vec& chi, const Vec& command, const Vec& gain,
                        const std::vector<NeighbourStatus>& nbs, FollowerOutput& out);
   TargetPolicy target_policy() const;
+  /// The greedy policy of learner-basis weights w.
+  TargetPolicy learner_policy(const Vec& w) const;
   Vec gradient_in_charge(const Vec& chi) const;
   Certificate least_squares_candidate(Vec& candidate);
   bool ready_for_attempt(double t) const;
   Vec learner_basis_initial() const;
   std::vector<Vec> certification_probes() const;
+  /// quadratic_bowl learner: the candidate projected onto the certifiable set
+  /// (gain cap, bowl margin); the refusal when it cannot be, else empty.
+  std::string project_candidate(Vec& candidate) const;
+  /// The closed-loop checks (position feedback, command, predicted decrease); the refusal, else empty.
+  std::string closed_loop_refusal(const Vec& candidate) const;
   Certificate gradient_flow_candidate(Vec& candidate);
   double policy_change(const Vec& candidate) const;
   void reevaluate_samples();
