@@ -70,7 +70,9 @@ std::string scale_dir_name(double s) {
 
 std::string summary_table(const std::vector<nlohmann::json>& runs) {
   bool learning = false;
-  for (const auto& j : runs) learning = learning || j.value("learning", false);
+  // Hand-over columns for certified learning (the paper's law hands nothing over).
+  for (const auto& j : runs)
+    learning = learning || (j.value("learning", false) && j.value("learning_method", "") == "certified_off_policy");
   std::string t = "| scale | mode | ||chi(0)|| | entry time [s] | deadline met | max|u_c| | final ||e|| | J |";
   t += learning ? " hand-overs accepted | J after hand-over |" : "";
   t += " critics | verdict |\n|---|---|---|---|---|---|---|---|";
@@ -170,6 +172,7 @@ nlohmann::json build_summary(const Scenario& s, double scale, const agent::Deadl
   j["steps"] = st.steps() - 1;
   j["horizon_s"] = s.time.horizon;
   j["learning"] = s.learning.enabled;
+  j["learning_method"] = s.learning.method == LearningSpec::Method::CertifiedOffPolicy ? "certified_off_policy" : "paper";
   j["deadline_s"] = s.deadline.t_p;
   j["residual_radius"] = s.deadline.residual_radius;
   j["chi_norm_initial"] = st.chi_norm_initial();
