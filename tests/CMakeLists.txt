@@ -11,6 +11,7 @@ add_executable(kairos_unit_tests
   test_telemetry.cpp
   test_certified_learning.cpp
   test_policy_iteration.cpp
+  test_summary_oracles.cpp
   test_faults.cpp
   test_security.cpp
 )
