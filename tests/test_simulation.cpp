@@ -156,3 +156,21 @@ TEST(Simulation, ReplayStackFillsOnSchedule) {
     ASSERT_TRUE(a.informativity_time().has_value());
   }
 }
+
+// With learning off there is no Bellman residual to report (the fixed critic
+// is not fitted); with a fixed alpha_c the design's alpha_c is still computed
+// and reported.
+TEST(Simulation, LearningOffReportsNoResidualAndAFixedAlphaStillReportsTheDesignGain) {
+  const auto base = load_scenario(kBaseline, {parse_override("time.horizon=2")});
+  const auto off = run(base, 1.0);
+  for (const auto& rec : off.records)
+    for (const auto& f : rec.followers) ASSERT_TRUE(std::isnan(f.residual)) << "t = " << rec.t;
+  const auto fixed = load_scenario(kPaper, {parse_override("time.horizon=2"), parse_override("learning.integrator.alpha=5")});
+  const auto on = run(fixed, 1.0);
+  for (const auto& a : on.summary["agents"]) {
+    // null: the design asks for an infinite gain (an uninformative stack, as here); never the 0 of "not computed".
+    const auto& req = a["alpha_c_required"];
+    EXPECT_TRUE(req.is_null() || req.get<double>() > 0.0) << req;
+    EXPECT_DOUBLE_EQ(a["alpha_c"].get<double>(), 5.0);
+  }
+}

@@ -116,7 +116,8 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
   if (window_.full()) {
     delta_phi = window_.delta_phi();
     rho = window_.integral();
-    out.residual = bellman_residual(weights_, delta_phi, rho);
+    // With learning off there is no residual to report (the fixed critic is not fitted).
+    if (learning_) out.residual = bellman_residual(weights_, delta_phi, rho);
     const auto& rp = scenario_.learning.replay;
     if (t >= rp.start - 1e-12 && t <= rp.stop + 1e-12 && k % replay_period_steps_ == 0) {
       if (replay_.offer({delta_phi, rho, t})) {
@@ -519,10 +520,11 @@ void FollowerController::try_handover(double t) {
 
 double FollowerController::alpha_for_current_stack() {
   const auto& integ = scenario_.learning.integrator;
-  if (integ.alpha) return std::min(*integ.alpha, integ.alpha_cap);
   const int stack = scenario_.learning.method == LearningSpec::Method::CertifiedOffPolicy ? static_cast<int>(samples_.size())
                                                                                           : replay_.size();
+  // The design's gain is computed (and reported as alpha_c_required) also when a fixed alpha is used.
   gain_ = critic_gain(design_, scenario_.learning, sigma_min_, stack);
+  if (integ.alpha) return std::min(*integ.alpha, integ.alpha_cap);
   return std::min(gain_.alpha_required, integ.alpha_cap);
 }
 

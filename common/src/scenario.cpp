@@ -921,6 +921,15 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
       h.done();
     }
     l.done();
+    if (L.method == LearningSpec::Method::CertifiedOffPolicy && L.replay.selection != ReplaySpec::Selection::Fifo)
+      throw ScenarioError(file, "learning.replay.selection",
+                          "certified_off_policy keeps the latest windows (fifo); first and informative are not "
+                          "implemented for it");
+    // Fewer stored samples than weights: sigma_min stays 0 and nothing is ever identified.
+    if (L.enabled && L.replay.capacity < s.learner_critic().size())
+      throw ScenarioError(file, "learning.replay.capacity",
+                          "the replay stack must hold at least as many samples as the critic has weights (" +
+                              std::to_string(s.learner_critic().size()) + "), got " + std::to_string(L.replay.capacity));
   }
 
   {
