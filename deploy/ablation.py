@@ -8,10 +8,11 @@ frequent rejection. In process (kairos-sim), about a minute.
 Writes DIR/ablation.json and DIR/ablation.md and prints the table.
 """
 import argparse
-import csv
 import json
 import os
 import subprocess
+
+from runlib import cost_after, write_results
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 S = os.path.join(HERE, "scenarios")
@@ -43,21 +44,6 @@ CONFIGS = [
 SCALES = ["0.5", "1", "1.5", "2", "2.5"]
 
 
-def cost_after(telemetry, t0):
-    """sum_i J_i(T) - J_i(t0), from the cumulative cost<i> columns."""
-    with open(telemetry) as f:
-        rows = csv.reader(f)
-        header = next(rows)
-        cols = [k for k, h in enumerate(header) if h.startswith("cost")]
-        at = last = None
-        for row in rows:
-            v = sum(float(row[k]) for k in cols)
-            if at is None and float(row[0]) >= t0 - 1e-9:
-                at = v
-            last = v
-    return last - at
-
-
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--bin", required=True)
@@ -73,7 +59,7 @@ def main():
         subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=600)
         for sc in SCALES:
             j = json.load(open(os.path.join(out, f"scale-{sc}", "summary.json")))
-            j8 = cost_after(os.path.join(out, f"scale-{sc}", "telemetry.csv"), 8.0)
+            j8 = sum(cost_after(os.path.join(out, f"scale-{sc}", "telemetry.csv"), 8.0))
             ag = j["agents"]
             reasons = {}
             for x in ag:
@@ -88,8 +74,6 @@ def main():
                          "rejections_by_reason": reasons,
                          "sigma_min_max": max(x["sigma_min"] for x in ag),
                          "J": j["cost"]["total"], "J_after_8s": j8})
-    os.makedirs(a.out, exist_ok=True)
-    json.dump(rows, open(os.path.join(a.out, "ablation.json"), "w"), indent=2)
     lines = ["| configuration | s | deadline met | entry [s] | final ‖e‖ | max \\|u\\| | J | J[8 s, T] | hand-overs acc./rej. | top rejection |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -98,10 +82,7 @@ def main():
         fe = "n/a" if r["formation_error_final"] is None else f"{r['formation_error_final']:.3f}"
         lines.append(f"| {r['config']} | {r['scale']:g} | {'yes' if r['deadline_met'] else 'NO'} | {entry} | {fe} | "
                      f"{r['max_abs_u']:.4g} | {r['J']:.4g} | {r['J_after_8s']:.4g} | {r['accepted']}/{r['rejected']} | {top} |")
-    md = "\n".join(lines) + "\n"
-    open(os.path.join(a.out, "ablation.md"), "w").write(md)
-    print(md)
-    print(f"results: {a.out}/ablation.json, {a.out}/ablation.md")
+    write_results(a.out, "ablation", rows, lines)
 
 
 if __name__ == "__main__":

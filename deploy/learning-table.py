@@ -15,12 +15,13 @@ than its control by more than 2 %, final ||e|| <= fixed, deadline met,
 |u| < u_bar, no non-finite value.
 """
 import argparse
-import csv
 import json
 import os
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
+
+from runlib import cost_after, write_results
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 S = os.path.join(HERE, "scenarios")
@@ -35,22 +36,6 @@ def sim(binary, scenario, scale, out, sets):
     if r.returncode != 0:
         sys.exit(f"learning-table: {' '.join(cmd)} failed ({r.returncode}):\n{r.stderr}")
     return json.load(open(os.path.join(out, "summary.json")))
-
-
-def cost_at(telemetry, t_from):
-    """Per agent: J_i(T) - J_i(t_from) from the cumulative cost<i> columns."""
-    with open(telemetry) as f:
-        rows = csv.reader(f)
-        header = next(rows)
-        cols = [k for k, h in enumerate(header) if h.startswith("cost")]
-        at, last = None, None
-        for row in rows:
-            t = float(row[0])
-            vals = [float(row[k]) for k in cols]
-            if at is None and t >= t_from - 1e-9:
-                at = vals
-            last = vals
-    return [b - a for a, b in zip(at, last)]
 
 
 def main():
@@ -98,8 +83,8 @@ def main():
         fixed, control, learned = res[("fixed", sc)], res[("control", sc)], res[("learned", sc)]
         after = learned["cost"]["after_handover"]
         t_l = after["from_s"] if after else None
-        ctrl_after = cost_at(os.path.join(a.out, f"control-{sc}", "telemetry.csv"), t_l) if t_l is not None else None
-        fixed_after = cost_at(os.path.join(a.out, f"fixed-{sc}", "telemetry.csv"), t_l) if t_l is not None else None
+        ctrl_after = cost_after(os.path.join(a.out, f"control-{sc}", "telemetry.csv"), t_l) if t_l is not None else None
+        fixed_after = cost_after(os.path.join(a.out, f"fixed-{sc}", "telemetry.csv"), t_l) if t_l is not None else None
         accepted = [ag["updates_accepted"] for ag in learned["agents"]]
         ratio = after["total"] / sum(ctrl_after) if after else None
         per_agent = [x / y for x, y in zip(after["per_agent"], ctrl_after)] if after else []
@@ -138,12 +123,7 @@ def main():
             lines.append(f"| {sc} | {name} | {entry} | {j['formation_error_final']:.3f} | {j['cost']['total']:.1f} | {jl} | "
                          f"{'' if t_l is None else f'{t_l:.2f}'} | {ho} | {crit} |")
         rows.append(row)
-    os.makedirs(a.out, exist_ok=True)
-    json.dump(rows, open(os.path.join(a.out, "learning.json"), "w"), indent=2)
-    md = "\n".join(lines) + "\n"
-    open(os.path.join(a.out, "learning.md"), "w").write(md)
-    print(md)
-    print(f"results: {a.out}/learning.json, {a.out}/learning.md")
+    write_results(a.out, "learning", rows, lines)
 
 
 if __name__ == "__main__":
