@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 #include "kairos/agent/certification.hpp"
 #include "kairos/agent/off_policy.hpp"
 #include "kairos/agent/bellman.hpp"
@@ -242,7 +244,8 @@ TEST(HandOver, TheControlNeverHandsOverAndAHandOverChangesWhatFollows) {
 // of an earlier run (a learned quadratic_bowl one, or the critic's own), and
 // a file that does not fit the scenario is refused with what was wrong.
 TEST(InitialFrom, AgentsStartFromTheCriticsAnEarlierRunEndedWith) {
-  const std::string dir = ::testing::TempDir() + "/kairos-initial-from";
+  // A directory of this process's own: two test runs at once must not share it.
+  const std::string dir = ::testing::TempDir() + "/kairos-initial-from-" + std::to_string(::getpid());
   std::filesystem::create_directories(dir);
   nlohmann::json summary;
   summary["agents"] = nlohmann::json::array();
@@ -289,4 +292,5 @@ TEST(InitialFrom, AgentsStartFromTheCriticsAnEarlierRunEndedWith) {
   } catch (const ScenarioError& e) {
     EXPECT_NE(std::string(e.what()).find("no learning.learner.basis"), std::string::npos) << e.what();
   }
+  std::filesystem::remove_all(dir);
 }
