@@ -70,7 +70,15 @@ def main():
             continue
         dst = os.path.join(src, f)
         os.makedirs(os.path.dirname(dst), exist_ok=True)
-        shutil.copy2(os.path.join(ROOT, f), dst)
+        with open(os.path.join(ROOT, f), "rb") as fh:
+            data = fh.read()
+        # Write only what differs, with a fresh time stamp: a kept scratch build
+        # must see every change (copying the old time stamps would hide one
+        # behind an object file built from a mutation).
+        if not os.path.exists(dst) or open(dst, "rb").read() != data:
+            with open(dst, "wb") as fh:
+                fh.write(data)
+            shutil.copymode(os.path.join(ROOT, f), dst)
     print(f"mutation: scratch copy in {scratch}", flush=True)
     r = run(["cmake", "-S", src, "-B", build, "-DCMAKE_BUILD_TYPE=Release"], scratch, 600)
     if r.returncode != 0:
