@@ -199,6 +199,19 @@ TEST(Checks, RefuseAStampThatDoesNotMatchItsStep) {
   EXPECT_EQ(reason_key(check_status(m, s, 1, 2)), "wrong size");
 }
 
+// A command at or beyond u_bar is refused (the plant would apply it otherwise);
+// one strictly inside is accepted.
+TEST(Checks, RefuseACommandOutsideTheInputBound) {
+  const Scenario s = load_scenario(kBaseline);
+  const double dt = s.time.dt;
+  Vec u = 0.5 * s.control.u_bar;
+  EXPECT_EQ(check_command(command_message(u, 2, 1, 10, 10 * dt), s, 1, 2), "");
+  u(1) = s.control.u_bar(1);
+  EXPECT_EQ(reason_key(check_command(command_message(u, 2, 1, 10, 10 * dt), s, 1, 2)), "out of range");
+  u(1) = -1.5 * s.control.u_bar(1);
+  EXPECT_EQ(reason_key(check_command(command_message(u, 2, 1, 10, 10 * dt), s, 1, 2)), "out of range");
+}
+
 TEST(Attacker, ShapesFollowTheirFormulas) {
   const std::string yaml_base = [] {
     std::ifstream in(kBaseline);
