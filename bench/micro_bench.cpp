@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "kairos/agent/deadline.hpp"
+#include "kairos/deadline.hpp"
 #include "kairos/agent/follower.hpp"
 #include "kairos/plant/plant.hpp"
 #include "kairos/scenario.hpp"
@@ -23,7 +23,7 @@ std::vector<Override> keep_learning() {
 // A smooth synthetic trajectory for follower 1 and its neighbours.
 struct Inputs {
   Vec x;
-  std::vector<agent::NeighbourStatus> nbs;
+  std::vector<NeighbourStatus> nbs;
   Vec leader;
 };
 Inputs inputs_at(const Scenario& s, double t) {
@@ -44,7 +44,7 @@ Inputs inputs_at(const Scenario& s, double t) {
 }
 
 void agent_step(benchmark::State& state, const Scenario& s) {
-  agent::FollowerController c(s, 0, agent::design_deadline(s));
+  agent::FollowerController c(s, 0, design_deadline(s));
   long k = 0;
   // Warm up past the replay interval so that the stack is full (80 samples).
   for (; k * s.time.dt <= s.learning.replay.stop + 0.1; ++k) {

@@ -9,6 +9,9 @@ add_library(kairos_common
   src/faults.cpp
   src/telemetry.cpp
   src/cost.cpp
+  src/deadline.cpp
+  src/summary.cpp
+  src/files.cpp
 )
 target_include_directories(kairos_common PUBLIC include)
 target_link_libraries(kairos_common

@@ -3,4 +3,4 @@ target_include_directories(kairos_plant PUBLIC include)
 target_link_libraries(kairos_plant PUBLIC kairos_common PRIVATE kairos_warnings)
 
 add_executable(kairos-plant src/plant_main.cpp)
-target_link_libraries(kairos-plant PRIVATE kairos_plant kairos_dds kairos_record kairos_warnings)
+target_link_libraries(kairos-plant PRIVATE kairos_plant kairos_dds kairos_warnings)

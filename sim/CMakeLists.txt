@@ -1,16 +1,16 @@
 # kairos_sim_core: agent, plant, leader and attacker wired together in one
 # process, no DDS: the reference for distributed runs and the fast path for
 # sweeps. kairos-sim and kairos-design are its command-line tools.
-# kairos_record: summary.json and the figures, shared with the kairos-plant process.
-add_library(kairos_record src/summary.cpp src/plots.cpp)
-target_include_directories(kairos_record PUBLIC include)
-target_link_libraries(kairos_record PUBLIC kairos_agent_core kairos_common PRIVATE kairos_warnings)
-target_compile_definitions(kairos_record PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
+# kairos_plots: the figures of a run directory (kairos-sim, kairos-launch).
+add_library(kairos_plots src/plots.cpp)
+target_include_directories(kairos_plots PUBLIC include)
+target_link_libraries(kairos_plots PUBLIC kairos_agent_core kairos_common PRIVATE kairos_warnings)
+target_compile_definitions(kairos_plots PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
 
 add_library(kairos_sim_core src/simulation.cpp src/run.cpp)
 target_include_directories(kairos_sim_core PUBLIC include)
 target_link_libraries(kairos_sim_core
-  PUBLIC kairos_record kairos_bus kairos_agent_core kairos_plant kairos_leader kairos_attacker kairos_common
+  PUBLIC kairos_plots kairos_agent_bus kairos_bus kairos_agent_core kairos_plant kairos_leader kairos_attacker kairos_common
   PRIVATE kairos_warnings)
 
 add_executable(kairos-sim src/kairos_sim_main.cpp)

@@ -46,6 +46,8 @@ set_tests_properties(cli.sim_baseline_sweep_meets_deadline cli.sim_writes_the_ru
 set(IT ${CMAKE_CURRENT_SOURCE_DIR}/integration)
 set(IT_ARGS --bin ${CMAKE_BINARY_DIR}/bin --scenarios ${SCN} --work ${CMAKE_CURRENT_BINARY_DIR}/it)
 find_program(PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+# The include rule of docs/architecture.md: no include points up a layer.
+add_test(NAME lint.include_direction COMMAND ${PYTHON3} ${KAIROS_SOURCE_DIR}/tests/check_includes.py --root ${KAIROS_SOURCE_DIR})
 # The hostile-input corpus: every malformed scenario rejected with its own message, exit 1, no crash.
 add_test(NAME cli.hostile_corpus
   COMMAND ${PYTHON3} ${KAIROS_SOURCE_DIR}/tests/hostile/run_corpus.py --bin ${CMAKE_BINARY_DIR}/bin

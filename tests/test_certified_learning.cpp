@@ -15,7 +15,8 @@
 #include "kairos/agent/bellman.hpp"
 #include "kairos/rk4.hpp"
 #include "kairos/sim/simulation.hpp"
-#include "kairos/sim/summary.hpp"
+#include "kairos/summary.hpp"
+#include "kairos/agent/report.hpp"
 
 using namespace kairos;
 using namespace kairos::agent;
@@ -152,8 +153,8 @@ LearnedRun run(const std::vector<Override>& ov, double scale) {
     out.commands.push_back(u);
   });
   std::vector<nlohmann::json> reports;
-  for (const auto& a : sim.controllers()) reports.push_back(sim::agent_report(s, a));
-  out.summary = sim::build_summary(s, scale, sim.design(), st, reports, 0.0);
+  for (const auto& a : sim.controllers()) reports.push_back(agent::agent_report(s, a));
+  out.summary = build_summary(s, scale, sim.design(), st, reports, 0.0);
   return out;
 }
 /// J over [from, T] of a run, from its cumulative cost.

@@ -41,7 +41,7 @@ BusFault fault(BusFault::Kind kind, double start, double duration) {
 }
 
 msg::Status status_at(const Scenario& s, long k, int follower = 2) {
-  agent::NeighbourStatus st{follower, Vec::Constant(s.n, 0.5 + static_cast<double>(k)), Vec::Ones(s.m), Vec::Ones(s.m),
+  NeighbourStatus st{follower, Vec::Constant(s.n, 0.5 + static_cast<double>(k)), Vec::Ones(s.m), Vec::Ones(s.m),
                             Vec::Zero(s.m)};
   return to_message(st, 1, k, static_cast<double>(k) * s.time.dt);
 }

@@ -8,7 +8,7 @@
 #include "kairos/agent/bellman.hpp"
 #include "kairos/agent/critic.hpp"
 #include "kairos/agent/critic_update.hpp"
-#include "kairos/agent/deadline.hpp"
+#include "kairos/deadline.hpp"
 #include "kairos/agent/replay_stack.hpp"
 #include "kairos/rk4.hpp"
 

@@ -7,7 +7,8 @@
 
 #include "kairos/graph.hpp"
 #include "kairos/sim/simulation.hpp"
-#include "kairos/sim/summary.hpp"
+#include "kairos/summary.hpp"
+#include "kairos/agent/report.hpp"
 
 using namespace kairos;
 
@@ -29,8 +30,8 @@ Run run(const Scenario& s, double scale) {
     r.records.push_back(rec);
   });
   std::vector<nlohmann::json> reports;
-  for (const auto& a : sim.controllers()) reports.push_back(sim::agent_report(s, a));
-  r.summary = sim::build_summary(s, scale, sim.design(), stats, reports, 0.0);
+  for (const auto& a : sim.controllers()) reports.push_back(agent::agent_report(s, a));
+  r.summary = build_summary(s, scale, sim.design(), stats, reports, 0.0);
   return r;
 }
 

@@ -9,7 +9,7 @@
 
 #include "kairos/plant/plant.hpp"
 #include "kairos/scenario.hpp"
-#include "kairos/sim/summary.hpp"
+#include "kairos/summary.hpp"
 #include "kairos/telemetry.hpp"
 
 using namespace kairos;
@@ -57,7 +57,7 @@ struct Trajectory {
     for (auto& r : recs) st.add(r);
     std::vector<nlohmann::json> reports(static_cast<std::size_t>(s.followers_count()),
                                         nlohmann::json{{"critic_health", "healthy"}});
-    return sim::build_summary(s, 1.0, agent::design_deadline(s), st, reports, 0.0);
+    return build_summary(s, 1.0, design_deadline(s), st, reports, 0.0);
   }
 };
 

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "kairos/agent/deadline.hpp"
+#include "kairos/deadline.hpp"
 #include "kairos/two_power.hpp"
 
 using namespace kairos;
@@ -101,7 +101,7 @@ TEST(DeadlineDesign, SynthesisedGainSettlesBeforeItsHorizonFromSixDecades) {
   s.learning.replay.stop = 8.0;
   s.deadline.t_p = 20.0;
   s.followers.resize(4);
-  const auto d = agent::design_deadline(s);
+  const auto d = design_deadline(s);
   EXPECT_NEAR(d.t_w + d.t_x + d.informativity_bound + d.t_max, d.t_p, 1e-12);
   for (double j0 : {1e-3, 1e-1, 1.0, 10.0, 1e2, 1e3}) {
     const double t = settle_time(d.exponents, d.lambda_cap_x, d.lambda_cap_x, j0, 1e-12);
@@ -117,22 +117,22 @@ TEST(DeadlineDesign, SynthesisedGainSettlesBeforeItsHorizonFromSixDecades) {
 TEST(DeadlineDesign, CriticGainScalesInverselyWithHorizonAndInformativity) {
   Scenario s;
   s.followers.resize(4);
-  auto d = agent::design_deadline(s);
-  const auto g1 = agent::critic_gain(d, s.learning, 1e-3, 80);
-  const auto g2 = agent::critic_gain(d, s.learning, 1e-2, 80);
+  auto d = design_deadline(s);
+  const auto g1 = critic_gain(d, s.learning, 1e-3, 80);
+  const auto g2 = critic_gain(d, s.learning, 1e-2, 80);
   EXPECT_GT(g1.alpha_w, g2.alpha_w);
   // alpha_W ~ varsigma^-(A(g1+1) + B(g2+1)) = varsigma^-2 (mu A + nu B = 1).
   EXPECT_NEAR(g1.alpha_w / g2.alpha_w, 100.0, 1e-6 * 100);
   // Remark 2: the critic settling bound scales as 1/alpha_c, so alpha_W ~ 1/T_W.
   auto d2 = d;
   d2.t_w *= 2;
-  EXPECT_NEAR(agent::critic_gain(d2, s.learning, 1e-3, 80).alpha_w, g1.alpha_w / 2, 1e-9 * g1.alpha_w);
-  EXPECT_TRUE(std::isinf(agent::critic_gain(d, s.learning, 0.0, 80).alpha_required));
+  EXPECT_NEAR(critic_gain(d2, s.learning, 1e-3, 80).alpha_w, g1.alpha_w / 2, 1e-9 * g1.alpha_w);
+  EXPECT_TRUE(std::isinf(critic_gain(d, s.learning, 0.0, 80).alpha_required));
 }
 
 TEST(DeadlineDesign, RejectsADeadlineShorterThanTheInformativityBound) {
   Scenario s;
   s.followers.resize(4);
   s.deadline.t_p = 8.1;
-  EXPECT_THROW(agent::design_deadline(s), std::invalid_argument);
+  EXPECT_THROW(design_deadline(s), std::invalid_argument);
 }

@@ -206,7 +206,7 @@ int main(int argc, char** argv) {
         f.cmd->write(kairos::dds::command_message(kairos::Vec::Zero(m_dim), f.victim, run_id, k, t));
         e.matched_max = std::max(e.matched_max, f.cmd->matched());
       } else {
-        kairos::agent::NeighbourStatus st{f.victim, kairos::Vec::Zero(2 * m_dim), kairos::Vec::Ones(m_dim), kairos::Vec::Ones(m_dim),
+        kairos::NeighbourStatus st{f.victim, kairos::Vec::Zero(2 * m_dim), kairos::Vec::Ones(m_dim), kairos::Vec::Ones(m_dim),
                                           kairos::Vec::Zero(m_dim)};
         f.status->write(kairos::dds::to_message(st, run_id, k, t));
         e.matched_max = std::max(e.matched_max, f.status->matched());

@@ -40,7 +40,8 @@
 #include "emit.hpp"
 #include "netns.hpp"
 #include "kairos/sim/plots.hpp"
-#include "kairos/sim/summary.hpp"
+#include "kairos/files.hpp"
+#include "kairos/summary.hpp"
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -195,7 +196,7 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
                      const std::string& dir, unsigned long long run_id) {
   fs::create_directories(fs::path(dir) / "logs");
   const std::string scenario_file = (fs::path(dir) / "scenario.resolved.yaml").string();
-  kairos::sim::write_atomically(scenario_file, resolved);
+  kairos::write_atomically(scenario_file, resolved);
   fs::remove(fs::path(dir) / "summary.json");
   fs::remove(fs::path(dir) / "attacker.json");
   fs::remove(fs::path(dir) / "telemetry.csv");
@@ -270,7 +271,7 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
     put("<address>127.0.0.1</address>", "<address>" + address + "</address>");
     put("<port>11811</port>", "<port>" + std::to_string(port) + "</port>");
     const std::string profile = (fs::path(dir) / "dds-discovery-client.xml").string();
-    kairos::sim::write_atomically(profile, text);
+    kairos::write_atomically(profile, text);
     for (auto& c : children)
       for (std::size_t a = 0; a + 1 < c.argv.size(); ++a)
         if (c.argv[a] == "--transport") c.argv[a + 1] = profile;
@@ -558,7 +559,7 @@ RunResult launch_one(const LaunchOptions& o, const kairos::Scenario& scenario, c
     r.summary["verdict"] = "FAILED: " + failure;
   }
   if (interrupted) r.summary["verdict"] = "INTERRUPTED by the user";
-  kairos::sim::write_atomically(summary_path.string(), r.summary.dump(2) + "\n");
+  kairos::write_atomically(summary_path.string(), r.summary.dump(2) + "\n");
   if (code == 0 && !o.no_plots) {
     const auto p = kairos::sim::draw_plots("run", dir);
     if (!p.ok) std::fprintf(stderr, "kairos-launch: %s\n", p.message.c_str());
@@ -696,12 +697,12 @@ int main(int argc, char** argv) {
       for (const auto& f : kairos::tools::emit_deployment(scenario, resolved, eo, o.out)) std::printf("wrote %s\n", f.c_str());
       return 0;
     }
-    const std::vector<double> scales = o.sweep.empty() ? std::vector<double>{o.scale} : kairos::sim::parse_scales(o.sweep);
+    const std::vector<double> scales = o.sweep.empty() ? std::vector<double>{o.scale} : kairos::parse_scales(o.sweep);
     std::mt19937_64 rng(std::random_device{}());
     int worst = 0;
     std::vector<nlohmann::json> results;
     for (double s : scales) {
-      const std::string dir = o.sweep.empty() ? o.out : (fs::path(o.out) / kairos::sim::scale_dir_name(s)).string();
+      const std::string dir = o.sweep.empty() ? o.out : (fs::path(o.out) / kairos::scale_dir_name(s)).string();
       unsigned long long id = o.run_id ? o.run_id : (rng() >> 1) | 1ULL;
       if (o.run_id && !o.sweep.empty()) id = o.run_id + results.size();
       auto r = launch_one(o, scenario, resolved, s, dir, id);
@@ -709,10 +710,10 @@ int main(int argc, char** argv) {
       results.push_back(r.summary);
       if (r.code == 130) break;
     }
-    std::fputs(kairos::sim::summary_table(results).c_str(), stdout);
+    std::fputs(kairos::summary_table(results).c_str(), stdout);
     if (!o.sweep.empty()) {
-      kairos::sim::write_atomically((fs::path(o.out) / "sweep.json").string(), nlohmann::json(results).dump(2) + "\n");
-      kairos::sim::write_atomically((fs::path(o.out) / "sweep.md").string(), kairos::sim::summary_table(results));
+      kairos::write_atomically((fs::path(o.out) / "sweep.json").string(), nlohmann::json(results).dump(2) + "\n");
+      kairos::write_atomically((fs::path(o.out) / "sweep.md").string(), kairos::summary_table(results));
       if (!o.no_plots && worst == 0) kairos::sim::draw_plots("sweep", o.out);
     }
     std::printf("results: %s\n", fs::absolute(o.out).c_str());

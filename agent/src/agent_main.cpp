@@ -26,14 +26,16 @@
 
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
-#include "kairos/agent/deadline.hpp"
+#include "kairos/deadline.hpp"
+#include "kairos/agent/command_message.hpp"
 #include "kairos/agent/follower.hpp"
 #include "kairos/agent/policy.hpp"
 #include "kairos/dds/inbox.hpp"
 #include "kairos/dds/messages.hpp"
 #include "kairos/dds/process.hpp"
 #include "kairos/dds/topics.hpp"
-#include "kairos/sim/summary.hpp"
+#include "kairos/files.hpp"
+#include "kairos/agent/report.hpp"
 
 namespace fs = std::filesystem;
 namespace msg = kairos::msg;
@@ -47,7 +49,7 @@ class AgentProcess {
   AgentProcess(const ProcessOptions& o, const Scenario& s, int id, long drop_command_at, bool resume)
       : o_(o), s_(s), id_(id), index_(id - 1), drop_command_at_(drop_command_at), resume_(resume),
         realtime_(o.mode == "realtime"), participant_(participant_options(o, "kairos-agent-" + std::to_string(id), security::agent_identity(id))),
-        controller_(s, index_, agent::design_deadline(s)),
+        controller_(s, index_, design_deadline(s)),
         checkpoint_path_((fs::path(o.run_dir) / "checkpoints" / ("agent-" + std::to_string(id) + ".json")).string()),
         checkpoint_period_steps_(std::max(1L, std::lround(s.bus.checkpoint_period / s.time.dt))) {
     const auto kind = realtime_ ? TopicKind::Latest : TopicKind::Stream;
@@ -156,7 +158,7 @@ class AgentProcess {
     resumed_["replay_samples"] = controller_.replay_stack().size();
     resumed_["off_policy_windows"] = j.at("off_policy_windows").size();
     resumed_["contiguous"] = k == from + 1;
-    sim::write_atomically((fs::path(checkpoint_path_).parent_path() / ("agent-" + std::to_string(id_) + ".restored.json")).string(),
+    write_atomically((fs::path(checkpoint_path_).parent_path() / ("agent-" + std::to_string(id_) + ".restored.json")).string(),
                           controller_.checkpoint(from).dump() + "\n");
     spdlog::info("resumed from the checkpoint of step {} at step {}: {} replay samples, {} off-policy windows", from, k,
                  controller_.replay_stack().size(), j.at("off_policy_windows").size());
@@ -165,7 +167,7 @@ class AgentProcess {
 
   void write_checkpoint(long k) {
     fs::create_directories(fs::path(checkpoint_path_).parent_path());
-    sim::write_atomically(checkpoint_path_, controller_.checkpoint(k).dump() + "\n");
+    write_atomically(checkpoint_path_, controller_.checkpoint(k).dump() + "\n");
     last_checkpoint_step_ = k;
     ++checkpoints_written_;
   }
@@ -265,7 +267,7 @@ class AgentProcess {
       spdlog::warn("step {}: the plant went on to step {} without us; skipping this step", k, state_->newest_offered());
       return true;
     }
-    std::vector<agent::NeighbourStatus> nbs;
+    std::vector<NeighbourStatus> nbs;
     bool missing = false;
     for (auto& n : neighbours_) {
       n.resolve(k);
@@ -292,7 +294,7 @@ class AgentProcess {
     }
     const auto out = controller_.step(k, t, x, nbs, x0);
 
-    msg::Command c = command_message(out, s_, id_, o_.run_id, k, t);
+    msg::Command c = agent::command_message(out, s_, id_, o_.run_id, k, t);
     if (k == drop_command_at_) {
       spdlog::warn("test: not sending cmd({}) the first time", k);
       drop_command_at_ = -1;
@@ -316,7 +318,7 @@ class AgentProcess {
   }
 
   void publish_report() {
-    auto report = sim::agent_report(s_, controller_);
+    auto report = agent::agent_report(s_, controller_);
     report["bus"] = bus_report();
     const std::string text = report.dump();
     auto r = std::make_unique<msg::Report>();

@@ -52,14 +52,14 @@ const SpoofSpec* Spoofer::active(BusTopic topic, int victim, long k) const {
   return nullptr;
 }
 
-std::optional<agent::NeighbourStatus> Spoofer::forged_status(int victim, long k) {
+std::optional<NeighbourStatus> Spoofer::forged_status(int victim, long k) {
   const SpoofSpec* sp = active(BusTopic::Status, victim, k);
   if (!sp) return std::nullopt;
   while (leader_step_ < k) leader_.step(), ++leader_step_;
   const int index = victim - 1;
   const Vec shifted = leader_.state() + sp->bias;
   const Vec x = shifted + scenario_.followers[static_cast<std::size_t>(index)].offset;
-  return agent::NeighbourStatus{victim, shifted, input_diagonal(scenario_.input_matrix, index, x),
+  return NeighbourStatus{victim, shifted, input_diagonal(scenario_.input_matrix, index, x),
                                 input_diagonal(scenario_.disturbance_matrix, index, x), Vec::Zero(scenario_.m)};
 }
 

@@ -23,7 +23,7 @@
 #include "kairos/dds/messages.hpp"
 #include "kairos/dds/process.hpp"
 #include "kairos/dds/topics.hpp"
-#include "kairos/sim/summary.hpp"
+#include "kairos/files.hpp"
 
 namespace msg = kairos::msg;
 using namespace kairos;
@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
           const nlohmann::json report{{"security", !o.security_dir.empty()},
                                       {"forged_samples_published", forged},
                                       {"spoofing_writers_refused", refused}};
-          sim::write_atomically((std::filesystem::path(o.run_dir) / "attacker.json").string(), report.dump(2) + "\n");
+          write_atomically((std::filesystem::path(o.run_dir) / "attacker.json").string(), report.dump(2) + "\n");
         }
         return code;
       });

@@ -3,7 +3,7 @@
 # links it so that it checks and faults samples exactly as the processes do.
 add_library(kairos_bus src/messages.cpp)
 target_include_directories(kairos_bus PUBLIC include)
-target_link_libraries(kairos_bus PUBLIC kairos_idl kairos_agent_core kairos_common PRIVATE kairos_warnings)
+target_link_libraries(kairos_bus PUBLIC kairos_idl kairos_common PRIVATE kairos_warnings)
 
 # kairos_dds: the thin transport adapter. Fast DDS participants, readers and
 # writers built from the XML profiles in deploy/dds/, the topic names, the
@@ -16,5 +16,5 @@ add_library(kairos_dds
   src/clock_follower.cpp
 )
 target_include_directories(kairos_dds PUBLIC include)
-target_link_libraries(kairos_dds PUBLIC kairos_security kairos_bus kairos_idl kairos_agent_core kairos_common CLI11::CLI11 PRIVATE kairos_warnings)
+target_link_libraries(kairos_dds PUBLIC kairos_security kairos_bus kairos_idl kairos_common CLI11::CLI11 PRIVATE kairos_warnings)
 target_compile_definitions(kairos_dds PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")

@@ -26,13 +26,14 @@
 
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
-#include "kairos/agent/deadline.hpp"
+#include "kairos/deadline.hpp"
 #include "kairos/dds/inbox.hpp"
 #include "kairos/dds/messages.hpp"
 #include "kairos/dds/process.hpp"
 #include "kairos/dds/topics.hpp"
 #include "kairos/plant/plant.hpp"
-#include "kairos/sim/summary.hpp"
+#include "kairos/files.hpp"
+#include "kairos/summary.hpp"
 #include "kairos/telemetry.hpp"
 
 namespace fs = std::filesystem;
@@ -78,7 +79,7 @@ class PlantProcess {
     spdlog::info("all peers matched after {:.3f} s; {} run of {} steps", startup_s_, o_.mode, s_.time.steps());
     fs::create_directories(o_.run_dir);
     TelemetryWriter telemetry((fs::path(o_.run_dir) / "telemetry.csv").string(), N_, s_.n, s_.m, s_.weight_columns());
-    RunStatistics stats(s_, agent::design_deadline(s_).lambda_x);
+    RunStatistics stats(s_, design_deadline(s_).lambda_x);
     const auto loop_start = Clock::now();
     const long steps = s_.time.steps();
     const bool ok = realtime_ ? run_realtime(telemetry, stats) : run_lockstep(telemetry, stats);
@@ -94,7 +95,7 @@ class PlantProcess {
       if (const long n = a.reader().liveliness_losses(); n > 0) lost[a.reader().topic()] = n;
     publish_clock(steps_done_, msg::CLOCK_STOP);
     auto reports = collect_reports();
-    auto summary = sim::build_summary(s_, o_.scale, agent::design_deadline(s_), stats, reports, loop_s);
+    auto summary = build_summary(s_, o_.scale, design_deadline(s_), stats, reports, loop_s);
     summary["mode"] = o_.mode;
     summary["run_id"] = o_.run_id;
     summary["completed"] = ok;
@@ -105,7 +106,7 @@ class PlantProcess {
     for (const auto& [key, v] : rejected_by_reason(attacks_)) plant_rejected[key] += v;
     long plant_held = 0;
     for (const auto& c : commands_) plant_held += c.counters().held;
-    summary["messages"] = sim::message_summary(plant_rejected, plant_held, reports, repeats_);
+    summary["messages"] = message_summary(plant_rejected, plant_held, reports, repeats_);
     // The plant's own links, one per topic it reads, with every writer DDS ever matched on it.
     nlohmann::json links = nlohmann::json::array();
     auto add = [&links](const auto& in) {
@@ -126,7 +127,7 @@ class PlantProcess {
       summary["verdict"] = "INTERRUPTED at step " + std::to_string(steps_done_) + " of " + std::to_string(steps);
       summary["deadline_met"] = false;
     }
-    sim::write_atomically((fs::path(o_.run_dir) / "summary.json").string(), summary.dump(2) + "\n");
+    write_atomically((fs::path(o_.run_dir) / "summary.json").string(), summary.dump(2) + "\n");
     spdlog::info("{} ({} steps in {:.3f} s, {:.0f} steps/s)", summary["verdict"].get<std::string>(), steps_done_, loop_s,
                  summary["steps_per_second"].get<double>());
     return ok ? kExitOk : kExitInterrupted;

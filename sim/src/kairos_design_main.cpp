@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "kairos/agent/deadline.hpp"
+#include "kairos/deadline.hpp"
 #include "kairos/scenario.hpp"
 #include "kairos/sim/simulation.hpp"
 
@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
     std::vector<kairos::Override> ov;
     for (const auto& s : sets) ov.push_back(kairos::parse_override(s));
     const auto sc = kairos::load_scenario(path, ov);
-    const auto d = kairos::agent::design_deadline(sc);
+    const auto d = kairos::design_deadline(sc);
     const auto& e = d.exponents;
     std::printf("scenario %s (%d followers)\n\n", sc.name.c_str(), d.followers);
     std::printf("deadline allocation  T_p = bar T_E + T_W + T_max + T_X\n");
@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
                 sc.learning.k1_replay, sc.learning.k2_replay, sc.deadline.theta_w, sc.learning.integrator.alpha_cap);
     std::printf("  %-12s %-14s %-14s %-14s %-14s\n", "sigma_min", "alpha_W", "alpha_X", "alpha_exact", "alpha_c used");
     auto row = [&](const char* label, double sigma, int m) {
-      const auto g = kairos::agent::critic_gain(d, sc.learning, sigma, m);
+      const auto g = kairos::critic_gain(d, sc.learning, sigma, m);
       const double used = sc.learning.integrator.alpha ? *sc.learning.integrator.alpha
                                                        : std::min(g.alpha_required, sc.learning.integrator.alpha_cap);
       std::printf("  %-12s %-14.4g %-14.4g %-14.4g %-14.4g\n", label, g.alpha_w, g.alpha_x, g.alpha_exact, used);

@@ -10,7 +10,9 @@
 
 #include "kairos/scenario.hpp"
 #include "kairos/sim/plots.hpp"
+#include "kairos/files.hpp"
 #include "kairos/sim/run.hpp"
+#include "kairos/summary.hpp"
 
 namespace fs = std::filesystem;
 using kairos::Override;
@@ -56,12 +58,12 @@ int main(int argc, char** argv) {
     for (const auto& s : sets) overrides.push_back(kairos::parse_override(s));
     const kairos::Scenario scenario = kairos::load_scenario(scenario_path, overrides);
     const std::string resolved = kairos::resolved_scenario_yaml(scenario_path, overrides);
-    std::vector<double> scales = sweep.empty() ? std::vector<double>{scale} : kairos::sim::parse_scales(sweep);
+    std::vector<double> scales = sweep.empty() ? std::vector<double>{scale} : kairos::parse_scales(sweep);
 
     std::vector<nlohmann::json> runs;
     for (double s : scales) {
       kairos::sim::RunOptions o;
-      o.out_dir = sweep.empty() ? out_dir : (fs::path(out_dir) / kairos::sim::scale_dir_name(s)).string();
+      o.out_dir = sweep.empty() ? out_dir : (fs::path(out_dir) / kairos::scale_dir_name(s)).string();
       o.resolved_yaml = resolved;
       if (!quiet)
         o.progress = [s](double f) {
@@ -81,13 +83,13 @@ int main(int argc, char** argv) {
       nlohmann::json j = nlohmann::json::array();
       for (const auto& r : runs) j.push_back(r);
       std::ofstream(fs::path(out_dir) / "sweep.json") << j.dump(2) << "\n";
-      kairos::sim::write_atomically((fs::path(out_dir) / "sweep.md").string(), kairos::sim::summary_table(runs));
+      kairos::write_atomically((fs::path(out_dir) / "sweep.md").string(), kairos::summary_table(runs));
       if (!no_plots) {
         const auto p = kairos::sim::draw_plots("sweep", out_dir);
         if (!p.ok) spdlog::warn("{}", p.message);
       }
     }
-    std::fputs(kairos::sim::summary_table(runs).c_str(), stdout);
+    std::fputs(kairos::summary_table(runs).c_str(), stdout);
     std::printf("results: %s\n", fs::absolute(out_dir).c_str());
     if (require_deadline)
       for (const auto& r : runs)

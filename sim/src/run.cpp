@@ -3,6 +3,9 @@
 #include <chrono>
 #include <filesystem>
 
+#include "kairos/files.hpp"
+#include "kairos/summary.hpp"
+
 namespace kairos::sim {
 
 nlohmann::json run_to_directory(const Scenario& s, double scale, const RunOptions& o) {

@@ -2,9 +2,11 @@
 
 #include <cmath>
 
+#include "kairos/agent/command_message.hpp"
 #include "kairos/agent/policy.hpp"
 #include "kairos/dds/messages.hpp"
-#include "kairos/sim/summary.hpp"
+#include "kairos/agent/report.hpp"
+#include "kairos/summary.hpp"
 
 namespace kairos::sim {
 namespace {
@@ -16,7 +18,7 @@ using namespace kairos::dds;
 
 Simulation::Simulation(const Scenario& s, double scale)
     : scenario_(s),
-      design_(agent::design_deadline(s)),
+      design_(design_deadline(s)),
       plant_(s, scale),
       leader_(s.leader, s.time.dt),
       attacker_(s),
@@ -84,7 +86,7 @@ StepRecord Simulation::step(long k) {
   std::vector<msg::Command> cmds;
   for (int i = 0; i < N; ++i) {
     auto& l = links_[static_cast<std::size_t>(i)];
-    std::vector<agent::NeighbourStatus> nbs;
+    std::vector<NeighbourStatus> nbs;
     bool missing = false;
     const auto& ids = s.graph.neighbours(i);
     for (std::size_t q = 0; q < ids.size(); ++q) {
@@ -108,7 +110,7 @@ StepRecord Simulation::step(long k) {
       continue;
     }
     const auto out = agents_[static_cast<std::size_t>(i)].step(k, t, x[static_cast<std::size_t>(i)], nbs, x0);
-    cmds.push_back(command_message(out, s, i + 1, kRun, k, t));
+    cmds.push_back(agent::command_message(out, s, i + 1, kRun, k, t));
   }
 
   // 4. The plant's side: commands and attacks through their links, the fallback.
@@ -160,7 +162,7 @@ void Simulation::run(const std::function<void(StepRecord&)>& observer) {
 std::vector<nlohmann::json> Simulation::agent_reports() const {
   std::vector<nlohmann::json> out;
   for (std::size_t i = 0; i < agents_.size(); ++i) {
-    auto r = agent_report(scenario_, agents_[i]);
+    auto r = agent::agent_report(scenario_, agents_[i]);
     const auto& l = links_[i];
     nlohmann::json links = nlohmann::json::array();
     links.push_back(link_json(l.state.name(), l.state.counters()));

@@ -3,7 +3,6 @@
 #include <cmath>
 #include <limits>
 
-#include "kairos/agent/policy.hpp"
 
 namespace kairos::dds {
 namespace {
@@ -160,7 +159,7 @@ void corrupt(kairos::msg::Attack& m, BusFault::Corruption c, const Scenario& s) 
   if (c == BusFault::Corruption::WrongSource) m.follower(other_follower(m.follower(), s));
 }
 
-kairos::msg::Status to_message(const agent::NeighbourStatus& st, unsigned long long run_id, long step, double t) {
+kairos::msg::Status to_message(const NeighbourStatus& st, unsigned long long run_id, long step, double t) {
   kairos::msg::Status m;
   m.stamp(stamp(run_id, step, t));
   m.follower(static_cast<uint16_t>(st.id));
@@ -171,7 +170,7 @@ kairos::msg::Status to_message(const agent::NeighbourStatus& st, unsigned long l
   return m;
 }
 
-agent::NeighbourStatus from_message(const kairos::msg::Status& m) {
+NeighbourStatus from_message(const kairos::msg::Status& m) {
   return {m.follower(), to_vec(m.shifted_state()), to_vec(m.input_diagonal()), to_vec(m.disturbance_diagonal()),
           to_vec(m.last_command())};
 }
@@ -201,19 +200,6 @@ kairos::msg::Command command_message(const Vec& u, int follower, unsigned long l
   c.sigma_min(0.0);
   c.handovers_accepted(0);
   c.handovers_rejected(0);
-  return c;
-}
-
-kairos::msg::Command command_message(const agent::FollowerOutput& out, const Scenario& s, int follower, unsigned long long run_id,
-                                     long step, double t) {
-  kairos::msg::Command c = command_message(out.command, follower, run_id, step, t);
-  c.saturated((out.command.cwiseAbs().array() >= s.control.u_bar.array() * std::tanh(agent::kTanhArgumentBound)).any());
-  c.chi(to_std(out.chi));
-  c.weights(to_std(out.weights));
-  c.residual(out.residual);
-  c.sigma_min(out.sigma_min);
-  c.handovers_accepted(static_cast<int32_t>(out.handovers_accepted));
-  c.handovers_rejected(static_cast<int32_t>(out.handovers_rejected));
   return c;
 }
 

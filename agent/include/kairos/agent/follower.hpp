@@ -29,23 +29,13 @@
 #include "kairos/agent/cost.hpp"
 #include "kairos/agent/critic.hpp"
 #include "kairos/agent/critic_update.hpp"
-#include "kairos/agent/deadline.hpp"
+#include "kairos/deadline.hpp"
 #include "kairos/agent/replay_stack.hpp"
 #include "kairos/linalg.hpp"
+#include "kairos/neighbour_status.hpp"
 #include "kairos/scenario.hpp"
 
 namespace kairos::agent {
-
-/// What follower j publishes for its neighbours (the status topic), before it
-/// needs any neighbour data: x_j - h_j, diag g_j(x_j), diag d_j(x_j), and its
-/// command of the previous step.
-struct NeighbourStatus {
-  int id = 0;  ///< 1-based
-  Vec shifted_state;
-  Vec input_diagonal;
-  Vec disturbance_diagonal;
-  Vec last_command;
-};
 
 struct CriticHealth {
   bool healthy = true;

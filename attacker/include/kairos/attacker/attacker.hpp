@@ -16,7 +16,7 @@
 #include <optional>
 #include <vector>
 
-#include "kairos/agent/follower.hpp"
+#include "kairos/neighbour_status.hpp"
 #include "kairos/leader/leader.hpp"
 #include "kairos/linalg.hpp"
 #include "kairos/scenario.hpp"
@@ -42,7 +42,7 @@ class Spoofer {
   bool any() const { return !scenario_.faults.spoof.empty(); }
   /// The forged status of follower `victim` (id) for step k, when a status
   /// spoof on it is active at t_k. k must not decrease between calls.
-  std::optional<agent::NeighbourStatus> forged_status(int victim, long k);
+  std::optional<NeighbourStatus> forged_status(int victim, long k);
   /// The forged command of `victim` for step k.
   std::optional<Vec> forged_command(int victim, long k) const;
 

@@ -8,7 +8,6 @@
 
 #include "kairos/scenario.hpp"
 #include "kairos/sim/simulation.hpp"
-#include "kairos/sim/summary.hpp"
 
 namespace kairos::sim {
 

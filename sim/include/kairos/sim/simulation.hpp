@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "kairos.h"
-#include "kairos/agent/deadline.hpp"
+#include "kairos/deadline.hpp"
 #include "kairos/agent/follower.hpp"
 #include "kairos/attacker/attacker.hpp"
 #include "kairos/dds/link.hpp"
@@ -36,7 +36,7 @@ class Simulation {
   /// (which it may complete, e.g. RunStatistics::add writes the cost columns).
   void run(const std::function<void(StepRecord&)>& observer);
 
-  const agent::DeadlineDesign& design() const { return design_; }
+  const DeadlineDesign& design() const { return design_; }
   const std::vector<agent::FollowerController>& controllers() const { return agents_; }
   /// The agents' reports as the processes publish them (with their bus counters).
   std::vector<nlohmann::json> agent_reports() const;
@@ -55,7 +55,7 @@ class Simulation {
   };
 
   const Scenario& scenario_;
-  agent::DeadlineDesign design_;
+  DeadlineDesign design_;
   plant::Plant plant_;
   leader::Leader leader_;
   attacker::Attacker attacker_;

@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "kairos.h"
-#include "kairos/agent/follower.hpp"
 #include "kairos/faults.hpp"
 #include "kairos/linalg.hpp"
+#include "kairos/neighbour_status.hpp"
 #include "kairos/scenario.hpp"
 #include "kairos/telemetry.hpp"
 
@@ -46,8 +46,8 @@ void corrupt(kairos::msg::Status& m, BusFault::Corruption c, const Scenario& s);
 void corrupt(kairos::msg::Command& m, BusFault::Corruption c, const Scenario& s);
 void corrupt(kairos::msg::Attack& m, BusFault::Corruption c, const Scenario& s);
 
-kairos::msg::Status to_message(const agent::NeighbourStatus& status, unsigned long long run_id, long step, double t);
-agent::NeighbourStatus from_message(const kairos::msg::Status& m);
+kairos::msg::Status to_message(const NeighbourStatus& status, unsigned long long run_id, long step, double t);
+NeighbourStatus from_message(const kairos::msg::Status& m);
 /// A telemetry row's agent part from what the plant accepted: `cmd` the last
 /// accepted command (its chi, weights, ...; NaN where it carries none, e.g. a
 /// forged one), `applied` the command applied, `attack` the accepted attack
@@ -56,8 +56,5 @@ void fill_from_command(FollowerRecord& f, const kairos::msg::Command* cmd, const
                        const kairos::msg::Attack* attack, const Scenario& s);
 
 kairos::msg::Command command_message(const Vec& u, int follower, unsigned long long run_id, long step, double t);
-/// The command an agent publishes for its controller's step: u_ci(k) and the record (chi, weights, residual, ...).
-kairos::msg::Command command_message(const agent::FollowerOutput& out, const Scenario& s, int follower, unsigned long long run_id,
-                                     long step, double t);
 
 }  // namespace kairos::dds

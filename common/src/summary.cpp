@@ -1,4 +1,4 @@
-#include "kairos/sim/summary.hpp"
+#include "kairos/summary.hpp"
 
 #include <cstdio>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <fstream>
 #include <stdexcept>
 
-namespace kairos::sim {
+namespace kairos {
 namespace {
 
 nlohmann::json to_json(const Vec& v) {
@@ -19,17 +19,6 @@ nlohmann::json to_json(const Vec& v) {
 nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 }  // namespace
-
-void write_atomically(const std::string& path, const std::string& text) {
-  const auto tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw std::runtime_error("cannot write " + tmp);
-    out << text;
-    if (!out.flush()) throw std::runtime_error("write failed: " + tmp);
-  }
-  std::filesystem::rename(tmp, path);
-}
 
 namespace {
 std::string cell(const nlohmann::json& j, const char* key, const char* f) {
@@ -103,50 +92,6 @@ std::string summary_table(const std::vector<nlohmann::json>& runs) {
   return t;
 }
 
-nlohmann::json agent_report(const Scenario& s, const agent::FollowerController& a) {
-  nlohmann::json aj;
-  aj["id"] = a.index() + 1;
-  const auto te = a.informativity_time();
-  aj["informativity_time_s"] = te ? nlohmann::json(*te) : nlohmann::json(nullptr);
-  aj["sigma_min"] = a.sigma_min();
-  aj["replay_samples"] = a.replay_stack().size();
-  aj["alpha_c"] = a.alpha_c();
-  aj["alpha_c_required"] = number_or_null(a.last_gain().alpha_required);
-  aj["weights_initial"] = to_json(a.initial_weights());
-  aj["weights_final"] = to_json(a.weights());
-  const double w0 = a.initial_weights().norm();
-  aj["weights_relative_change"] = w0 > 0 ? (a.weights() - a.initial_weights()).norm() / w0 : 0.0;
-  const auto& ho = a.handovers();
-  if (s.separate_learner()) {
-    aj["learner_basis"] = "quadratic_bowl";
-    aj["learned_in_charge"] = a.learned_in_charge();
-    aj["weights_in_charge"] = to_json(a.weights_in_charge());
-  }
-  aj["updates_accepted"] = ho.accepted;
-  aj["hand_over"] = s.learning.hand_over;
-  aj["certified_not_handed_over"] = ho.certified_not_handed_over;
-  auto cands = nlohmann::json::array();
-  for (const auto& c : ho.candidates)
-    cands.push_back({{"t", c.t}, {"weights", to_json(c.weights)}, {"certified", c.certified}, {"installed", c.installed},
-                     {"reason", c.reason}, {"residual_ratio", c.residual_ratio}});
-  aj["candidates"] = cands;
-  aj["updates_rejected"] = ho.rejected;
-  aj["rejections_by_reason"] = ho.rejections;
-  aj["last_rejection"] = ho.last_reason;
-  aj["accepted_at_s"] = ho.accepted_at;
-  const auto& h = a.health();
-  aj["critic_health"] =
-      h.healthy ? nlohmann::json("healthy")
-                : nlohmann::json({{"status", "diverged"},
-                                  {"at_s", h.diverged_at},
-                                  {"reason", h.reason},
-                                  {"rejected_updates", h.rejected_updates},
-                                  {"fallback", s.learning.health.fallback == HealthSpec::Fallback::Initial
-                                                   ? "initial"
-                                                   : "last_healthy"}});
-  return aj;
-}
-
 nlohmann::json message_summary(const std::map<std::string, long>& plant_rejected, long plant_held,
                                const std::vector<nlohmann::json>& reports, long step_repeats) {
   std::map<std::string, long> by_reason = plant_rejected;
@@ -163,7 +108,7 @@ nlohmann::json message_summary(const std::map<std::string, long>& plant_rejected
   return {{"rejected", total}, {"rejected_by_reason", by_reason}, {"held_steps", held}, {"step_repeats", step_repeats}};
 }
 
-nlohmann::json build_summary(const Scenario& s, double scale, const agent::DeadlineDesign& d, const RunStatistics& st,
+nlohmann::json build_summary(const Scenario& s, double scale, const DeadlineDesign& d, const RunStatistics& st,
                              const std::vector<nlohmann::json>& agent_reports, double wall) {
   nlohmann::json j;
   j["scenario"] = s.name;
@@ -244,4 +189,4 @@ nlohmann::json build_summary(const Scenario& s, double scale, const agent::Deadl
   return j;
 }
 
-}  // namespace kairos::sim
+}  // namespace kairos

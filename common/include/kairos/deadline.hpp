@@ -15,7 +15,7 @@
 #include "kairos/scenario.hpp"
 #include "kairos/two_power.hpp"
 
-namespace kairos::agent {
+namespace kairos {
 
 struct DeadlineDesign {
   TwoPowerExponents exponents{0.65, 1.70};
@@ -51,4 +51,4 @@ struct CriticGain {
 /// size M call for.
 CriticGain critic_gain(const DeadlineDesign& design, const LearningSpec& learning, double sigma_min, int stack_size);
 
-}  // namespace kairos::agent
+}  // namespace kairos

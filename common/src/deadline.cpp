@@ -1,10 +1,10 @@
-#include "kairos/agent/deadline.hpp"
+#include "kairos/deadline.hpp"
 
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
-namespace kairos::agent {
+namespace kairos {
 
 double window_rho(double gamma1, double rate_bound, double window, double energy) {
   const double a = std::pow(2.0, gamma1 - 1.0) * std::pow(rate_bound, -(1.0 - gamma1) / 2.0);
@@ -65,4 +65,4 @@ CriticGain critic_gain(const DeadlineDesign& d, const LearningSpec& l, double si
   return g;
 }
 
-}  // namespace kairos::agent
+}  // namespace kairos

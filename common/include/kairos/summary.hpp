@@ -1,6 +1,8 @@
 #pragma once
 // summary.json: built the same way by kairos-sim and by the kairos-plant
-// process (which gets the agents' parts as their end-of-run reports).
+// process (which gets the agents' parts as their end-of-run reports,
+// kairos/agent/report.hpp). Below every process: the plant, kairos-sim and
+// the launcher all build or read it with this code.
 #include <map>
 #include <string>
 #include <vector>
@@ -8,18 +10,13 @@
 #include <nlohmann/json.hpp>
 
 #include "kairos/scenario.hpp"
-#include "kairos/agent/deadline.hpp"
-#include "kairos/agent/follower.hpp"
+#include "kairos/deadline.hpp"
 #include "kairos/telemetry.hpp"
 
-namespace kairos::sim {
-
-/// One follower's part of summary.json (`agents[]`), from its controller.
-/// The kairos-agent process publishes the same record as its end-of-run report.
-nlohmann::json agent_report(const Scenario& scenario, const agent::FollowerController& controller);
+namespace kairos {
 
 /// The summary.json of a finished run (fields in docs/outputs.md).
-nlohmann::json build_summary(const Scenario& scenario, double scale, const agent::DeadlineDesign& design,
+nlohmann::json build_summary(const Scenario& scenario, double scale, const DeadlineDesign& design,
                              const RunStatistics& stats, const std::vector<nlohmann::json>& agent_reports,
                              double wall_time_s);
 
@@ -38,7 +35,4 @@ std::vector<double> parse_scales(const std::string& text);
 /// The run directory of one scale in a sweep: "scale-<s>".
 std::string scale_dir_name(double scale);
 
-/// Writes `text` to `path` through a temporary file and a rename.
-void write_atomically(const std::string& path, const std::string& text);
-
-}  // namespace kairos::sim
+}  // namespace kairos

@@ -1,0 +1,62 @@
+#include "kairos/agent/report.hpp"
+
+#include <cmath>
+
+namespace kairos::agent {
+namespace {
+
+nlohmann::json to_json(const Vec& v) {
+  auto a = nlohmann::json::array();
+  for (Eigen::Index k = 0; k < v.size(); ++k) a.push_back(v(k));
+  return a;
+}
+
+nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+}  // namespace
+
+nlohmann::json agent_report(const Scenario& s, const FollowerController& a) {
+  nlohmann::json aj;
+  aj["id"] = a.index() + 1;
+  const auto te = a.informativity_time();
+  aj["informativity_time_s"] = te ? nlohmann::json(*te) : nlohmann::json(nullptr);
+  aj["sigma_min"] = a.sigma_min();
+  aj["replay_samples"] = a.replay_stack().size();
+  aj["alpha_c"] = a.alpha_c();
+  aj["alpha_c_required"] = number_or_null(a.last_gain().alpha_required);
+  aj["weights_initial"] = to_json(a.initial_weights());
+  aj["weights_final"] = to_json(a.weights());
+  const double w0 = a.initial_weights().norm();
+  aj["weights_relative_change"] = w0 > 0 ? (a.weights() - a.initial_weights()).norm() / w0 : 0.0;
+  const auto& ho = a.handovers();
+  if (s.separate_learner()) {
+    aj["learner_basis"] = "quadratic_bowl";
+    aj["learned_in_charge"] = a.learned_in_charge();
+    aj["weights_in_charge"] = to_json(a.weights_in_charge());
+  }
+  aj["updates_accepted"] = ho.accepted;
+  aj["hand_over"] = s.learning.hand_over;
+  aj["certified_not_handed_over"] = ho.certified_not_handed_over;
+  auto cands = nlohmann::json::array();
+  for (const auto& c : ho.candidates)
+    cands.push_back({{"t", c.t}, {"weights", to_json(c.weights)}, {"certified", c.certified}, {"installed", c.installed},
+                     {"reason", c.reason}, {"residual_ratio", c.residual_ratio}});
+  aj["candidates"] = cands;
+  aj["updates_rejected"] = ho.rejected;
+  aj["rejections_by_reason"] = ho.rejections;
+  aj["last_rejection"] = ho.last_reason;
+  aj["accepted_at_s"] = ho.accepted_at;
+  const auto& h = a.health();
+  aj["critic_health"] =
+      h.healthy ? nlohmann::json("healthy")
+                : nlohmann::json({{"status", "diverged"},
+                                  {"at_s", h.diverged_at},
+                                  {"reason", h.reason},
+                                  {"rejected_updates", h.rejected_updates},
+                                  {"fallback", s.learning.health.fallback == HealthSpec::Fallback::Initial
+                                                   ? "initial"
+                                                   : "last_healthy"}});
+  return aj;
+}
+
+}  // namespace kairos::agent
