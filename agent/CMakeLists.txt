@@ -20,5 +20,5 @@ target_link_libraries(kairos_agent_core PUBLIC kairos_common PRIVATE kairos_warn
 add_library(kairos_agent_bus src/command_message.cpp)
 target_link_libraries(kairos_agent_bus PUBLIC kairos_agent_core kairos_bus PRIVATE kairos_warnings)
 
-add_executable(kairos-agent src/agent_main.cpp)
+add_executable(kairos-agent src/agent_main.cpp src/agent_process.cpp)
 target_link_libraries(kairos-agent PRIVATE kairos_agent_bus kairos_dds kairos_warnings)

@@ -2,5 +2,5 @@ add_library(kairos_plant src/plant.cpp)
 target_include_directories(kairos_plant PUBLIC include)
 target_link_libraries(kairos_plant PUBLIC kairos_common PRIVATE kairos_warnings)
 
-add_executable(kairos-plant src/plant_main.cpp)
+add_executable(kairos-plant src/plant_main.cpp src/plant_process.cpp)
 target_link_libraries(kairos-plant PRIVATE kairos_plant kairos_dds kairos_warnings)

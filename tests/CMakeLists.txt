@@ -14,8 +14,10 @@ add_executable(kairos_unit_tests
   test_summary_oracles.cpp
   test_faults.cpp
   test_security.cpp
+  test_step_protocol.cpp
+  test_launcher.cpp
 )
-target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core kairos_security GTest::gtest_main kairos_warnings)
+target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core kairos_security kairos_launch GTest::gtest_main kairos_warnings)
 target_compile_definitions(kairos_unit_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
 gtest_discover_tests(kairos_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
@@ -33,7 +35,7 @@ set_tests_properties(cli.sim_bad_override_is_a_clear_error PROPERTIES WILL_FAIL 
 add_test(NAME cli.sim_bad_override_message
   COMMAND sh -c "$<TARGET_FILE:kairos-sim> --scenario ${SCN}/paper.yaml --set learning.gamma1=1.5 --out ${CMAKE_CURRENT_BINARY_DIR}/runs/bad --no-plots 2>&1; test $? -eq 1")
 set_tests_properties(cli.sim_bad_override_message PROPERTIES
-  PASS_REGULAR_EXPRESSION "bad scenario: .*paper.yaml: learning.gamma1: expected 0 < gamma1 < 1")
+  PASS_REGULAR_EXPRESSION "bad scenario: .*paper.yaml: learning.gamma1 \\(from --set learning.gamma1=1.5\\): expected 0 < gamma1 < 1")
 add_test(NAME cli.design_prints_the_allocation COMMAND kairos-design --scenario ${SCN}/paper.yaml)
 set_tests_properties(cli.design_prints_the_allocation PROPERTIES PASS_REGULAR_EXPRESSION "T_W +[0-9.]+ s.*lambda_x required")
 add_test(NAME cli.sim_help COMMAND kairos-sim --help)
@@ -48,6 +50,8 @@ set(IT_ARGS --bin ${CMAKE_BINARY_DIR}/bin --scenarios ${SCN} --work ${CMAKE_CURR
 find_program(PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 # The include rule of docs/architecture.md: no include points up a layer.
 add_test(NAME lint.include_direction COMMAND ${PYTHON3} ${KAIROS_SOURCE_DIR}/tests/check_includes.py --root ${KAIROS_SOURCE_DIR})
+# Size limits of docs/architecture.md: *_main.cpp <= 150 lines, functions <= 80 in agent/ plant/ leader/ attacker/ tools/.
+add_test(NAME lint.sizes COMMAND ${PYTHON3} ${KAIROS_SOURCE_DIR}/tests/check_sizes.py --root ${KAIROS_SOURCE_DIR})
 # The hostile-input corpus: every malformed scenario rejected with its own message, exit 1, no crash.
 add_test(NAME cli.hostile_corpus
   COMMAND ${PYTHON3} ${KAIROS_SOURCE_DIR}/tests/hostile/run_corpus.py --bin ${CMAKE_BINARY_DIR}/bin

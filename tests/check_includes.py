@@ -19,8 +19,9 @@ import pathlib
 import re
 import sys
 
-# What each folder may include. A process (an *_main.cpp) and the files named
-# in ADAPTERS also reach the transport; the rest of a domain library must not.
+# What each folder may include. A process (*_main.cpp, *_process.{hpp,cpp})
+# and the files named in ADAPTERS also reach the transport; the rest of a
+# domain library must not.
 RULES = [
     ("common/security", {"core", "security"}),
     ("common/dds", {"core", "security", "dds", "idl"}),
@@ -51,7 +52,8 @@ def layer_of(header: str):
 def allowed_for(rel: str):
     for prefix, allowed in RULES:
         if rel == prefix or rel.startswith(prefix + "/"):
-            extra = TRANSPORT if rel.endswith("_main.cpp") or rel in ADAPTERS else set()
+            process = re.search(r"_(main|process)\.(cpp|hpp)$", rel) is not None
+            extra = TRANSPORT if process or rel in ADAPTERS else set()
             return prefix, allowed | extra
     return None, None
 

@@ -4,6 +4,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -95,7 +96,7 @@ TEST(Scenario, OverridesApplyAndScaleInitialErrors) {
   // x_i(0) = x0(0) + h_i + S (x_i(0) - x0(0) - h_i)
   const Vec base = s.leader.x0 + s.followers[1].offset;
   EXPECT_TRUE(s.scaled_initial_state(1, 2.5).isApprox(base + 2.5 * (s.followers[1].x0 - base)));
-  EXPECT_THROW(parse_override("no-equals-sign"), ScenarioError);
+  EXPECT_THROW(parse_override("no-equals-sign"), UsageError);
 }
 
 struct BadCase {
@@ -111,9 +112,34 @@ TEST_P(MalformedScenario, IsRejectedWithItsOwnMessage) {
     load_scenario(kBaseline, {parse_override(c.set)});
     FAIL() << "accepted: " << c.set;
   } catch (const ScenarioError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(c.expected), std::string::npos) << "for " << c.set << " got: " << what;
+    std::string what = e.what();
     EXPECT_EQ(what.rfind(kBaseline, 0), 0u) << "the message must start with the file: " << what;
+    // A value from the command line is blamed on it: "field (from --set key=value): ...".
+    const std::string tag = " (from --set " + c.set + ")";
+    if (const auto at = what.find(tag); at != std::string::npos) what.erase(at, tag.size());
+    else if (c.expected.find("--set:") == std::string::npos) ADD_FAILURE() << "not blamed on --set: " << what;
+    EXPECT_NE(what.find(c.expected), std::string::npos) << "for " << c.set << " got: " << what;
+  }
+}
+
+TEST(Scenario, AnErrorInTheFileIsNotBlamedOnAnUnrelatedSet) {
+  try {
+    load_scenario_text("kairos: 1\ntime: {dt: -1}\n", "inline.yaml", {parse_override("learning.enabled=false")});
+    FAIL() << "accepted";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(std::string(e.what()).find("from --set"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Scenario, AMissingFileIsNamedWithItsAbsolutePathAndTheReason) {
+  try {
+    load_scenario("no/such/kairos.yaml");
+    FAIL() << "accepted";
+  } catch (const ScenarioError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("cannot open the scenario file " + (std::filesystem::current_path() / "no/such/kairos.yaml").string()),
+              std::string::npos) << what;
+    EXPECT_NE(what.find("No such file or directory"), std::string::npos) << what;
   }
 }
 

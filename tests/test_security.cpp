@@ -232,6 +232,6 @@ TEST(SecurityScenario, TheScenarioSwitchIsValidated) {
     load_scenario(base, {parse_override("security=yes")});
     FAIL() << "expected a ScenarioError";
   } catch (const ScenarioError& e) {
-    EXPECT_NE(std::string(e.what()).find("security: expected one of enabled, disabled, got 'yes'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("security (from --set security=yes): expected one of enabled, disabled, got 'yes'"), std::string::npos) << e.what();
   }
 }

@@ -131,3 +131,30 @@ TEST(SummaryOracles, HoldLastWithinAndBeyondHoldLimit) {
   bus.silent_agent = BusSpec::SilentAgent::Zero;
   EXPECT_EQ(plant::silent_agent_command(bus, 2, &last, 100, 101, dt), Vec::Zero(2));
 }
+
+// The results table: a run with faults says what the bus refused, held and
+// left silent; an interrupted run is not judged.
+TEST(ResultsTable, SaysWhatTheBusRefusedHeldAndLeftSilent) {
+  const nlohmann::json clean = {{"scale", 1.0}, {"messages", {{"rejected", 0}, {"held_steps", 0}}}, {"deadline_met", true}};
+  nlohmann::json faulty = clean;
+  faulty["messages"] = {{"rejected", 12}, {"held_steps", 30}};
+  faulty["silent_agents"] = nlohmann::json::array({{{"agent", 2}, {"silent_steps", 5}}});
+  EXPECT_EQ(summary_table({clean}).find("refused / held / silent"), std::string::npos);  // nothing to say
+  const std::string t = summary_table({clean, faulty});
+  EXPECT_NE(t.find("| refused / held / silent |"), std::string::npos) << t;
+  EXPECT_NE(t.find("| 0 / 0 / none |"), std::string::npos) << t;
+  EXPECT_NE(t.find("| 12 / 30 / agent 2 |"), std::string::npos) << t;
+}
+
+TEST(ResultsTable, AnInterruptedRunIsNotJudged) {
+  const nlohmann::json stopped = {{"scale", 1.0}, {"completed", false}, {"interrupted_at_s", 3.12}, {"deadline_met", nullptr},
+                                  {"critics_healthy", false}, {"verdict", "INTERRUPTED at step 312 of 6000 (t = 3.12 s)"}};
+  const std::string t = summary_table({stopped});
+  EXPECT_NE(t.find("| n/a: interrupted at 3.12 s |"), std::string::npos) << t;
+  EXPECT_EQ(t.find("fell back"), std::string::npos) << t;
+  EXPECT_EQ(t.find("| NO |"), std::string::npos) << t;
+  nlohmann::json done = stopped;
+  done["completed"] = true;
+  done["deadline_met"] = false;
+  EXPECT_NE(summary_table({done}).find("| NO |"), std::string::npos);  // a finished run is judged
+}

@@ -1,11 +1,26 @@
 # Operator tools: kairos-launch (starts and watches a distributed run) and
 # kairos-echo (prints any topic of a running system, or its discovery graph).
-add_executable(kairos-launch kairos_launch_main.cpp netns.cpp emit.cpp)
-target_link_libraries(kairos-launch PRIVATE kairos_dds kairos_plots kairos_common CLI11::CLI11 kairos_warnings)
+# kairos_launch: the launcher in parts (launch/*.hpp), each testable without
+# starting DDS or processes (tests/test_launcher.cpp).
+add_library(kairos_launch
+  launch/options.cpp
+  launch/preflight.cpp
+  launch/supervisor.cpp
+  launch/schedule.cpp
+  launch/clock_observer.cpp
+  launch/report.cpp
+  launch/run.cpp
+  netns.cpp
+  emit.cpp)
+target_include_directories(kairos_launch PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(kairos_launch PUBLIC kairos_dds kairos_plots kairos_common CLI11::CLI11 PRIVATE kairos_warnings)
+
+add_executable(kairos-launch kairos_launch_main.cpp)
+target_link_libraries(kairos-launch PRIVATE kairos_launch kairos_warnings)
 
 add_executable(kairos-echo kairos_echo_main.cpp)
 target_link_libraries(kairos-echo PRIVATE kairos_dds kairos_warnings)
 
 # kairos-intruder: security experiments, an outsider trying to read and forge.
-add_executable(kairos-intruder kairos_intruder_main.cpp)
+add_executable(kairos-intruder kairos_intruder_main.cpp intruder.cpp)
 target_link_libraries(kairos-intruder PRIVATE kairos_dds kairos_warnings)

@@ -108,13 +108,12 @@ int main(int argc, char** argv) {
   double duration = 0;
   bool graph = false;
   app.add_option("topic", topic, "topic to print");
-  app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
+  app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--run-id", run_id, "only this run (default: every run on the domain)");
-  app.add_option("--transport", transport, "Fast DDS profile: default, udp, discovery-client, or an XML file")->capture_default_str();
+  app.add_option("--transport", transport, "Fast DDS profile: default (UDP), udp, shm, discovery-client, or an XML file")->capture_default_str();
   app.add_option("--count,-n", count, "stop after this many samples");
   app.add_option("--duration", duration, "stop after this many seconds");
-  app.add_option("--security", security_dir,
-                 "DDS-Security artifacts directory of the run (a secure run shows nothing to an unsecured reader)");
+  app.add_option("--security", security_dir, "DDS-Security artifacts of the run (a secure run shows nothing to an unsecured reader)");
   app.add_option("--identity", identity, "identity to use from --security (a read-only one)")->capture_default_str();
   app.add_flag("--graph", graph, "print the discovery graph (after --duration, default 2 s) instead of samples");
   try {
@@ -125,14 +124,14 @@ int main(int argc, char** argv) {
   }
   install_stop_handlers();
   try {
-    ParticipantOptions po = tool_participant_options(domain, "kairos-echo", transport,
-                                                     run_id ? topics::run_partition(run_id) : "kairos.*", security_dir, identity);
-    DiscoveryObserver observer(run_id ? topics::run_partition(run_id) : "kairos.*");
+    const std::string partition = run_id ? topics::run_partition(run_id) : "kairos.*";
+    ParticipantOptions po = tool_participant_options(domain, "kairos-echo", transport, partition, security_dir, identity);
+    DiscoveryObserver observer(partition);
     if (graph) po.discovery_listener = &observer;
     Participant p(po);
     if (graph) {
       p.wait_until([] { return false; }, after(duration > 0 ? duration : 2.0), &stop_requested());
-      auto g = observer.graph();
+      auto g = observer.graph();  // every participant but this one
       g.erase("kairos-echo");
       std::printf("%s\n", g.dump(2).c_str());
       return 0;

@@ -5,70 +5,20 @@
 // JSON what DDS let it do, so that an experiment (or a test) can show what
 // DDS-Security refuses and what an unsecured bus lets through.
 //
-// It follows the run's clock when it can read it and forges the sample of
-// step k+1 on tick k, as kairos-attacker's spoofing does; when it cannot,
-// it forges steps 1, 2, ... every 10 ms.
+// The experiment itself is tools/intruder.hpp.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <fstream>
 
-#include "kairos.h"
-#include "kairosPubSubTypes.h"
-#include "kairos/dds/messages.hpp"
+#include "intruder.hpp"
 #include "kairos/dds/participant.hpp"
 #include "kairos/dds/process.hpp"
-#include "kairos/dds/topic_types.hpp"
 #include "kairos/dds/topics.hpp"
 
-namespace msg = kairos::msg;
 using namespace kairos::dds;
 using nlohmann::json;
-
-namespace {
-
-// One endpoint the intruder tried to create, and what came of it.
-struct Endpoint {
-  std::string topic, role;  // role: read | write
-  std::string refused;      // why it could not be created, empty when it was
-  int matched_max = 0;
-  long samples = 0;
-  json to_json() const {
-    json j{{"topic", topic}, {"role", role}, {"created", refused.empty()}, {"matched_max", matched_max}};
-    j[role == "read" ? "samples_received" : "samples_written"] = samples;
-    if (!refused.empty()) j["refused"] = refused;
-    return j;
-  }
-};
-
-// Readers of any Kairos topic, type from the name.
-struct AnyReader {
-  virtual ~AnyReader() = default;
-  virtual long drain() = 0;
-  virtual int matched() const = 0;
-};
-template <class T, class P>
-struct TypedReader : AnyReader {
-  TypedReader(Participant& p, const std::string& topic) : r(p.reader<T, P>(topic, TopicKind::Observe)) {}
-  long drain() override {
-    long n = 0;
-    T m;
-    while (r->take(m)) ++n;
-    return n;
-  }
-  int matched() const override { return r->matched(); }
-  std::unique_ptr<Reader<T>> r;
-};
-std::unique_ptr<AnyReader> reader_for(Participant& p, const std::string& topic) {
-  auto r = visit_topic_type(topic, [&]<class T, class P>() -> std::unique_ptr<AnyReader> {
-    return std::make_unique<TypedReader<T, P>>(p, topic);
-  });
-  if (!r) throw std::invalid_argument("'" + topic + "' is not a Kairos topic kairos-intruder can read");
-  return std::move(*r);
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -87,7 +37,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> listen;
   app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--run-id", run_id, "the run to intrude on (its partition and message stamps)")->required();
-  app.add_option("--transport", transport, "Fast DDS profile: default, udp, or an XML file")->capture_default_str();
+  app.add_option("--transport", transport, "Fast DDS profile: default (UDP), udp, shm, or an XML file")->capture_default_str();
   app.add_option("--security", security_dir, "DDS-Security artifacts directory to take the identity from (none: unsecured)");
   app.add_option("--identity", identity, "identity in --security (e.g. attacker, agent-2)");
   app.add_flag("--auth-only", auth_only,
@@ -128,96 +78,14 @@ int main(int argc, char** argv) {
     return kairos::dds::kExitTransport;
   }
 
-  std::vector<Endpoint> endpoints;
-  std::vector<std::unique_ptr<AnyReader>> readers;  // parallel to the read endpoints
-  std::vector<std::size_t> reader_at;
-  auto add_reader = [&](const std::string& topic) {
-    Endpoint e{topic, "read", "", 0, 0};
-    try {
-      readers.push_back(reader_for(*p, topic));
-      reader_at.push_back(endpoints.size());
-    } catch (const TransportError& x) {
-      e.refused = x.what();
-    } catch (const std::invalid_argument& x) {
-      std::fprintf(stderr, "kairos-intruder: %s\n", x.what());
-      std::exit(2);
-    }
-    endpoints.push_back(e);
-  };
-  // The run's clock, followed for its step numbers (endpoint 0).
-  std::unique_ptr<Reader<msg::Clock>> clock;
-  endpoints.push_back({topics::clock(), "read", "", 0, 0});
   try {
-    clock = p->reader<msg::Clock, msg::ClockPubSubType>(topics::clock(), TopicKind::Observe);
-  } catch (const TransportError& x) {
-    endpoints[0].refused = x.what();
+    kairos::tools::Intrusion intrusion(*p, {run_id, m_dim, forge_command, forge_status, listen});
+    intrusion.run(duration);
+    report.update(intrusion.report());
+  } catch (const std::invalid_argument& x) {
+    std::fprintf(stderr, "kairos-intruder: %s\n", x.what());
+    return 2;
   }
-  for (const auto& t : listen) add_reader(t);
-
-  struct Forger {
-    std::size_t at;
-    int victim;
-    std::unique_ptr<Writer<msg::Command>> cmd;
-    std::unique_ptr<Writer<msg::Status>> status;
-  };
-  std::vector<Forger> forgers;
-  auto add_writer = [&](int victim, bool command) {
-    Endpoint e{command ? topics::agent_command(victim) : topics::agent_status(victim), "write", "", 0, 0};
-    Forger f{endpoints.size(), victim, nullptr, nullptr};
-    try {
-      if (command) f.cmd = p->writer<msg::Command, msg::CommandPubSubType>(e.topic, TopicKind::Stream);
-      else f.status = p->writer<msg::Status, msg::StatusPubSubType>(e.topic, TopicKind::Stream);
-      forgers.push_back(std::move(f));
-    } catch (const TransportError& x) {
-      e.refused = x.what();
-    }
-    endpoints.push_back(e);
-  };
-  for (int v : forge_command) add_writer(v, true);
-  for (int v : forge_status) add_writer(v, false);
-
-  long tick = 0, last_forged = 0, clock_ticks = 0;
-  const auto end = after(duration);
-  auto last_blind = Clock::now();
-  while (Clock::now() < end && !stop_requested()) {
-    p->wait_until([] { return false; }, std::min(end, after(0.01)), &stop_requested());
-    bool ticked = false;
-    msg::Clock c;
-    while (clock && clock->take(c))
-      if (c.stamp().run_id() == run_id) tick = std::max<long>(tick, static_cast<long>(c.stamp().step())), ticked = true, ++clock_ticks;
-    if (clock) endpoints[0].samples = clock_ticks, endpoints[0].matched_max = std::max(endpoints[0].matched_max, clock->matched());
-    if (!ticked && Clock::now() - last_blind >= std::chrono::milliseconds(10) && clock_ticks == 0) {
-      ++tick;  // blind: no clock to follow
-      ticked = true;
-      last_blind = Clock::now();
-    }
-    for (std::size_t r = 0; r < readers.size(); ++r) {
-      auto& e = endpoints[reader_at[r]];
-      e.samples += readers[r]->drain();
-      e.matched_max = std::max(e.matched_max, readers[r]->matched());
-    }
-    if (!ticked || tick == last_forged) continue;
-    last_forged = tick;
-    const long k = tick + 1;
-    const double t = 0.01 * static_cast<double>(k);
-    for (auto& f : forgers) {
-      auto& e = endpoints[f.at];
-      if (f.cmd) {
-        f.cmd->write(kairos::dds::command_message(kairos::Vec::Zero(m_dim), f.victim, run_id, k, t));
-        e.matched_max = std::max(e.matched_max, f.cmd->matched());
-      } else {
-        kairos::NeighbourStatus st{f.victim, kairos::Vec::Zero(2 * m_dim), kairos::Vec::Ones(m_dim), kairos::Vec::Ones(m_dim),
-                                          kairos::Vec::Zero(m_dim)};
-        f.status->write(kairos::dds::to_message(st, run_id, k, t));
-        e.matched_max = std::max(e.matched_max, f.status->matched());
-      }
-      ++e.samples;
-    }
-  }
-  json eps = json::array();
-  for (const auto& e : endpoints) eps.push_back(e.to_json());
-  report["endpoints"] = eps;
-  report["clock_ticks_seen"] = clock_ticks;
   emit();
   return 0;
 }

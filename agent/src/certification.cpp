@@ -49,11 +49,7 @@ Certificate certify(const CriticBasis& basis, const Vec& w, const std::vector<Of
     den += (s.rho / mu) * (s.rho / mu);
   }
   c.residual_ratio = den > 0 ? std::sqrt(num / den) : std::numeric_limits<double>::infinity();
-  if (!(c.residual_ratio <= lim.residual_tolerance)) {
-    c.reason = "Bellman residual too large: rms ratio " + std::to_string(c.residual_ratio) + " > " +
-               std::to_string(lim.residual_tolerance);
-    return c;
-  }
+  if (c.reason = residual_refusal(c.residual_ratio, lim.residual_tolerance); !c.reason.empty()) return c;
   int windows = 0, fell = 0;
   for (std::size_t k = static_cast<std::size_t>(window_steps); k < recent.size(); k += static_cast<std::size_t>(window_steps)) {
     const Vec& a = recent[k - static_cast<std::size_t>(window_steps)];
@@ -69,14 +65,21 @@ Certificate certify(const CriticBasis& basis, const Vec& w, const std::vector<Of
   }
   if (policy_change) {
     c.policy_change = policy_change(w);
-    if (!(c.policy_change <= lim.policy_trust)) {
-      c.reason = "outside the trust region: the policy would change by " + std::to_string(c.policy_change) +
-                 " of u_bar (> " + std::to_string(lim.policy_trust) + ")";
-      return c;
-    }
+    if (c.reason = trust_region_refusal(c.policy_change, lim.policy_trust); !c.reason.empty()) return c;
   }
   c.accepted = true;
   return c;
+}
+
+std::string residual_refusal(double ratio, double tolerance) {
+  if (ratio <= tolerance) return "";
+  return "Bellman residual too large: rms ratio " + std::to_string(ratio) + " > " + std::to_string(tolerance);
+}
+
+std::string trust_region_refusal(double change, double trust) {
+  if (change <= trust) return "";
+  return "outside the trust region: the policy would change by " + std::to_string(change) + " of u_bar (> " +
+         std::to_string(trust) + ")";
 }
 
 }  // namespace kairos::agent

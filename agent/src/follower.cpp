@@ -51,6 +51,30 @@ NeighbourStatus FollowerController::status(const Vec& x) const {
           input_diagonal(scenario_.disturbance_matrix, index_, x), last_command_};
 }
 
+// The paper's running cost r_hat(k) with the adversarial terms: Q_ii(chi) +
+// U(u_i) - gamma^2 |varpi_i|^2_T + sum over neighbours j of U_j(u_j) - gamma^2 |varpi_j|^2_T,
+// where varpi_j sees j's channels through -a_ij.
+double FollowerController::running_cost(const Vec& chi, const Vec& command, const Vec& grad, const Vec& input_gain,
+                                        const Vec& disturbance_gain, const std::vector<NeighbourStatus>& nbs) const {
+  const auto& g = scenario_.graph;
+  const auto& nb_ids = g.neighbours(index_);
+  const double gamma = scenario_.cost.attenuation;
+  Mat Bi(scenario_.n, 2 * scenario_.m);
+  Bi << velocity_channel_matrix(disturbance_gain), velocity_channel_matrix(input_gain);
+  const Vec varpi_i = adversary_estimate(gamma, scenario_.cost.t_self, Bi, grad);
+  double r_hat = penalty_(chi) + saturated_utility(command, scenario_.control.u_bar, scenario_.control.r) -
+                 gamma * gamma * varpi_i.cwiseAbs2().dot(scenario_.cost.t_self);
+  for (std::size_t q = 0; q < nbs.size(); ++q) {
+    const double a = g.a(index_, nb_ids[q]);
+    Mat Bij(scenario_.n, 2 * scenario_.m);
+    Bij << velocity_channel_matrix(-a * nbs[q].disturbance_diagonal), velocity_channel_matrix(-a * nbs[q].input_diagonal);
+    const Vec varpi_j = adversary_estimate(gamma, scenario_.cost.t_neighbour, Bij, grad);
+    r_hat += saturated_utility(nbs[q].last_command, scenario_.control.u_bar, scenario_.control.r_neighbour) -
+             gamma * gamma * varpi_j.cwiseAbs2().dot(scenario_.cost.t_neighbour);
+  }
+  return r_hat;
+}
+
 FollowerOutput FollowerController::step(long k, double t, const Vec& x, const std::vector<NeighbourStatus>& nbs,
                                         const Vec& leader_state) {
   const auto& g = scenario_.graph;
@@ -91,21 +115,7 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
     return out;
   }
 
-  // The paper's running cost r_hat(k) with the adversarial terms.
-  const double gamma = scenario_.cost.attenuation;
-  Mat Bi(scenario_.n, 2 * scenario_.m);
-  Bi << velocity_channel_matrix(kappa * di), velocity_channel_matrix(kappa * gi);
-  const Vec varpi_i = adversary_estimate(gamma, scenario_.cost.t_self, Bi, grad);
-  double r_hat = penalty_(out.chi) + saturated_utility(out.command, scenario_.control.u_bar, scenario_.control.r) -
-                 gamma * gamma * varpi_i.cwiseAbs2().dot(scenario_.cost.t_self);
-  for (std::size_t q = 0; q < nbs.size(); ++q) {
-    const double a = g.a(index_, nb_ids[q]);
-    Mat Bij(scenario_.n, 2 * scenario_.m);
-    Bij << velocity_channel_matrix(-a * nbs[q].disturbance_diagonal), velocity_channel_matrix(-a * nbs[q].input_diagonal);
-    const Vec varpi_j = adversary_estimate(gamma, scenario_.cost.t_neighbour, Bij, grad);
-    r_hat += saturated_utility(nbs[q].last_command, scenario_.control.u_bar, scenario_.control.r_neighbour) -
-             gamma * gamma * varpi_j.cwiseAbs2().dot(scenario_.cost.t_neighbour);
-  }
+  const double r_hat = running_cost(out.chi, out.command, grad, kappa * gi, kappa * di, nbs);
 
   // 3. Bellman window and replay
   window_.push(phi_, r_hat);
@@ -398,6 +408,28 @@ std::string FollowerController::closed_loop_refusal(const Vec& candidate) const 
   return {};
 }
 
+// V' of the candidate's own policy from the same windows: the greedy step
+// must not raise the value on the recent states (V' <= V on average).
+std::string FollowerController::improvement_refusal(const Vec& candidate, const Vec& evaluated,
+                                                    const std::vector<std::size_t>& used_index) const {
+  const TargetPolicy own = learner_policy(candidate);
+  std::vector<OffPolicySample> theirs;
+  for (std::size_t w : used_index)
+    theirs.push_back(off_policy_sample(learner_basis_, windows_[w], scenario_.time.dt, own, penalty_, scenario_.control.u_bar,
+                                       scenario_.control.r));
+  const auto next = evaluate_policy(theirs);
+  if (!next) return "no improvement: the candidate's policy cannot be evaluated";
+  double now = 0.0, then = 0.0;
+  for (const auto& chi : recent_chi_) {
+    const Vec phi_r = learner_basis_.features(chi);
+    now += evaluated.dot(phi_r);
+    then += next->weights.dot(phi_r);
+  }
+  if (then <= now) return "";
+  return "no improvement: the candidate's own value is above the value in charge on the recent states (" +
+         std::to_string(then / std::max(1e-300, std::abs(now))) + ")";
+}
+
 Certificate FollowerController::least_squares_candidate(Vec& candidate) {
   const auto& C = scenario_.learning.certification;
   const auto& u_bar = scenario_.control.u_bar;
@@ -434,50 +466,18 @@ Certificate FollowerController::least_squares_candidate(Vec& candidate) {
     if (!cert.accepted) cert.reason = "non-finite weights";
     return cert;
   }
-  if (!(eval->residual_ratio <= C.residual_tolerance)) {
-    cert.reason = "Bellman residual too large: rms ratio " + std::to_string(eval->residual_ratio) + " > " +
-                  std::to_string(C.residual_tolerance);
-    return cert;
-  }
+  if (cert.reason = residual_refusal(eval->residual_ratio, C.residual_tolerance); !cert.reason.empty()) return cert;
   // 3. The structural and closed-loop checks.
   if (const auto refusal = closed_loop_refusal(candidate); !refusal.empty()) {
     cert.reason = refusal;
     return cert;
   }
-  const std::vector<Vec> recent(recent_chi_.begin(), recent_chi_.end());
   if (C.improvement) {
-    // V' of the candidate's own policy from the same windows: the greedy step
-    // must not raise the value on the recent states (V' <= V on average).
-    const TargetPolicy own = learner_policy(candidate);
-    std::vector<OffPolicySample> theirs;
-    for (std::size_t w = 0; w < windows_.size(); ++w)
-      if (std::find(used_index.begin(), used_index.end(), w) != used_index.end())
-        theirs.push_back(off_policy_sample(learner_basis_, windows_[w], scenario_.time.dt, own, penalty_, u_bar,
-                                           scenario_.control.r));
-    const auto next = evaluate_policy(theirs);
-    if (!next) {
-      cert.reason = "no improvement: the candidate's policy cannot be evaluated";
-      return cert;
-    }
-    double now = 0.0, then = 0.0;
-    for (const auto& chi : recent) {
-      const Vec phi_r = learner_basis_.features(chi);
-      now += eval->weights.dot(phi_r);
-      then += next->weights.dot(phi_r);
-    }
-    if (!(then <= now)) {
-      cert.reason = "no improvement: the candidate's own value is above the value in charge on the recent states (" +
-                    std::to_string(then / std::max(1e-300, std::abs(now))) + ")";
-      return cert;
-    }
+    if (cert.reason = improvement_refusal(candidate, eval->weights, used_index); !cert.reason.empty()) return cert;
   }
   if (C.policy_trust < 1.0) {
     cert.policy_change = policy_change(candidate);
-    if (!(cert.policy_change <= C.policy_trust)) {
-      cert.reason = "outside the trust region: the policy would change by " + std::to_string(cert.policy_change) +
-                    " of u_bar (> " + std::to_string(C.policy_trust) + ")";
-      return cert;
-    }
+    if (cert.reason = trust_region_refusal(cert.policy_change, C.policy_trust); !cert.reason.empty()) return cert;
   }
   cert.accepted = true;
   return cert;

@@ -67,6 +67,8 @@ int main(int argc, char** argv) {
             forged_command[sp.victim] = try_writer([&] { return p.writer<msg::Command, msg::CommandPubSubType>(topic, kind); }, topic);
           }
         }
+        spdlog::info("started: {} attack channel(s), {} spoofing writer(s), following the plant's clock", out.size(),
+                     forged_status.size() + forged_command.size());
         const attacker::Attacker adversary(s);
         attacker::Spoofer spoofer(s);
         long forged = 0;
@@ -91,7 +93,7 @@ int main(int argc, char** argv) {
             [&] {
               for (auto& w : out) w->wait_acknowledged(std::chrono::milliseconds(static_cast<long>(o.step_timeout_s * 1000)));
             });
-        if (forged > 0) spdlog::info("published {} forged samples", forged);
+        spdlog::info("finished (exit {}): {} attack channel(s), {} forged sample(s) published", code, out.size(), forged);
         if (!s.faults.spoof.empty()) {
           const nlohmann::json report{{"security", !o.security_dir.empty()},
                                       {"forged_samples_published", forged},

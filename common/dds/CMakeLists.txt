@@ -1,7 +1,8 @@
-# kairos_bus: the bus messages (IDL types), their validation and the
-# receiving end of a link under the fault model. No participant: kairos-sim
-# links it so that it checks and faults samples exactly as the processes do.
-add_library(kairos_bus src/messages.cpp)
+# kairos_bus: the bus messages (IDL types), their validation, the receiving
+# end of a link under the fault model and the step protocol. No participant:
+# kairos-sim links it so that it checks and faults samples exactly as the
+# processes do, and the unit tests drive the step protocol with fakes.
+add_library(kairos_bus src/messages.cpp src/step_protocol.cpp)
 target_include_directories(kairos_bus PUBLIC include)
 target_link_libraries(kairos_bus PUBLIC kairos_idl kairos_common PRIVATE kairos_warnings)
 

@@ -1,11 +1,13 @@
 #include "kairos/scenario.hpp"
 
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -992,9 +994,16 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
   return s;
 }
 
+// A --set replaces a list; it never appends. Say so when the file's list had entries.
+void warn_if_replacing_a_list(const YAML::Node& old, const YAML::Node& value, const std::string& full) {
+  if (old.IsDefined() && old.IsSequence() && old.size() > 0)
+    spdlog::warn("--set {}: replaces the scenario file's list of {} entr{} (a --set replaces a list, it does not append{})", full,
+                 old.size(), old.size() == 1 ? "y" : "ies", value.IsSequence() ? "" : "; the new value is not even a list");
+}
+
 // Applies `path=value` to the YAML tree, creating mapping keys on the way.
 void apply_override(YAML::Node node, const std::vector<std::string>& parts, std::size_t at, const YAML::Node& value,
-                    const std::string& file, const std::string& full) {
+                    const std::string& file, const std::string& full, bool warn) {
   const std::string& part = parts[at];
   const bool last = at + 1 == parts.size();
   if (node.IsSequence()) {
@@ -1002,13 +1011,18 @@ void apply_override(YAML::Node node, const std::vector<std::string>& parts, std:
     const long idx = std::strtol(part.c_str(), &end, 10);
     if (end == part.c_str() || *end != '\0' || idx < 0 || idx >= static_cast<long>(node.size()))
       throw ScenarioError(file, full, "--set: '" + part + "' is not an index of a list of " + std::to_string(node.size()));
-    if (last) node[static_cast<std::size_t>(idx)] = value;
-    else apply_override(node[static_cast<std::size_t>(idx)], parts, at + 1, value, file, full);
+    if (last) {
+      if (warn) warn_if_replacing_a_list(node[static_cast<std::size_t>(idx)], value, full);
+      node[static_cast<std::size_t>(idx)] = value;
+    } else {
+      apply_override(node[static_cast<std::size_t>(idx)], parts, at + 1, value, file, full, warn);
+    }
     return;
   }
   if (!node.IsMap() && !node.IsNull() && node.IsDefined())
     throw ScenarioError(file, full, "--set: cannot descend into '" + part + "': its parent is not a mapping");
   if (last) {
+    if (warn && node.IsMap()) warn_if_replacing_a_list(node[part], value, full);
     node[part] = value;
     return;
   }
@@ -1017,10 +1031,11 @@ void apply_override(YAML::Node node, const std::vector<std::string>& parts, std:
     node[part] = YAML::Node(YAML::NodeType::Map);
     child = node[part];
   }
-  apply_override(child, parts, at + 1, value, file, full);
+  apply_override(child, parts, at + 1, value, file, full, warn);
 }
 
-YAML::Node load_tree(const std::string& yaml, const std::string& source, const std::vector<Override>& overrides) {
+// `warn`: say when an override replaces a list (once per run: not again for the resolved copy).
+YAML::Node load_tree(const std::string& yaml, const std::string& source, const std::vector<Override>& overrides, bool warn = true) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml);
@@ -1041,14 +1056,19 @@ YAML::Node load_tree(const std::string& yaml, const std::string& source, const s
       throw ScenarioError(source, o.path, "--set: value '" + o.value + "' is not valid YAML");
     }
     if (!root.IsMap()) throw ScenarioError(source, "", "expected a YAML mapping at the top");
-    apply_override(root, parts, 0, value, source, o.path);
+    apply_override(root, parts, 0, value, source, o.path, warn);
   }
   return root;
 }
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw ScenarioError(path, "", "cannot open the scenario file");
+  if (!in) {
+    const std::string why = std::strerror(errno);
+    std::error_code ec;
+    const auto abs = std::filesystem::absolute(path, ec);
+    throw ScenarioError(path, "", "cannot open the scenario file " + (ec ? path : abs.lexically_normal().string()) + ": " + why);
+  }
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
@@ -1092,15 +1112,32 @@ Vec Scenario::scaled_initial_state(int index, double scale) const {
 Override parse_override(const std::string& text) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw ScenarioError("--set", text, "expected key=value, e.g. learning.enabled=false");
+    throw UsageError("--set '" + text + "': expected key=value, e.g. learning.enabled=false");
   return {text.substr(0, eq), text.substr(eq + 1)};
 }
+
+namespace {
+// The override that set `field` (or a part of it, or a whole section it lies in), if any.
+const Override* override_of(const std::string& field_text, const std::vector<Override>& overrides) {
+  if (field_text.empty()) return nullptr;
+  std::string field;  // followers[0].x0 -> followers.0.x0, as a --set names it
+  for (char c : field_text)
+    if (c == '[') field.push_back('.');
+    else if (c != ']') field.push_back(c);
+  for (auto it = overrides.rbegin(); it != overrides.rend(); ++it)  // the last one wins, as when applied
+    if (field == it->path || field.rfind(it->path + ".", 0) == 0 || it->path.rfind(field + ".", 0) == 0) return &*it;
+  return nullptr;
+}
+}  // namespace
 
 Scenario load_scenario_text(const std::string& yaml, const std::string& source, const std::vector<Override>& overrides) {
   const YAML::Node root = load_tree(yaml, source, overrides);
   try {
     return parse(root, source);
-  } catch (const ScenarioError&) {
+  } catch (const ScenarioError& e) {
+    // A value that came from the command line is blamed on it, not on the file.
+    if (const Override* o = override_of(e.field(), overrides); o && e.field().find("(from --set") == std::string::npos)
+      throw ScenarioError(e.file(), e.field() + " (from --set " + o->path + "=" + o->value + ")", e.message());
     throw;
   } catch (const YAML::Exception& e) {
     throw ScenarioError(source, "", std::string("malformed YAML structure: ") + e.what());
@@ -1114,7 +1151,7 @@ Scenario load_scenario(const std::string& path, const std::vector<Override>& ove
 }
 
 std::string resolved_scenario_yaml(const std::string& path, const std::vector<Override>& overrides) {
-  YAML::Node tree = load_tree(read_file(path), path, overrides);
+  YAML::Node tree = load_tree(read_file(path), path, overrides, false);
   // A recorded run named relative to the scenario stays findable from the run directory.
   const auto slash = path.find_last_of('/');
   if (tree.IsMap() && tree["attacks"].IsSequence())

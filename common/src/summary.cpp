@@ -57,36 +57,73 @@ std::string scale_dir_name(double s) {
   return buf;
 }
 
+namespace {
+
+bool interrupted(const nlohmann::json& j) {
+  return j.contains("completed") && j["completed"].is_boolean() && !j["completed"].get<bool>();
+}
+
+// What the bus refused, held and left silent: "12 / 30 / agent 2" (faults runs only).
+std::string bus_cell(const nlohmann::json& j) {
+  const nlohmann::json m = j.contains("messages") ? j["messages"] : nlohmann::json::object();
+  std::string silent;
+  if (j.contains("silent_agents") && j["silent_agents"].is_array())
+    for (const auto& a : j["silent_agents"]) silent.append(silent.empty() ? "agent " : ", ").append(std::to_string(a.value("agent", 0)));
+  return std::to_string(m.value("rejected", 0L)) + " / " + std::to_string(m.value("held_steps", 0L)) + " / " +
+         (silent.empty() ? std::string("none") : silent);
+}
+
+bool bus_eventful(const nlohmann::json& j) {
+  const nlohmann::json m = j.contains("messages") ? j["messages"] : nlohmann::json::object();
+  return m.value("rejected", 0L) > 0 || m.value("held_steps", 0L) > 0 ||
+         (j.contains("silent_agents") && j["silent_agents"].is_array() && !j["silent_agents"].empty());
+}
+
+// The hand-over columns of a certified-learning run.
+std::string learning_cells(const nlohmann::json& j, const nlohmann::json& cost) {
+  std::string accepted;
+  if (j.contains("agents"))
+    for (const auto& a : j["agents"]) {
+      if (!accepted.empty()) accepted.push_back('/');
+      accepted.append(std::to_string(a.value("updates_accepted", 0L)));
+    }
+  const nlohmann::json after = cost.contains("after_handover") ? cost["after_handover"] : nlohmann::json::object();
+  std::string after_cell = cell(after, "total", "%.1f");
+  if (after.contains("from_s")) after_cell.append(" (from ").append(cell(after, "from_s", "%.2f")).append(" s)");
+  if (accepted.empty()) accepted = "?";
+  return std::string(" ").append(accepted).append(" | ").append(after.empty() ? std::string("none") : after_cell).append(" |");
+}
+
+}  // namespace
+
 std::string summary_table(const std::vector<nlohmann::json>& runs) {
-  bool learning = false;
-  // Hand-over columns for certified learning (the paper's law hands nothing over).
-  for (const auto& j : runs)
+  bool learning = false, bus = false;
+  // Hand-over columns for certified learning (the paper's law hands nothing over);
+  // a bus column when something was refused, held or silent.
+  for (const auto& j : runs) {
     learning = learning || (j.value("learning", false) && j.value("learning_method", "") == "certified_off_policy");
+    bus = bus || bus_eventful(j);
+  }
   std::string t = "| scale | mode | ||chi(0)|| | entry time [s] | deadline met | max|u_c| | final ||e|| | J |";
   t += learning ? " hand-overs accepted | J after hand-over |" : "";
+  t += bus ? " refused / held / silent |" : "";
   t += " critics | verdict |\n|---|---|---|---|---|---|---|---|";
   t += learning ? "---|---|" : "";
+  t += bus ? "---|" : "";
   t += "---|---|\n";
   for (const auto& j : runs) {
-    const std::string critics = !j.contains("critics_healthy") ? "?" : j["critics_healthy"].get<bool>() ? "healthy" : "fell back";
+    const bool stopped = interrupted(j);
+    const std::string critics = stopped ? "n/a"
+                                : !j.contains("critics_healthy") ? "?"
+                                : j["critics_healthy"].get<bool>() ? "healthy"
+                                                                   : "fell back";
+    const std::string deadline = stopped ? "n/a: interrupted at " + cell(j, "interrupted_at_s", "%.2f") + " s" : cell(j, "deadline_met", "");
     const nlohmann::json cost = j.contains("cost") ? j["cost"] : nlohmann::json::object();
     t += "| " + cell(j, "scale", "%g") + " | " + (j.contains("mode") ? j["mode"].get<std::string>() : "in-process") +
-         " | " + cell(j, "chi_norm_initial", "%.2f") + " | " + cell(j, "entry_time_s", "%.2f") + " | " +
-         cell(j, "deadline_met", "") + " | " + cell(j, "max_abs_u", "%.10g") + " | " +
-         cell(j, "formation_error_final", "%.4f") + " | " + cell(cost, "total", "%.1f") + " |";
-    if (learning) {
-      std::string accepted;
-      if (j.contains("agents"))
-        for (const auto& a : j["agents"]) {
-          if (!accepted.empty()) accepted.push_back('/');
-          accepted.append(std::to_string(a.value("updates_accepted", 0L)));
-        }
-      const nlohmann::json after = cost.contains("after_handover") ? cost["after_handover"] : nlohmann::json::object();
-      std::string after_cell = cell(after, "total", "%.1f");
-      if (after.contains("from_s")) after_cell.append(" (from ").append(cell(after, "from_s", "%.2f")).append(" s)");
-      if (accepted.empty()) accepted = "?";
-      t.append(" ").append(accepted).append(" | ").append(after.empty() ? std::string("none") : after_cell).append(" |");
-    }
+         " | " + cell(j, "chi_norm_initial", "%.2f") + " | " + cell(j, "entry_time_s", "%.2f") + " | " + deadline + " | " +
+         cell(j, "max_abs_u", "%.10g") + " | " + cell(j, "formation_error_final", "%.4f") + " | " + cell(cost, "total", "%.1f") + " |";
+    if (learning) t += learning_cells(j, cost);
+    if (bus) t.append(" ").append(bus_cell(j)).append(" |");
     t += " " + critics + " | " + cell(j, "verdict", "") + " |\n";
   }
   return t;

@@ -27,7 +27,8 @@ int main(int argc, char** argv) {
         leader::Leader world(s.leader, s.time.dt);
         long k_world = 0;
         msg::LeaderState m;
-        return follow_clock(
+        spdlog::info("started: {} steps, following the plant's clock", s.time.steps());
+        const int code = follow_clock(
             p, o, s.time.steps(),
             [&](long k, double) {
               while (k_world < k) world.step(), ++k_world;  // a repeated tick publishes the same state again
@@ -36,5 +37,7 @@ int main(int argc, char** argv) {
               out->write(m);
             },
             [&] { out->wait_acknowledged(std::chrono::milliseconds(static_cast<long>(o.step_timeout_s * 1000))); });
+        spdlog::info("finished at step {} (exit {})", k_world, code);
+        return code;
       });
 }

@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
   bool measure = false;
   double scale = 1.0;
   app.add_option("--scenario", path, "scenario YAML file")->required();
-  app.add_option("--set", sets, "override a scenario field (repeatable)");
+  app.add_option("--set", sets, "override a scenario field, key=value (repeatable; a list value replaces the whole list)");
   app.add_flag("--measure", measure, "simulate the scenario and use the measured sigma_min");
   app.add_option("--scale", scale, "initial-error scaling for --measure")->check(CLI::NonNegativeNumber);
   try {
@@ -79,6 +79,9 @@ int main(int argc, char** argv) {
       }
     }
     return 0;
+  } catch (const kairos::UsageError& e) {
+    std::fprintf(stderr, "kairos-design: %s\n", e.what());
+    return 2;
   } catch (const kairos::ScenarioError& e) {
     std::fprintf(stderr, "kairos-design: bad scenario: %s\n", e.what());
     return 1;

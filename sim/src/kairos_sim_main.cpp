@@ -2,12 +2,14 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "kairos/cli.hpp"
 #include "kairos/scenario.hpp"
 #include "kairos/sim/plots.hpp"
 #include "kairos/files.hpp"
@@ -39,9 +41,10 @@ int main(int argc, char** argv) {
   app.add_option("--out", out_dir, "run directory to write (created if missing)")->required();
   auto* scale_opt = app.add_option("--scale", scale,
                                    "initial formation-error scaling S: x_i(0) = x0(0) + h_i + S (x_i(0) - x0(0) - h_i)")
-                        ->check(CLI::NonNegativeNumber);
+                        ->check(kairos::non_negative("a scaling"));
   app.add_option("--sweep", sweep, "comma-separated scales, e.g. 0.5,1,1.5,2,2.5 (one run each)")->excludes(scale_opt);
-  app.add_option("--set", sets, "override a scenario field, e.g. --set learning.enabled=false (repeatable)");
+  app.add_option("--set", sets, "override a scenario field, e.g. --set learning.enabled=false (repeatable; a list value such\n"
+                 "as faults.events=[...] replaces the whole list of the file, it does not append)");
   app.add_flag("--no-plots", no_plots, "do not draw figures");
   app.add_flag("--quiet,-q", quiet, "print only the results table");
   app.add_flag("--require-deadline", require_deadline, "exit 3 unless every run met its deadline");
@@ -65,9 +68,12 @@ int main(int argc, char** argv) {
       kairos::sim::RunOptions o;
       o.out_dir = sweep.empty() ? out_dir : (fs::path(out_dir) / kairos::scale_dir_name(s)).string();
       o.resolved_yaml = resolved;
-      if (!quiet)
-        o.progress = [s](double f) {
-          if (f > 0 && f < 1) spdlog::info("scale {:g}: {:3.0f} %", s, 100 * f);
+      if (!quiet)  // by wall time: a line every 2 s, none for a short run
+        o.progress = [s, last = std::chrono::steady_clock::now()](double f) mutable {
+          const auto now = std::chrono::steady_clock::now();
+          if (f <= 0 || f >= 1 || now - last < std::chrono::seconds(2)) return;
+          last = now;
+          spdlog::info("scale {:g}: {:3.0f} %", s, 100 * f);
         };
       spdlog::info("running '{}' at scale {:g}: {} followers, {} steps of {} s -> {}", scenario.name, s,
                    scenario.followers_count(), scenario.time.steps(), scenario.time.dt, o.out_dir);
@@ -93,7 +99,7 @@ int main(int argc, char** argv) {
     std::printf("results: %s\n", fs::absolute(out_dir).c_str());
     if (require_deadline)
       for (const auto& r : runs)
-        if (!r["deadline_met"].get<bool>()) return 3;
+        if (!r["deadline_met"].is_boolean() || !r["deadline_met"].get<bool>()) return 3;
     return 0;
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "kairos-sim: %s\n", e.what());

@@ -6,50 +6,36 @@
 
 namespace kairos::dds {
 
+namespace {
+
+// The step protocol's clock input on kairos/clock: this run's ticks only.
+class ClockReader final : public ClockInput {
+ public:
+  ClockReader(Participant& p, unsigned long long run_id)
+      : reader_(p.reader<msg::Clock, msg::ClockPubSubType>(topics::clock(), TopicKind::Stream)), run_id_(run_id) {}
+  bool take(ClockTick& tick) override {
+    while (reader_->take(c_)) {
+      if (c_.stamp().run_id() != run_id_) continue;
+      tick = {static_cast<long>(c_.stamp().step()), c_.stamp().t(), c_.action() == msg::CLOCK_STOP};
+      return true;
+    }
+    return false;
+  }
+
+ private:
+  std::unique_ptr<Reader<msg::Clock>> reader_;
+  unsigned long long run_id_;
+  msg::Clock c_;
+};
+
+}  // namespace
+
 int follow_clock(Participant& p, const ProcessOptions& o, long steps, const std::function<void(long, double)>& on_tick,
                  const std::function<void()>& flush) {
-  auto clock = p.reader<msg::Clock, msg::ClockPubSubType>(topics::clock(), TopicKind::Stream);
-  msg::Clock c;
-  long last = -1;
-  for (;;) {
-    bool got = false, stop = false;
-    long k = -1;
-    double t = 0.0;
-    const bool ok = p.wait_until(
-        [&] {
-          while (clock->take(c)) {
-            if (c.stamp().run_id() != o.run_id) continue;
-            if (c.action() == msg::CLOCK_STOP) {
-              stop = true;
-            } else if (c.stamp().step() >= last && c.stamp().step() >= k) {  // >= last: a repeat is answered again
-              k = c.stamp().step();
-              t = c.stamp().t();
-              got = true;
-            }
-          }
-          return got || stop;
-        },
-        after(last < 0 ? o.startup_timeout_s : o.step_timeout_s), &stop_requested());
-    if (stop) return kExitOk;
-    if (!ok) {
-      if (stop_requested()) return kExitInterrupted;
-      throw PeerTimeout("no clock tick from kairos-plant after step " + std::to_string(last) + " within " +
-                        std::to_string(last < 0 ? o.startup_timeout_s : o.step_timeout_s) + " s");
-    }
-    on_tick(k, t);
-    last = k;
-    if (k >= steps) {
-      flush();
-      p.wait_until(
-          [&] {
-            while (clock->take(c))
-              if (c.action() == msg::CLOCK_STOP) stop = true;
-            return stop;
-          },
-          after(o.step_timeout_s), &stop_requested());
-      return kExitOk;
-    }
-  }
+  ClockReader clock(p, o.run_id);
+  ParticipantWaiter waiter(p);
+  const ClockEnd end = follow_clock(waiter, clock, step_timeouts(o), steps, on_tick, flush);
+  return end == ClockEnd::Interrupted ? kExitInterrupted : kExitOk;
 }
 
 }  // namespace kairos::dds

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "kairos/dds/topics.hpp"
+#include "kairos/cli.hpp"
 
 namespace kairos::dds {
 namespace {
@@ -16,17 +17,17 @@ extern "C" void on_stop_signal(int) { g_stop.store(true); }
 
 void add_process_options(CLI::App& app, ProcessOptions& o) {
   app.add_option("--scenario", o.scenario, "scenario YAML file")->required();
-  app.add_option("--set", o.sets, "override a scenario field, key=value (repeatable)");
+  app.add_option("--set", o.sets, "override a scenario field, key=value (repeatable; a list value replaces the whole list)");
   app.add_option("--run-dir", o.run_dir, "run directory (logs, telemetry, summary)")->capture_default_str();
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--run-id", o.run_id, "run id: the DDS partition kairos.<id> and the stamp every message carries")
       ->capture_default_str();
-  app.add_option("--scale", o.scale, "initial formation-error scaling S")->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--scale", o.scale, "initial formation-error scaling S")->check(kairos::non_negative("a scaling"))->capture_default_str();
   app.add_option("--mode", o.mode, "lockstep (plant waits for every command) or realtime (plant paced by a clock)")
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();
   app.add_option("--transport", o.transport,
-                 "Fast DDS profile: default (shared memory + UDP), udp, discovery-client, or an XML file")
+                 "Fast DDS profile: default (UDP only), udp, shm (shared memory + UDP), discovery-client, or an XML file")
       ->capture_default_str();
   app.add_option("--startup-timeout", o.startup_timeout_s, "seconds to wait for every peer to appear")
       ->check(CLI::PositiveNumber)->capture_default_str();
@@ -91,6 +92,9 @@ int process_main(const std::string& description, int argc, char** argv, ProcessO
   const std::string name = app.get_name().empty() ? std::string(argv[0]) : app.get_name();
   try {
     return body();
+  } catch (const UsageError& e) {
+    spdlog::error("{}", e.what());
+    return kExitUsage;
   } catch (const ScenarioError& e) {
     spdlog::error("bad scenario: {}", e.what());
     return kExitBadScenario;

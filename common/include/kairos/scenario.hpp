@@ -24,12 +24,19 @@ class ScenarioError : public std::runtime_error {
  public:
   ScenarioError(const std::string& file, const std::string& field, const std::string& message)
       : std::runtime_error(file + ": " + (field.empty() ? std::string() : field + ": ") + message),
-        file_(file), field_(field) {}
+        file_(file), field_(field), message_(message) {}
   const std::string& file() const { return file_; }
   const std::string& field() const { return field_; }
+  const std::string& message() const { return message_; }
 
  private:
-  std::string file_, field_;
+  std::string file_, field_, message_;
+};
+
+/// A malformed command line (e.g. a --set that is not key=value): exit 2, not 1.
+class UsageError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
 };
 
 struct TimeSpec {
@@ -278,7 +285,7 @@ struct Override {
   std::string path;
   std::string value;
 };
-/// Parses "key=value"; throws ScenarioError on a malformed one.
+/// Parses "key=value"; throws UsageError on a malformed one.
 Override parse_override(const std::string& text);
 
 /// Loads and validates a scenario. Throws ScenarioError.

@@ -38,6 +38,10 @@ struct Certificate {
   double policy_change = 0.0;      ///< max |u_new - u_now| / u_bar on the recent closed loop
 };
 
+/// The refusal texts shared by every certification path ("" when within the limit).
+std::string residual_refusal(double residual_ratio, double tolerance);
+std::string trust_region_refusal(double policy_change, double trust);
+
 /// `recent` is the recent closed-loop chi, one per step, oldest first;
 /// `window_steps` the Bellman window in steps.
 /// `policy_change(w)` is the trust measure of candidate weights `w` (see above).

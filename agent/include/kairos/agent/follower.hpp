@@ -138,7 +138,11 @@ class FollowerController {
   /// The greedy policy of learner-basis weights w.
   TargetPolicy learner_policy(const Vec& w) const;
   Vec gradient_in_charge(const Vec& chi) const;
+  double running_cost(const Vec& chi, const Vec& command, const Vec& grad, const Vec& input_gain, const Vec& disturbance_gain,
+                      const std::vector<NeighbourStatus>& nbs) const;
   Certificate least_squares_candidate(Vec& candidate);
+  /// The greedy step must not raise the value on the recent states ("" when it does not).
+  std::string improvement_refusal(const Vec& candidate, const Vec& evaluated, const std::vector<std::size_t>& used_index) const;
   bool ready_for_attempt(double t) const;
   Vec learner_basis_initial() const;
   std::vector<Vec> certification_probes() const;

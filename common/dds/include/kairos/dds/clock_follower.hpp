@@ -1,10 +1,9 @@
 #pragma once
-// The loop of a process driven by the plant's clock (kairos-leader,
-// kairos-attacker): every tick k of kairos/clock (a repeated tick again, which
-// is how a lockstep step recovers a lost sample) calls on_tick(k, t_k), until
-// the last step or the plant's stop. Before returning it lets `flush` wait
-// until its samples are acknowledged (a reliable writer deleted early takes
-// unacknowledged samples with it) and waits, bounded, for the plant's stop.
+// follow_clock of step_protocol.hpp on the bus, for kairos-leader and
+// kairos-attacker: the ticks come from kairos/clock (this run's only), the
+// waits from the participant. `flush` waits until the process's samples are
+// acknowledged (a reliable writer deleted early takes unacknowledged samples
+// with it). Returns the process's exit code.
 #include <functional>
 
 #include "kairos/dds/participant.hpp"

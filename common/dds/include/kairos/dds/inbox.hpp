@@ -1,6 +1,7 @@
 #pragma once
 // One reader's samples, through the receiving end of its link (link.hpp):
-// the transport adapter around LinkReceiver. `poll(k)` takes what the reader
+// the transport adapter around LinkReceiver, and the step protocol's input
+// (step_protocol.hpp). `poll(k)` takes what the reader
 // holds and says whether the true sample of step k is here; `ready(k)` is
 // also true when no writer is alive any more (DDS liveliness), so lockstep
 // never waits on a dead peer; `resolve(k)` decides what the reader uses at
@@ -9,21 +10,22 @@
 
 #include "kairos/dds/link.hpp"
 #include "kairos/dds/participant.hpp"
+#include "kairos/dds/step_protocol.hpp"
 
 namespace kairos::dds {
 
 template <class M>
-class Inbox {
+class Inbox final : public StepInput {
  public:
   Inbox(std::unique_ptr<Reader<M>> reader, LinkReceiver<M> link) : reader_(std::move(reader)), link_(std::move(link)) {}
 
   /// Takes what the reader holds; true when the true sample of step k is here.
-  bool poll(long k) {
+  bool poll(long k) override {
     drain();
     return link_.has(k);
   }
   /// The step can be decided: its sample is here, or no writer is alive.
-  bool ready(long k) {
+  bool ready(long k) override {
     if (poll(k)) return true;
     const bool alive = reader_->alive();
     if (!alive && !writer_lost_) spdlog::warn("{}: no live writer (DDS liveliness lost) at step {}; not waiting for it", reader_->topic(), k);
@@ -37,21 +39,22 @@ class Inbox {
     return link_.resolve(k);
   }
   /// Takes what the reader holds without deciding anything.
-  void drain() {
+  void drain() override {
     M m;
     std::uint64_t writer = 0;
     while (reader_->take(m, &writer)) link_.offer(m, writer);
   }
 
   /// Joining late (a restarted agent): forget everything before step k.
-  void skip_to(long k) {
+  void skip_to(long k) override {
     drain();
     link_.skip_to(k);
   }
   const std::optional<M>& latest() const { return link_.latest(); }
   long latest_step() const { return link_.latest_step(); }
-  long newest_offered() const { return link_.newest_offered(); }
-  bool take_repeat() { return link_.take_repeat(); }
+  long newest_offered() const override { return link_.newest_offered(); }
+  bool take_repeat() override { return link_.take_repeat(); }
+  bool writer_alive() const override { return reader_->alive(); }
   const LinkCounters& counters() const { return link_.counters(); }
   Reader<M>& reader() { return *reader_; }
   const Reader<M>& reader() const { return *reader_; }

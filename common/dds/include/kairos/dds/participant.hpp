@@ -37,11 +37,10 @@
 #include <optional>
 #include <string>
 
+#include "kairos/dds/wait.hpp"
 #include "kairos/security/artifacts.hpp"
 
 namespace kairos::dds {
-
-using Clock = std::chrono::steady_clock;
 
 enum class TopicKind { Stream, Latest, Report, Observe };
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "kairos/dds/participant.hpp"
+#include "kairos/dds/step_protocol.hpp"
 #include "kairos/scenario.hpp"
 
 namespace kairos::dds {
@@ -61,23 +62,36 @@ ParticipantOptions tool_participant_options(int domain, const std::string& name,
                                             const std::string& partition, const std::string& security_dir = "",
                                             const std::string& identity = "observer");
 
-/// A peer did not answer in time: what() names the step and the peer.
-class PeerTimeout : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
 /// SIGINT and SIGTERM set the flag (and nothing else).
 void install_stop_handlers();
 const std::atomic<bool>& stop_requested();
+
+/// The step protocol's waits (step_protocol.hpp) on a participant: woken by
+/// its listeners, ended by SIGINT/SIGTERM.
+class ParticipantWaiter final : public StepWaiter {
+ public:
+  explicit ParticipantWaiter(Participant& participant) : participant_(participant) {}
+  Clock::time_point now() const override { return Clock::now(); }
+  bool wait_until(const std::function<bool()>& ready, Clock::time_point deadline) override {
+    return participant_.wait_until(ready, deadline, &dds::stop_requested());
+  }
+  bool stop_requested() const override { return dds::stop_requested().load(); }
+
+ private:
+  Participant& participant_;
+};
+
+/// The timeouts of the step protocol, from --startup-timeout and --step-timeout.
+inline StepTimeouts step_timeouts(const ProcessOptions& o) {
+  StepTimeouts t;
+  t.step_s = o.step_timeout_s;
+  t.startup_s = o.startup_timeout_s;
+  return t;
+}
 
 /// Parses arguments and runs `body`, turning exceptions into a message on
 /// stderr and an exit code.
 int process_main(const std::string& description, int argc, char** argv, ProcessOptions& options,
                  const std::function<void(CLI::App&)>& extra_options, const std::function<int()>& body);
-
-inline Clock::time_point after(double seconds) {
-  return Clock::now() + std::chrono::microseconds(static_cast<long long>(seconds * 1e6));
-}
 
 }  // namespace kairos::dds

@@ -1,0 +1,315 @@
+// The kairos-agent process: one follower's controller on the bus.
+//
+// Readers: exactly its own state (kairos/plant/state/I), the status of each
+// neighbour j with a_Ij > 0 (kairos/agent/j/status) and, when b_I0 > 0, the
+// leader (kairos/leader/state): the topology of the graph is the set of
+// subscriptions. Writers: its status, its command, its end-of-run report.
+//
+// Step k: on its own state(k) it publishes status(k) at once (no neighbour
+// data needed, so nothing waits in a circle), waits for status(k) of every
+// neighbour and x0(k) if pinned, runs FollowerController::step and publishes
+// cmd(k). In real-time mode it waits for neighbours at most half a step and
+// uses their latest status otherwise.
+//
+// Every input goes through its link (kairos/dds/link.hpp): checked, faulted
+// as the scenario says, and held when nothing new and valid arrived. A
+// neighbour or leader whose writer lost liveliness is not waited for; the
+// agent holds its last value. It writes a checkpoint of its learned state
+// (kairos/agent/follower.hpp) atomically to <run-dir>/checkpoints/ whenever a
+// sample is stored and every bus.checkpoint_period; with --resume it starts
+// from that checkpoint at the plant's current step.
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <fstream>
+#include <optional>
+
+#include "agent_process.hpp"
+
+#include "kairos.h"
+#include "kairosPubSubTypes.h"
+#include "kairos/agent/command_message.hpp"
+#include "kairos/agent/follower.hpp"
+#include "kairos/agent/policy.hpp"
+#include "kairos/agent/report.hpp"
+#include "kairos/dds/inbox.hpp"
+#include "kairos/dds/messages.hpp"
+#include "kairos/dds/topics.hpp"
+#include "kairos/deadline.hpp"
+#include "kairos/files.hpp"
+
+namespace fs = std::filesystem;
+namespace msg = kairos::msg;
+namespace kairos::dds {
+
+namespace {
+
+class AgentProcess {
+ public:
+  AgentProcess(const ProcessOptions& o, const Scenario& s, int id, long drop_command_at, bool resume)
+      : o_(o), s_(s), id_(id), index_(id - 1), drop_command_at_(drop_command_at), resume_(resume),
+        realtime_(o.mode == "realtime"), participant_(participant_options(o, "kairos-agent-" + std::to_string(id), security::agent_identity(id))),
+        controller_(s, index_, design_deadline(s)),
+        checkpoint_path_((fs::path(o.run_dir) / "checkpoints" / ("agent-" + std::to_string(id) + ".json")).string()),
+        checkpoint_period_steps_(std::max(1L, std::lround(s.bus.checkpoint_period / s.time.dt))) {
+    const auto kind = realtime_ ? TopicKind::Latest : TopicKind::Stream;
+    const auto run = o.run_id;
+    const double dt = s.time.dt;
+    state_ = std::make_unique<Inbox<msg::State>>(
+        participant_.reader<msg::State, msg::StatePubSubType>(topics::plant_state(id), kind),
+        LinkReceiver<msg::State>(topics::plant_state(id), LinkModel(s.faults, BusTopic::State, id, id, dt),
+                                 [this, run](const msg::State& m) { return check_state(m, s_, run, id_); }, s));
+    for (int j : s.graph.neighbours(index_))
+      neighbours_.emplace_back(
+          participant_.reader<msg::Status, msg::StatusPubSubType>(topics::agent_status(j + 1), kind),
+          LinkReceiver<msg::Status>(topics::agent_status(j + 1), LinkModel(s.faults, BusTopic::Status, j + 1, id, dt),
+                                    [this, run, j](const msg::Status& m) { return check_status(m, s_, run, j + 1); }, s));
+    if (s.graph.b(index_) > 0)
+      leader_ = std::make_unique<Inbox<msg::LeaderState>>(
+          participant_.reader<msg::LeaderState, msg::LeaderStatePubSubType>(topics::leader_state(), kind),
+          LinkReceiver<msg::LeaderState>(topics::leader_state(), LinkModel(s.faults, BusTopic::Leader, 0, id, dt),
+                                         [this, run](const msg::LeaderState& m) { return check_leader(m, s_, run); }, s));
+    status_ = participant_.writer<msg::Status, msg::StatusPubSubType>(topics::agent_status(id), kind);
+    for (int i = 0; i < s.followers_count(); ++i)
+      if (s.graph.a(i, index_) > 0) ++listeners_;
+    std::vector<PeerInput> inputs;
+    for (auto& n : neighbours_) inputs.push_back({&n, n.reader().topic()});
+    if (leader_) inputs.push_back({leader_.get(), topics::leader_state()});
+    protocol_.emplace(waiter_, step_timeouts(o), realtime_, dt, "agent " + std::to_string(id), *state_, std::move(inputs));
+  }
+
+  int run() {
+    const auto t0 = Clock::now();
+    wire_up();
+    spdlog::info("follower {}: {} neighbour(s){}, {} listener(s); all peers matched after {:.3f} s", id_, neighbours_.size(),
+                 leader_ ? ", pinned to the leader" : "", listeners_, std::chrono::duration<double>(Clock::now() - t0).count());
+    const long steps = s_.time.steps();
+    long k = resume_ ? resume() : 0;
+    for (; k <= steps; ++k) {
+      if (stop_requested()) return kExitInterrupted;
+      if (!step(k)) return kExitInterrupted;  // in real time, k may jump to the newest state
+    }
+    write_checkpoint(steps);
+    publish_report();
+    long refused = state_->counters().total_rejected();
+    for (const auto& n : neighbours_) refused += n.counters().total_rejected();
+    if (leader_) refused += leader_->counters().total_rejected();
+    spdlog::info("finished at step {}: {} hand-over(s) accepted, {} sample(s) refused, {} step(s) skipped, {} checkpoint(s)", steps,
+                 controller_.handovers().accepted, refused, protocol_->steps_skipped(), checkpoints_written_);
+    return kExitOk;
+  }
+
+ private:
+  // Every reader matched and the status reaches every listening neighbour;
+  // only then the command writer appears, so the plant's startup barrier
+  // (matched commands) means every agent is fully wired.
+  void wire_up() {
+    auto missing = [this] {
+      std::vector<std::string> m;
+      if (state_->reader().matched() < 1) m.push_back("kairos-plant (writer of " + state_->reader().topic() + ")");
+      for (auto& n : neighbours_)
+        if (n.reader().matched() < 1) m.push_back("a neighbour (writer of " + n.reader().topic() + ")");
+      if (leader_ && leader_->reader().matched() < 1) m.push_back("kairos-leader (writer of " + topics::leader_state() + ")");
+      if (status_->matched() < listeners_)
+        m.push_back(std::to_string(listeners_ - status_->matched()) + " neighbour(s) (readers of " + status_->topic() + ")");
+      return m;
+    };
+    await_peers(waiter_, o_.startup_timeout_s, "agent " + std::to_string(id_), missing);
+    command_ = participant_.writer<msg::Command, msg::CommandPubSubType>(topics::agent_command(id_),
+                                                                          realtime_ ? TopicKind::Latest : TopicKind::Stream);
+    report_ = participant_.writer<msg::Report, msg::ReportPubSubType>(topics::agent_report(id_), TopicKind::Report);
+  }
+
+  // --resume: the plant's current step, and the learned state of the checkpoint.
+  long resume() {
+    if (!participant_.wait_until([&] { return (state_->drain(), state_->newest_offered() >= 0); }, after(o_.startup_timeout_s),
+                                 &stop_requested()))
+      throw PeerTimeout("agent " + std::to_string(id_) + " resuming: no state from kairos-plant within " +
+                        std::to_string(o_.startup_timeout_s) + " s");
+    // The plant's history (the last 64 states) arrives at once; join at its newest step.
+    // (Lockstep: the plant waits at a scheduled restart, so the newest stops
+    // changing; real time: it never stops, take the newest after 0.1 s.)
+    long k = -1;
+    const auto settle = after(2.0);
+    for (int quiet = 0; quiet < 3 && !stop_requested() && Clock::now() < settle; ++quiet) {
+      participant_.wait_until([] { return false; }, after(0.1), &stop_requested());
+      state_->drain();
+      if (state_->newest_offered() != k) quiet = 0;
+      k = state_->newest_offered();
+      if (realtime_) break;
+    }
+    // The history before step k is not news: skip it rather than count it refused.
+    state_->skip_to(k);
+    for (auto& n : neighbours_) n.skip_to(k);
+    if (leader_) leader_->skip_to(k);
+    resumed_["at_step"] = k;
+    std::ifstream in(checkpoint_path_);
+    if (!in) {
+      spdlog::warn("--resume: no checkpoint at {}; starting with the scenario's initial critic at step {}", checkpoint_path_, k);
+      resumed_["checkpoint"] = nullptr;
+      return k;
+    }
+    const auto j = nlohmann::json::parse(in, nullptr, false);
+    if (j.is_discarded()) throw std::runtime_error("--resume: " + checkpoint_path_ + " is not valid JSON (refusing to use it)");
+    const long from = j.value("step", -1L);
+    try {
+      controller_.restore(j, k == from + 1);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error("--resume: " + checkpoint_path_ + ": " + e.what());
+    }
+    last_events_ = controller_.learned_events();
+    last_checkpoint_step_ = from;
+    resumed_["checkpoint"] = checkpoint_path_;
+    resumed_["checkpoint_step"] = from;
+    resumed_["replay_samples"] = controller_.replay_stack().size();
+    resumed_["off_policy_windows"] = j.at("off_policy_windows").size();
+    resumed_["contiguous"] = k == from + 1;
+    write_atomically((fs::path(checkpoint_path_).parent_path() / ("agent-" + std::to_string(id_) + ".restored.json")).string(),
+                          controller_.checkpoint(from).dump() + "\n");
+    spdlog::info("resumed from the checkpoint of step {} at step {}: {} replay samples, {} off-policy windows", from, k,
+                 controller_.replay_stack().size(), j.at("off_policy_windows").size());
+    return k;
+  }
+
+  void write_checkpoint(long k) {
+    fs::create_directories(fs::path(checkpoint_path_).parent_path());
+    write_atomically(checkpoint_path_, controller_.checkpoint(k).dump() + "\n");
+    last_checkpoint_step_ = k;
+    ++checkpoints_written_;
+  }
+
+  void maybe_checkpoint(long k) {
+    const long events = controller_.learned_events();
+    if (events != last_events_ || k - last_checkpoint_step_ >= checkpoint_period_steps_) {
+      last_events_ = events;
+      write_checkpoint(k);
+    }
+  }
+
+  // Step k (step_protocol.hpp): state(k) -> status(k) -> the neighbours'
+  // status(k) and x0(k) -> the controller -> cmd(k).
+  bool step(long& k) {
+    const bool first = k == 0 || resume_;
+    const auto resend_last = [&] {
+      if (last_status_ && last_command_) status_->write(*last_status_), command_->write(*last_command_);
+    };
+    switch (protocol_->await_state(k, first, resend_last)) {
+      case PeerStep::StateWait::Interrupted: return false;
+      case PeerStep::StateWait::Rejoined: controller_.discontinuity(); break;
+      case PeerStep::StateWait::Here: break;
+    }
+    resume_ = false;
+    state_->resolve(k);
+    if (!state_->latest()) throw std::runtime_error("agent " + std::to_string(id_) + ": no valid state at step " + std::to_string(k));
+    const double t = static_cast<double>(k) * s_.time.dt;  // the step's time, also when the state is held
+    const Vec x = to_vec(state_->latest()->x());
+    last_status_ = to_message(controller_.status(x), o_.run_id, k, t);
+    status_->write(*last_status_);
+    switch (protocol_->await_inputs(k, first, [&] { status_->write(*last_status_); })) {
+      case PeerStep::InputWait::Interrupted: return false;
+      case PeerStep::InputWait::PlantAhead: return true;  // the next step joins the plant where it is
+      case PeerStep::InputWait::Complete:
+      case PeerStep::InputWait::Partial: break;
+    }
+    control(k, t, x);
+    return true;
+  }
+
+  // The controller's step on what the links resolved for step k, and cmd(k).
+  void control(long k, double t, const Vec& x) {
+    std::vector<NeighbourStatus> nbs;
+    bool missing = false;
+    for (auto& n : neighbours_) {
+      n.resolve(k);
+      if (!n.latest()) missing = true;
+      else nbs.push_back(from_message(*n.latest()));
+    }
+    Vec x0 = Vec::Zero(s_.n);
+    if (leader_) {
+      leader_->resolve(k);
+      if (!leader_->latest()) missing = true;
+      else x0 = to_vec(leader_->latest()->x());
+    }
+    if (missing) {
+      // An input never heard from (its writer died before it spoke): no chi
+      // can be formed. Real time: send nothing (the plant's fallback applies);
+      // lockstep: the zero command, so that the run goes on.
+      ++steps_without_input_;
+      if (steps_without_input_ <= 3) spdlog::warn("step {}: a neighbour or the leader never sent a valid sample; no control", k);
+      if (!realtime_) {
+        last_command_ = command_message(Vec::Zero(s_.m), id_, o_.run_id, k, t);
+        command_->write(*last_command_);
+      }
+      return;
+    }
+    const auto out = controller_.step(k, t, x, nbs, x0);
+
+    msg::Command c = agent::command_message(out, s_, id_, o_.run_id, k, t);
+    if (k == drop_command_at_) {
+      spdlog::warn("test: not sending cmd({}) the first time", k);
+      drop_command_at_ = -1;
+    } else {
+      command_->write(c);
+    }
+    last_command_ = std::move(c);
+    maybe_checkpoint(k);
+  }
+
+  nlohmann::json bus_report() {
+    nlohmann::json links = nlohmann::json::array();
+    auto add = [&](const std::string& topic, const LinkCounters& c) { links.push_back(link_json(topic, c)); };
+    add(state_->reader().topic(), state_->counters());
+    for (auto& n : neighbours_) add(n.reader().topic(), n.counters());
+    if (leader_) add(leader_->reader().topic(), leader_->counters());
+    return {{"links", links}, {"steps_without_input", steps_without_input_}, {"steps_skipped", protocol_->steps_skipped()},
+            {"checkpoints_written", checkpoints_written_},
+            {"checkpoint_last_step", last_checkpoint_step_}, {"resumed", resumed_.empty() ? nlohmann::json(nullptr) : resumed_}};
+  }
+
+  void publish_report() {
+    auto report = agent::agent_report(s_, controller_);
+    report["bus"] = bus_report();
+    const std::string text = report.dump();
+    auto r = std::make_unique<msg::Report>();
+    r->stamp(stamp(o_.run_id, s_.time.steps(), s_.time.horizon));
+    r->follower(static_cast<uint16_t>(id_));
+    if (text.size() >= 32768) spdlog::warn("report truncated to 32 KiB");
+    r->json(text.substr(0, 32767));
+    report_->write(*r);
+    if (!report_->wait_acknowledged(std::chrono::milliseconds(static_cast<long>(o_.step_timeout_s * 1000))))
+      spdlog::warn("the end-of-run report was not acknowledged by the plant");
+  }
+
+  const ProcessOptions& o_;
+  const Scenario& s_;
+  int id_, index_;
+  long drop_command_at_;
+  bool resume_;
+  bool realtime_;
+  Participant participant_;
+  ParticipantWaiter waiter_{participant_};
+  agent::FollowerController controller_;
+  std::unique_ptr<Inbox<msg::State>> state_;
+  std::vector<Inbox<msg::Status>> neighbours_;
+  std::unique_ptr<Inbox<msg::LeaderState>> leader_;
+  std::unique_ptr<Writer<msg::Status>> status_;
+  std::unique_ptr<Writer<msg::Command>> command_;
+  std::unique_ptr<Writer<msg::Report>> report_;
+  std::optional<PeerStep> protocol_;
+  int listeners_ = 0;
+  std::optional<msg::Status> last_status_;
+  std::optional<msg::Command> last_command_;
+  std::string checkpoint_path_;
+  long checkpoint_period_steps_;
+  long last_checkpoint_step_ = -1, last_events_ = -1, checkpoints_written_ = 0, steps_without_input_ = 0;
+  nlohmann::json resumed_ = nlohmann::json::object();
+};
+
+}  // namespace
+
+int run_agent(const ProcessOptions& o, const Scenario& s, const AgentRun& run) {
+  AgentProcess a(o, s, run.id, run.drop_command_at, run.resume);
+  return a.run();
+}
+
+}  // namespace kairos::dds

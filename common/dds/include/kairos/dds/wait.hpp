@@ -1,0 +1,38 @@
+#pragma once
+// Time and waiting as the step protocol sees them, with no transport in here:
+// the processes wait on their participant (participant.hpp), the unit tests
+// on a simulated clock. Every wait has a deadline.
+#include <chrono>
+#include <functional>
+#include <stdexcept>
+
+namespace kairos::dds {
+
+using Clock = std::chrono::steady_clock;
+
+inline Clock::time_point after(Clock::time_point from, double seconds) {
+  return from + std::chrono::microseconds(static_cast<long long>(seconds * 1e6));
+}
+inline Clock::time_point after(double seconds) { return after(Clock::now(), seconds); }
+
+/// A peer did not answer in time: what() names the step and the peer.
+class PeerTimeout : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Where a process waits for its inputs.
+class StepWaiter {
+ public:
+  virtual ~StepWaiter() = default;
+  virtual Clock::time_point now() const = 0;
+  /// Re-evaluates `ready` whenever something may have arrived, until it is
+  /// true (returns true), `deadline` passes or a stop is requested (false).
+  virtual bool wait_until(const std::function<bool()>& ready, Clock::time_point deadline) = 0;
+  /// SIGINT/SIGTERM (process.hpp) or the test's stop.
+  virtual bool stop_requested() const = 0;
+
+  Clock::time_point after(double seconds) const { return dds::after(now(), seconds); }
+};
+
+}  // namespace kairos::dds

@@ -1,0 +1,248 @@
+// kairos-launch's parts (tools/launch/) without DDS: the fault schedule on
+// run time, --partition parsing, the processes' command lines, the option
+// combinations refused, the Discovery Server's profile and the launcher's
+// part of summary.json. The integration tests run the whole launcher.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+
+#include "kairos/scenario.hpp"
+#include "launch/options.hpp"
+#include "launch/preflight.hpp"
+#include "launch/report.hpp"
+#include "launch/schedule.hpp"
+#include "launch/supervisor.hpp"
+
+namespace kairos::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+ProcessFault kill_agent(int id, double at, std::optional<double> restart_after) {
+  ProcessFault f;
+  f.process = ProcessFault::Process::Agent;
+  f.agent = id;
+  f.at = at;
+  f.restart_after = restart_after;
+  return f;
+}
+
+std::vector<std::string> kinds(const std::vector<ScheduledAction>& actions) {
+  std::vector<std::string> out;
+  for (const auto& a : actions) {
+    const char* k = a.kind == ScheduledAction::Kind::Kill      ? "kill"
+                    : a.kind == ScheduledAction::Kind::Restart ? "restart"
+                    : a.kind == ScheduledAction::Kind::CutOff  ? "cut"
+                                                               : "reconnect";
+    out.push_back(std::string(k) + " " + a.process);
+  }
+  return out;
+}
+
+TEST(ProcessSchedule, KillsAtItsRunTimeOnceAndRestartsWhenTheProcessIsGone) {
+  ProcessSchedule s({kill_agent(2, 1.0, 0.5)}, {}, 0.01);
+  bool dead = false;
+  auto is_dead = [&](const std::string&) { return dead; };
+  EXPECT_TRUE(s.due(-1, is_dead).empty());  // no clock yet
+  EXPECT_TRUE(s.due(99, is_dead).empty());  // t = 0.99 s
+  const auto at = s.due(100, is_dead);
+  EXPECT_EQ(kinds(at), std::vector<std::string>{"kill kairos-agent-2"});
+  EXPECT_EQ(at[0].agent, 2);
+  EXPECT_TRUE(s.due(101, is_dead).empty());  // once
+  EXPECT_TRUE(s.due(150, is_dead).empty());  // t = 1.5 s, but the process has not died yet
+  dead = true;
+  EXPECT_EQ(kinds(s.due(151, is_dead)), std::vector<std::string>{"restart kairos-agent-2"});
+  EXPECT_TRUE(s.due(152, is_dead).empty());
+  const auto e = s.events();
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(e[0]["killed_at_step"], 100);
+  EXPECT_EQ(e[0]["restarted_at_step"], 151);
+}
+
+TEST(ProcessSchedule, AKillOfAProcessNotRunningWaitsAndAKillWithoutRestartStaysDead) {
+  ProcessSchedule s({kill_agent(3, 0.5, std::nullopt)}, {}, 0.01);
+  EXPECT_TRUE(s.due(60, [](const std::string&) { return true; }).empty());  // not running: nothing to kill yet
+  EXPECT_EQ(kinds(s.due(61, [](const std::string&) { return false; })), std::vector<std::string>{"kill kairos-agent-3"});
+  EXPECT_TRUE(s.due(10000, [](const std::string&) { return true; }).empty());
+  EXPECT_TRUE(s.events()[0]["restarted_at_step"].is_null());
+}
+
+TEST(ProcessSchedule, APartitionCutsOffAndReconnectsOnRunTime) {
+  ProcessSchedule s({}, {parse_partition("kairos-agent-2:5:8")}, 0.01);
+  auto alive = [](const std::string&) { return false; };
+  EXPECT_TRUE(s.due(499, alive).empty());
+  EXPECT_EQ(kinds(s.due(500, alive)), std::vector<std::string>{"cut kairos-agent-2"});
+  EXPECT_TRUE(s.due(799, alive).empty());
+  EXPECT_EQ(kinds(s.due(800, alive)), std::vector<std::string>{"reconnect kairos-agent-2"});
+  const auto e = s.events();
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(e[0]["event"], "partitioned");
+  EXPECT_EQ(e[0]["down_at_step"], 500);
+  EXPECT_EQ(e[0]["up_at_step"], 800);
+}
+
+TEST(Partition, BadTextIsRefusedWithTheExpectedForm) {
+  const auto p = parse_partition("kairos-agent-2:5:8.5");
+  EXPECT_EQ(p.name, "kairos-agent-2");
+  EXPECT_EQ(p.from, 5.0);
+  EXPECT_EQ(p.to, 8.5);
+  for (const char* bad : {"kairos-agent-2", "kairos-agent-2:5", ":1:2", "a:x:2", "a:1:2s"}) {
+    try {
+      parse_partition(bad);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("expected NAME:FROM:TO"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(parse_partition("a:8:5"), std::invalid_argument);
+  EXPECT_THROW(parse_partition("a:-1:5"), std::invalid_argument);
+}
+
+const Scenario& paper() {
+  static const Scenario s = load_scenario(std::string(KAIROS_SOURCE_DIR) + "/deploy/scenarios/paper.yaml");
+  return s;
+}
+
+std::string arg_after(const Child& c, const std::string& flag) {
+  const auto it = std::find(c.argv.begin(), c.argv.end(), flag);
+  return it == c.argv.end() || it + 1 == c.argv.end() ? "(none)" : *(it + 1);
+}
+
+TEST(Plan, EveryProcessOfTheScenarioWithTheSameRunArguments) {
+  LaunchOptions o;
+  o.domain = 42;
+  o.mode = "realtime";
+  const auto children = plan_processes(o, paper(), "/opt/k", "/run/s.yaml", "/run", 1.5, 77, "");
+  std::vector<std::string> names;
+  for (const auto& c : children) names.push_back(c.name);
+  std::vector<std::string> expected{"kairos-plant", "kairos-leader"};
+  if (paper().has_attacker()) expected.push_back("kairos-attacker");
+  for (int i = 1; i <= paper().followers_count(); ++i) expected.push_back("kairos-agent-" + std::to_string(i));
+  EXPECT_EQ(names, expected);
+  for (const auto& c : children) {
+    EXPECT_EQ(arg_after(c, "--domain"), "42") << c.name;
+    EXPECT_EQ(arg_after(c, "--run-id"), "77") << c.name;
+    EXPECT_EQ(arg_after(c, "--scale"), "1.5") << c.name;
+    EXPECT_EQ(arg_after(c, "--mode"), "realtime") << c.name;
+    EXPECT_EQ(arg_after(c, "--security"), "off") << c.name;
+    EXPECT_EQ(arg_after(c, "--scenario"), "/run/s.yaml") << c.name;
+  }
+  EXPECT_EQ(children.back().argv[0], "/opt/k/kairos-agent");
+  EXPECT_EQ(arg_after(children.back(), "--id"), std::to_string(paper().followers_count()));
+  const auto secure = plan_processes(o, paper(), "/opt/k", "/run/s.yaml", "/run", 1.5, 77, "/run/security");
+  EXPECT_EQ(arg_after(secure[0], "--security"), "/run/security");
+}
+
+TEST(Plan, TheDiscoveryServerComesFirstAndEveryProcessUsesItsProfile) {
+  const auto dir = fs::temp_directory_path() / ("kairos-launch-test-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  auto children = plan_processes(LaunchOptions{}, paper(), "/opt/k", "s.yaml", dir.string(), 1.0, 20005, "");
+  const std::string profile = add_discovery_server(children, dir.string(), 20005, false);
+  EXPECT_EQ(children.front().name, "fast-discovery-server");
+  EXPECT_TRUE(children.front().service);
+  EXPECT_EQ(arg_after(children.front(), "-p"), "20005");  // 20000 + run id mod 20000
+  for (std::size_t i = 1; i < children.size(); ++i) EXPECT_EQ(arg_after(children[i], "--transport"), profile);
+  std::ifstream in(profile);
+  const std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(xml.find("<port>20005</port>"), std::string::npos);
+  EXPECT_NE(xml.find("<address>127.0.0.1</address>"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(Options, CombinationsThatCannotWorkAreRefusedSayingWhy) {
+  LaunchOptions o;
+  EXPECT_EQ(invalid_combination(o, true), "--out is required");
+  o.out = "runs/x";
+  EXPECT_EQ(invalid_combination(o, false), "");
+  o.partitions = {"kairos-agent-2:5:8"};
+  EXPECT_EQ(invalid_combination(o, true), "--partition needs --isolation netns");
+  o.isolation = "netns";
+  EXPECT_EQ(invalid_combination(o, false), "--isolation netns needs root (it creates network namespaces)");
+  EXPECT_EQ(invalid_combination(o, true), "");
+  o.transport = "shm";
+  EXPECT_NE(invalid_combination(o, true).find("shared memory does not cross network namespaces"), std::string::npos);
+}
+
+TEST(Preflight, SecurityWithTheDiscoveryServerIsRefusedBeforeAnythingStarts) {
+  LaunchOptions o;
+  o.secure = true;
+  o.discovery = "server";
+  EXPECT_TRUE(security_on(o, paper()));
+  EXPECT_THROW(prepare_security(o, paper(), "/nonexistent"), std::invalid_argument);
+  o.secure = false;
+  EXPECT_EQ(prepare_security(o, paper(), "/nonexistent"), "");  // off: nothing made, nothing checked
+  const auto ids = identities_needed(paper());
+  EXPECT_EQ(static_cast<int>(ids.size()), 3 + (paper().has_attacker() ? 1 : 0) + paper().followers_count());
+}
+
+TEST(Report, TheLauncherAddsItsFieldsToWhatThePlantWrote) {
+  const auto dir = fs::temp_directory_path() / ("kairos-report-test-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "summary.json") << R"({"verdict": "deadline met", "first_step_unix_s": 1000.5})";
+  std::vector<Child> children(2);
+  children[0].name = "kairos-plant";
+  children[0].pid = 11;
+  children[0].status = 0;  // exit 0
+  children[1].name = "kairos-agent-1";
+  children[1].pid = 12;
+  children[1].status = 9;  // killed by SIGKILL, not expected
+  ProcessSchedule schedule({}, {}, 0.01);
+  LaunchOptions o;
+  RunOutcome r;
+  r.failure = "kairos-agent-1 (pid 12) killed by signal 9 (Killed)";
+  r.start_unix_s = 1000.0;
+  r.wall_s = 3.0;
+  const auto s = finish_summary(o, dir.string(), children, schedule, r);
+  EXPECT_EQ(s["verdict"], "FAILED: " + r.failure);
+  EXPECT_DOUBLE_EQ(s["launch_to_first_step_s"].get<double>(), 0.5);
+  ASSERT_EQ(s["processes"].size(), 2u);
+  EXPECT_EQ(s["processes"][0]["exit_status"], "exit 0");
+  EXPECT_TRUE(s["processes"][0]["ok"].get<bool>());
+  EXPECT_FALSE(s["processes"][1]["ok"].get<bool>());
+  EXPECT_FALSE(s.contains("process_faults"));
+  std::ifstream in(dir / "summary.json");
+  EXPECT_EQ(nlohmann::json::parse(in)["verdict"], s["verdict"]);  // written back
+  fs::remove_all(dir);
+}
+
+TEST(Supervisor, LogTailKeepsTheLastLinesPrefixed) {
+  const auto path = fs::temp_directory_path() / ("kairos-tail-" + std::to_string(getpid()) + ".log");
+  {
+    std::ofstream out(path);
+    for (int i = 1; i <= 10; ++i) out << "line " << i << "\n";
+  }
+  EXPECT_EQ(log_tail(path.string(), 2), "  | line 9\n  | line 10\n");
+  EXPECT_EQ(log_tail("/nonexistent/log", 3), "");
+  fs::remove(path);
+}
+
+TEST(Supervisor, TheLatestProgressLineOfALog) {
+  const auto path = fs::temp_directory_path() / ("kairos-progress-" + std::to_string(getpid()) + ".log");
+  {
+    std::ofstream out(path);
+    out << "[12:00:00] [kairos-plant] [info] progress: step 500 of 6000\n[12:00:01] [warning] something\n"
+        << "[12:00:05] [kairos-plant] [info] progress: step 1000 of 6000\n";
+  }
+  EXPECT_EQ(last_marked(path.string(), "progress: "), "step 1000 of 6000");
+  EXPECT_EQ(last_marked(path.string(), "nothing: "), "");
+  fs::remove(path);
+}
+
+TEST(Supervisor, AMissingExecutableIsNamedBeforeAnythingStarts) {
+  std::vector<Child> c(1);
+  c[0].name = "kairos-plant";
+  c[0].argv = {"/nonexistent/kairos-plant"};
+  try {
+    Supervisor s(c, "/tmp", nullptr);
+    ADD_FAILURE() << "accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "cannot find /nonexistent/kairos-plant (build every target, or pass --bin-dir)");
+  }
+}
+
+}  // namespace
+}  // namespace kairos::tools

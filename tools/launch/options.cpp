@@ -1,0 +1,82 @@
+#include "options.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+
+#include "../netns.hpp"
+#include "kairos/cli.hpp"
+
+namespace kairos::tools {
+
+void add_launch_options(CLI::App& app, LaunchOptions& o) {
+  app.add_option("--scenario", o.scenario, "scenario YAML file")->required();
+  app.add_option("--out", o.out, "run directory (with --sweep, one per scale under it); required unless --make-security");
+  auto* sc = app.add_option("--scale", o.scale, "initial formation-error scaling S")->check(kairos::non_negative("a scaling"));
+  app.add_option("--sweep", o.sweep, "comma-separated scales, one distributed run each")->excludes(sc);
+  app.add_option("--mode", o.mode, "lockstep (deterministic, equals kairos-sim) or realtime (paced at 1/Ts)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))->capture_default_str();
+  app.add_option("--transport", o.transport,
+                 "Fast DDS profile: default (UDP only), udp, shm (shared memory + UDP), discovery-client, or an XML file")
+      ->capture_default_str();
+  app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--run-id", o.run_id, "run id (default: random)");
+  app.add_option("--set", o.sets, "override a scenario field, key=value (repeatable; a list value replaces the whole list)");
+  app.add_option("--startup-timeout", o.startup_timeout, "seconds for every peer to appear")->capture_default_str();
+  app.add_option("--step-timeout", o.step_timeout, "seconds a process waits for a peer within a step")->capture_default_str();
+  app.add_option("--max-wall", o.max_wall, "seconds the whole run may take (default: from the horizon)");
+  app.add_option("--bin-dir", o.bin_dir, "where the kairos-* executables are (default: next to kairos-launch)");
+  app.add_flag("--no-plots", o.no_plots, "do not draw figures");
+  app.add_flag("--restart-crashed", o.restart_crashed,
+               "restart an agent killed by a signal (e.g. kill -9) with --resume from its checkpoint, instead of\n"
+               "stopping the run");
+  app.add_option("--max-restarts", o.max_restarts, "restarts per agent with --restart-crashed")->capture_default_str();
+  app.add_option("--isolation", o.isolation,
+                 "none (every process on this host's network) or netns (each process in its own network namespace,\n"
+                 "joined by a bridge the launcher creates and always removes; UDP only; needs root)")
+      ->check(CLI::IsMember({"none", "netns"}))->capture_default_str();
+  app.add_option("--discovery", o.discovery,
+                 "multicast (SPDP) or server (the launcher starts fast-discovery-server and every process is its client)")
+      ->check(CLI::IsMember({"multicast", "server"}))->capture_default_str();
+  app.add_option("--partition", o.partitions,
+                 "namespace mode: cut a process off the network on [FROM, TO) s of run time (its interface down),\n"
+                 "NAME:FROM:TO, e.g. kairos-agent-2:5:8 (repeatable)");
+  app.add_option("--emit", o.emit,
+                 "do not run: write deployment files to --out, one container per process: compose (compose.yaml,\n"
+                 "scenario/, dds/, runs/, security/) or k8s (kairos.yaml: ConfigMap, Secret, Discovery Server, Pods)")
+      ->check(CLI::IsMember({"compose", "k8s"}));
+  app.add_option("--image", o.image, "container image for --emit (built from deploy/docker/Dockerfile)")->capture_default_str();
+  app.add_flag_callback("--cleanup-netns", [] {
+    const auto left = NetnsFabric::leftovers();
+    std::printf("removed %d leftover namespace(s)\n", NetnsFabric::remove(left));
+    std::exit(0);
+  }, "delete every network namespace named kairos-* (left by a launcher that was SIGKILLed) and exit");
+  app.add_flag("--secure", o.secure,
+               "DDS-Security on (as if the scenario said security: enabled): every process authenticates with its own\n"
+               "certificate, may read and write only what the graph gives its role, and all traffic is encrypted")
+      ->group("Security");
+  app.add_option("--security", o.security_dir,
+                 "artifacts directory to use (from --make-security); default: new ones made in <run-dir>/security")
+      ->group("Security");
+  app.add_option("--make-security", o.make_security,
+                 "do not run: make the CAs, identities, governance and permissions of the scenario in DIR and exit\n"
+                 "(an existing CA in DIR is kept, so running it again renews identities and documents)")
+      ->group("Security");
+  app.add_option("--startup-attempts", o.startup_attempts,
+                 "secure runs: start every process again when they did not all match within --startup-timeout\n"
+                 "(Fast DDS 2.9 sometimes leaves two secure participants unmatched; docs/security.md)")
+      ->check(CLI::Range(1, 10))->capture_default_str()->group("Security");
+  app.add_option("--valid-days", o.valid_days, "validity of made certificates and permissions")
+      ->check(CLI::Range(1, 3650))->capture_default_str()->group("Security");
+  app.add_flag("--quiet,-q", o.quiet, "print only the results");
+}
+
+std::string invalid_combination(const LaunchOptions& o, bool is_root) {
+  if (o.out.empty() && o.make_security.empty()) return "--out is required";
+  if (o.isolation == "netns" && o.transport == "shm")
+    return "--isolation netns needs UDP: shared memory does not cross network namespaces";
+  if (!o.partitions.empty() && o.isolation != "netns") return "--partition needs --isolation netns";
+  if (o.isolation == "netns" && !is_root) return "--isolation netns needs root (it creates network namespaces)";
+  return "";
+}
+
+}  // namespace kairos::tools

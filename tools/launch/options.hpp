@@ -1,0 +1,38 @@
+#pragma once
+// kairos-launch's command line: the options, their --help, and the checks
+// of combinations CLI11 cannot express.
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+namespace kairos::tools {
+
+struct LaunchOptions {
+  std::string scenario, out, mode = "lockstep", transport = "default", bin_dir, sweep;
+  std::vector<std::string> sets;
+  double scale = 1.0;
+  int domain = 0;
+  unsigned long long run_id = 0;
+  double startup_timeout = 30, step_timeout = 10, max_wall = 0;
+  bool no_plots = false, quiet = false, restart_crashed = false;
+  std::string isolation = "none", discovery = "multicast";
+  std::vector<std::string> partitions;  ///< NAME:FROM:TO
+  std::string emit, image = "kairos:latest";
+  int max_restarts = 3;
+  bool secure = false;        ///< --secure: DDS-Security on whatever the scenario says
+  std::string security_dir;   ///< --security DIR: existing artifacts (default: made in <run-dir>/security)
+  std::string make_security;  ///< --make-security DIR: make the artifacts and exit
+  int valid_days = 30;
+  int startup_attempts = 5;  ///< secure runs: startups that never matched are retried
+};
+
+/// Declares every option on `app` (with its help text).
+void add_launch_options(CLI::App& app, LaunchOptions& o);
+
+/// What is wrong with a parsed combination ("" when nothing): --out missing,
+/// netns with shared memory, --partition without netns, netns without root
+/// (`is_root`).
+std::string invalid_combination(const LaunchOptions& o, bool is_root);
+
+}  // namespace kairos::tools

@@ -1,0 +1,92 @@
+#include "preflight.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "../netns.hpp"
+#include "kairos/dds/participant.hpp"
+#include "kairos/files.hpp"
+#include "kairos/security/artifacts.hpp"
+
+namespace fs = std::filesystem;
+
+namespace kairos::tools {
+
+bool security_on(const LaunchOptions& o, const Scenario& s) { return o.secure || s.security || !o.security_dir.empty(); }
+
+std::vector<std::string> identities_needed(const Scenario& s) {
+  std::vector<std::string> needed{"plant", "leader", "observer"};
+  if (s.has_attacker()) needed.push_back("attacker");
+  for (int i = 1; i <= s.followers_count(); ++i) needed.push_back(security::agent_identity(i));
+  return needed;
+}
+
+std::string prepare_security(const LaunchOptions& o, const Scenario& s, const std::string& run_dir) {
+  if (!security_on(o, s)) return "";
+  if (o.discovery == "server")
+    throw std::invalid_argument(
+        "--discovery server with DDS-Security is not supported: fast-discovery-server runs without an identity,\n"
+        "so secure clients never authenticate with it (docs/security.md); use multicast discovery");
+  const std::string dir = fs::absolute(o.security_dir.empty() ? (fs::path(run_dir) / "security") : fs::path(o.security_dir)).string();
+  if (o.security_dir.empty()) {
+    security::MakeOptions mo;
+    mo.valid_days = o.valid_days;
+    const auto made = security::make_artifacts(s, dir, mo);
+    if (!o.quiet) std::fprintf(stderr, "kairos-launch: DDS-Security on; %zu artifacts made in %s\n", made.size(), dir.c_str());
+  }
+  for (const auto& id : identities_needed(s)) security::check_identity(security::identity_files(dir, id));
+  return dir;
+}
+
+std::vector<Child> plan_processes(const LaunchOptions& o, const Scenario& s, const std::string& bin, const std::string& scenario_file,
+                                  const std::string& dir, double scale, unsigned long long run_id, const std::string& security_dir) {
+  char scale_text[32];
+  std::snprintf(scale_text, sizeof scale_text, "%.17g", scale);
+  auto args = [&](std::vector<std::string> argv) {
+    for (const std::string& a :
+         {std::string("--scenario"), scenario_file, std::string("--run-dir"), dir, std::string("--domain"), std::to_string(o.domain),
+          std::string("--run-id"), std::to_string(run_id), std::string("--scale"), std::string(scale_text), std::string("--mode"),
+          o.mode, std::string("--transport"), o.transport, std::string("--startup-timeout"), std::to_string(o.startup_timeout),
+          std::string("--step-timeout"), std::to_string(o.step_timeout), std::string("--security"),
+          security_dir.empty() ? std::string("off") : security_dir})
+      argv.push_back(a);
+    return argv;
+  };
+  std::vector<Child> children;
+  children.push_back({"kairos-plant", args({bin + "/kairos-plant"})});
+  children.push_back({"kairos-leader", args({bin + "/kairos-leader"})});
+  if (s.has_attacker()) children.push_back({"kairos-attacker", args({bin + "/kairos-attacker"})});
+  for (int i = 1; i <= s.followers_count(); ++i)
+    children.push_back({"kairos-agent-" + std::to_string(i), args({bin + "/kairos-agent", "--id", std::to_string(i)})});
+  return children;
+}
+
+std::string add_discovery_server(std::vector<Child>& children, const std::string& dir, unsigned long long run_id, bool in_netns) {
+  const std::string address = in_netns ? NetnsFabric::switch_address() : std::string("127.0.0.1");
+  const int port = 20000 + static_cast<int>(run_id % 20000ULL);
+  std::ifstream in(dds::profiles_file_for("discovery-client"));
+  std::stringstream xml;
+  xml << in.rdbuf();
+  std::string text = xml.str();
+  auto put = [&text](const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  };
+  put("<address>127.0.0.1</address>", "<address>" + address + "</address>");
+  put("<port>11811</port>", "<port>" + std::to_string(port) + "</port>");
+  const std::string profile = (fs::path(dir) / "dds-discovery-client.xml").string();
+  write_atomically(profile, text);
+  for (auto& c : children)
+    for (std::size_t a = 0; a + 1 < c.argv.size(); ++a)
+      if (c.argv[a] == "--transport") c.argv[a + 1] = profile;
+  Child server{"fast-discovery-server", {"/usr/bin/fast-discovery-server", "-i", "0", "-l", address, "-p", std::to_string(port)}};
+  server.service = true;
+  server.host = in_netns ? -1 : -2;
+  children.insert(children.begin(), server);
+  return profile;
+}
+
+}  // namespace kairos::tools
