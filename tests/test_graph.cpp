@@ -1,6 +1,7 @@
 // Graph quantities (Section II-A) and chi_i (the coordination error).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "kairos/graph.hpp"
@@ -95,4 +96,18 @@ TEST(Graph, LocalChiEqualsStackedKroneckerForm) {
 TEST(Graph, CoordinationErrorChecksNeighbourCount) {
   const Graph g = paper_graph();
   EXPECT_THROW(kairos::coordination_error(g, 0, Vec::Zero(4), {Vec::Zero(4)}, Vec::Zero(4)), std::invalid_argument);
+}
+
+// ||e|| <= ||chi|| / sigma_min(H): closed forms of sigma_min(H).
+TEST(Graph, SmallestSingularValueOfH) {
+  Mat one(1, 1);
+  one << 0;
+  EXPECT_DOUBLE_EQ(Graph(one, Vec{{2.0}}).sigma_min_h(), 2.0);  // H = [2]
+  Mat chain(2, 2);  // 2 follows 1, 1 is pinned: H = [[1, 0], [-1, 1]]
+  chain << 0, 0, 1, 0;
+  EXPECT_NEAR(Graph(chain, Vec{{1.0, 0.0}}).sigma_min_h(), std::sqrt((3.0 - std::sqrt(5.0)) / 2.0), 1e-12);  // 1/golden ratio
+  // The paper's cycle: the eigenvalues of the symmetric H = L + B0 are its singular values.
+  const Graph g = paper_graph();
+  Eigen::SelfAdjointEigenSolver<Mat> eig(g.h_matrix());
+  EXPECT_NEAR(g.sigma_min_h(), eig.eigenvalues().cwiseAbs().minCoeff(), 1e-12);
 }

@@ -218,3 +218,21 @@ TEST(Scenario, AllErrorMessagesOfTheCorpusAreDistinct) {
   }
   EXPECT_EQ(seen.size(), 5u);
 }
+
+// deadline.formation_tolerance: the residual radius follows from the ||e|| a user accepts.
+TEST(Scenario, AFormationToleranceSetsTheResidualRadius) {
+  std::string text = read(kBaseline);
+  const auto at = text.find("  residual_radius: 1.0");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, std::string("  residual_radius: 1.0").size(), "  formation_tolerance: 0.5");
+  const Scenario s = load_scenario_text(text, "inline.yaml");
+  ASSERT_TRUE(s.deadline.formation_tolerance.has_value());
+  EXPECT_NEAR(s.deadline.residual_radius, 0.5 * s.graph.sigma_min_h(), 1e-12);
+  EXPECT_LT(s.deadline.residual_radius / s.graph.sigma_min_h(), 0.5 + 1e-12);  // ||chi|| <= r keeps ||e|| <= 0.5
+  try {
+    load_scenario(kBaseline, {parse_override("deadline.formation_tolerance=0.5")});
+    FAIL() << "radius and tolerance both accepted";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("not both"), std::string::npos) << e.what();
+  }
+}

@@ -72,6 +72,12 @@ std::vector<int> Graph::unreachable_from_leader() const {
   return out;
 }
 
+double Graph::sigma_min_h() const {
+  if (size() == 0) return 0.0;
+  Eigen::JacobiSVD<Mat> svd(h_matrix());
+  return svd.singularValues()(svd.singularValues().size() - 1);
+}
+
 bool Graph::leader_globally_reachable() const {
   if (size() == 0) return false;
   const Mat h = h_matrix();

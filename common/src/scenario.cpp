@@ -944,7 +944,14 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
     D.allocation = open_unit(d, "allocation", 0.5);
     D.theta_w = open_unit(d, "theta_w", 0.5);
     D.theta_j = open_unit(d, "theta_j", 0.5);
-    D.residual_radius = positive(d, "residual_radius", 1.0);
+    if (d.has("formation_tolerance")) {
+      if (d.has("residual_radius"))
+        d.fail("formation_tolerance", "give residual_radius or formation_tolerance, not both (the radius follows from the tolerance)");
+      D.formation_tolerance = positive(d, "formation_tolerance");
+      D.residual_radius = *D.formation_tolerance * s.graph.sigma_min_h();
+    } else {
+      D.residual_radius = positive(d, "residual_radius", 1.0);
+    }
     D.value_bound = positive(d, "value_bound", 1.0);
     D.value_rate_bound = positive(d, "value_rate_bound", 1000.0);
     D.operating_radius = positive(d, "operating_radius", 50.0);

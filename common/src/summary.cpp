@@ -160,6 +160,12 @@ nlohmann::json build_summary(const Scenario& s, double scale, const DeadlineDesi
   j["chi_norm_initial"] = st.chi_norm_initial();
   j["chi_norm_final"] = number_or_null(st.chi_norm_final());
   j["formation_error_final"] = number_or_null(st.formation_error_final());
+  // The chi verdict bounds the formation error only through sigma_min(H).
+  const double sigma_h = s.graph.sigma_min_h();
+  j["formation"] = {{"sigma_min_H", sigma_h},
+                    {"error_bound_at_radius", sigma_h > 0 ? nlohmann::json(s.deadline.residual_radius / sigma_h) : nlohmann::json(nullptr)},
+                    {"error_final", number_or_null(st.formation_error_final())},
+                    {"tolerance", s.deadline.formation_tolerance ? nlohmann::json(*s.deadline.formation_tolerance) : nlohmann::json(nullptr)}};
   const auto entry = st.entry_time();
   j["entry_time_s"] = entry ? nlohmann::json(*entry) : nlohmann::json(nullptr);
   j["deadline_met"] = entry.has_value() && *entry <= s.deadline.t_p;
@@ -220,6 +226,12 @@ nlohmann::json build_summary(const Scenario& s, double scale, const DeadlineDesi
                " agent(s)";
   else if (!all_healthy)
     verdict += "; some critics diverged and fell back";
+  if (entry && sigma_h > 0 && sigma_h < 1.0) {  // a chi verdict that says little about the formation
+    char b[160];
+    std::snprintf(b, sizeof b, "; ||chi|| <= %g bounds ||e|| only by %.3g (sigma_min(H) = %.3g), final ||e|| %.3g",
+                  s.deadline.residual_radius, s.deadline.residual_radius / sigma_h, sigma_h, st.formation_error_final());
+    verdict += b;
+  }
   if (!st.command_bound_held()) verdict += "; the command bound was violated";
   if (st.nonfinite_values() > 0) verdict += "; non-finite values in the telemetry";
   j["verdict"] = verdict;

@@ -42,6 +42,10 @@ int main(int argc, char** argv) {
     std::printf("  T_max      %10.4f s   (Bellman window T_i)\n", d.t_max);
     std::printf("  T_W        %10.4f s   (critic horizon, vartheta_T = %g)\n", d.t_w, sc.deadline.allocation);
     std::printf("  T_X        %10.4f s   (state horizon)\n\n", d.t_x);
+    const double sigma_h = sc.graph.sigma_min_h();
+    std::printf("formation            sigma_min(H) = %.4g: ||chi|| <= %g (residual radius%s) bounds ||e|| by %.4g\n\n",
+                sigma_h, sc.deadline.residual_radius,
+                sc.deadline.formation_tolerance ? ", from deadline.formation_tolerance" : "", sc.deadline.residual_radius / sigma_h);
     std::printf("two-power constants  gamma1 = %g, gamma2 = %g, mu = %g, nu = %g\n", e.gamma1, e.gamma2, e.mu(), e.nu());
     std::printf("  A_gamma = %.6f  B_gamma = %.6f  C_gamma = %.6f  frak_C_mu_nu = %.6f\n\n", e.a_exponent(),
                 e.b_exponent(), d.c_gamma, d.frak_c);

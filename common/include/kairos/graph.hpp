@@ -39,6 +39,9 @@ class Graph {
   /// (j -> i when a_ij > 0). Empty iff the leader is globally reachable.
   std::vector<int> unreachable_from_leader() const;
 
+  /// The smallest singular value of H: ||e|| <= ||chi|| / sigma_min(H) for
+  /// chi = (H (x) I) e, the bound a chi verdict puts on the formation error.
+  double sigma_min_h() const;
   /// True when H is nonsingular (checked by its smallest singular value).
   bool leader_globally_reachable() const;
 

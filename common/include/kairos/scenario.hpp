@@ -237,6 +237,9 @@ struct DeadlineSpec {
   double allocation = 0.5;          ///< vartheta_T: T_W = vartheta_T (T_p - bar T_E - T_max)
   double theta_w = 0.5, theta_j = 0.5;
   double residual_radius = 1.0;     ///< ||chi|| radius that judges the deadline
+  /// ||e|| the user accepts; when set, residual_radius = formation_tolerance * sigma_min(H)
+  /// (||e|| <= ||chi|| / sigma_min(H), so ||chi|| <= radius guarantees it).
+  std::optional<double> formation_tolerance;
   double value_bound = 1.0;         ///< bar c_i: V* <= bar c_i ||chi||^2
   double value_rate_bound = 1000.0; ///< L_{dV_i}: |dV*/dt| <= L
   double operating_radius = 50.0;   ///< r_Omega_i: ||chi_i|| on the operating region
