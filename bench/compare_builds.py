@@ -56,9 +56,12 @@ def main():
             print(f"round {r + 1}/{a.rounds} {key}: {res[key]['steps_per_second'][-1]:.0f} steps/s, "
                   f"kairos-sim {res[key]['sim_s'][-1]:.3f} s", file=sys.stderr)
     med = {k: {m: statistics.median(v) for m, v in d.items()} for k, d in res.items()}
+    paired = [b / a for a, b in zip(res["a"]["steps_per_second"], res["b"]["steps_per_second"])]
     report = {
         "scenario": os.path.basename(a.scenario), "rounds": a.rounds, "horizon_s": a.horizon, "runs": res, "median": med,
         "ratio_b_over_a": {"lockstep_steps_per_second": med["b"]["steps_per_second"] / med["a"]["steps_per_second"],
+                           "lockstep_paired_median": statistics.median(paired),
+                           "lockstep_paired_range": [min(paired), max(paired)],
                            "sim_wall_time": med["b"]["sim_s"] / med["a"]["sim_s"]},
     }
     json.dump(report, open(os.path.join(a.out, "compare.json"), "w"), indent=2)

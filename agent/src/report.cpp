@@ -2,18 +2,9 @@
 
 #include <cmath>
 
+#include "kairos/json_values.hpp"
+
 namespace kairos::agent {
-namespace {
-
-nlohmann::json to_json(const Vec& v) {
-  auto a = nlohmann::json::array();
-  for (Eigen::Index k = 0; k < v.size(); ++k) a.push_back(v(k));
-  return a;
-}
-
-nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-
-}  // namespace
 
 nlohmann::json agent_report(const Scenario& s, const FollowerController& a) {
   nlohmann::json aj;

@@ -7,19 +7,9 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "kairos/json_values.hpp"
+
 namespace kairos {
-namespace {
-
-nlohmann::json to_json(const Vec& v) {
-  auto a = nlohmann::json::array();
-  for (Eigen::Index k = 0; k < v.size(); ++k) a.push_back(v(k));
-  return a;
-}
-
-nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-
-}  // namespace
-
 namespace {
 std::string cell(const nlohmann::json& j, const char* key, const char* f) {
   if (!j.contains(key) || j[key].is_null()) return "never";

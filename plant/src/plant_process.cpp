@@ -227,14 +227,20 @@ class PlantProcess {
       if (!lockstep_.await(k, t, awaited_, returning_at(k), [&] { publish_clock(k, msg::CLOCK_STEP), publish_states(k, t); }))
         return false;
       StepRecord rec = decide(k, t);
-      stats.add(rec);
-      telemetry.write(rec);
-      steps_done_ = k;
-      progress(k);
-      if (k == steps) break;
-      advance(rec);
+      if (finish_step(k, rec, telemetry, stats)) break;
     }
     return true;
+  }
+
+  // Records step k and integrates to k+1; true at the run's last step.
+  bool finish_step(long k, StepRecord& rec, TelemetryWriter& telemetry, RunStatistics& stats) {
+    stats.add(rec);
+    telemetry.write(rec);
+    steps_done_ = k;
+    progress(k);
+    if (k == s_.time.steps()) return true;
+    advance(rec);
+    return false;
   }
 
   // Step k's inputs: every link resolved, the silent-agent fallback applied.
@@ -309,12 +315,7 @@ class PlantProcess {
           ++missing_commands_;
         }
       }
-      stats.add(rec);
-      telemetry.write(rec);
-      steps_done_ = k;
-      progress(k);
-      if (k == steps) break;
-      advance(rec);
+      if (finish_step(k, rec, telemetry, stats)) break;
       period.next();
     }
     overruns_ = period.overruns();
