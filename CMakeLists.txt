@@ -27,6 +27,7 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
+find_package(Threads REQUIRED)
 
 # Warnings for our own code only (generated code gets its own flags later).
 add_library(kairos_warnings INTERFACE)

@@ -7,10 +7,10 @@ target_include_directories(kairos_plots PUBLIC include)
 target_link_libraries(kairos_plots PUBLIC kairos_agent_core kairos_common PRIVATE kairos_warnings)
 target_compile_definitions(kairos_plots PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
 
-add_library(kairos_sim_core src/simulation.cpp src/run.cpp)
+add_library(kairos_sim_core src/simulation.cpp src/run.cpp src/batch.cpp)
 target_include_directories(kairos_sim_core PUBLIC include)
 target_link_libraries(kairos_sim_core
-  PUBLIC kairos_plots kairos_agent_bus kairos_bus kairos_agent_core kairos_plant kairos_leader kairos_attacker kairos_common
+  PUBLIC kairos_plots kairos_agent_bus kairos_bus kairos_agent_core kairos_plant kairos_leader kairos_attacker kairos_common Threads::Threads
   PRIVATE kairos_warnings)
 
 add_executable(kairos-sim src/kairos_sim_main.cpp)

@@ -16,6 +16,7 @@ add_executable(kairos_unit_tests
   test_security.cpp
   test_step_protocol.cpp
   test_launcher.cpp
+  test_batch.cpp
 )
 target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core kairos_security kairos_launch GTest::gtest_main kairos_warnings)
 target_compile_definitions(kairos_unit_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
@@ -36,6 +37,10 @@ add_test(NAME cli.sim_bad_override_message
   COMMAND sh -c "$<TARGET_FILE:kairos-sim> --scenario ${SCN}/paper.yaml --set learning.gamma1=1.5 --out ${CMAKE_CURRENT_BINARY_DIR}/runs/bad --no-plots 2>&1; test $? -eq 1")
 set_tests_properties(cli.sim_bad_override_message PROPERTIES
   PASS_REGULAR_EXPRESSION "bad scenario: .*paper.yaml: learning.gamma1 \\(from --set learning.gamma1=1.5\\): expected 0 < gamma1 < 1")
+# A Monte Carlo over fault seeds on two workers: the table and one directory per seed.
+add_test(NAME cli.sim_montecarlo_over_seeds
+  COMMAND sh -c "d=${CMAKE_CURRENT_BINARY_DIR}/runs/mc && rm -rf $d && $<TARGET_FILE:kairos-sim> --scenario ${SCN}/paper-baseline.yaml --set time.horizon=2 --set 'faults.events=[{kind: drop, topic: status, start: 0.01, duration: 2, probability: 0.3}]' --seeds 1-4 --jobs 2 --out $d -q && test $(ls -d $d/seed-*/summary.json | wc -l) -eq 4 && grep -q '| 1 | 4 | [0-4] | refused_samples |' $d/montecarlo.md")
+set_tests_properties(cli.sim_montecarlo_over_seeds PROPERTIES TIMEOUT 120)
 add_test(NAME cli.design_prints_the_allocation COMMAND kairos-design --scenario ${SCN}/paper.yaml)
 set_tests_properties(cli.design_prints_the_allocation PROPERTIES PASS_REGULAR_EXPRESSION "T_W +[0-9.]+ s.*lambda_x required")
 add_test(NAME cli.sim_help COMMAND kairos-sim --help)

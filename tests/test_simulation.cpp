@@ -145,16 +145,21 @@ TEST(Simulation, HealthMonitorCatchesAnExplodingEulerCritic) {
 }
 
 TEST(Simulation, ReplayStackFillsOnSchedule) {
-  const Scenario s = load_scenario(kPaper, {parse_override("learning.enabled=false"), parse_override("time.horizon=10")});
-  sim::Simulation sim(s, 1.0);
-  sim.run([](const StepRecord&) {});
-  for (const auto& a : sim.controllers()) {
-    // Samples every 0.05 s over [0.25, 8] s (the first full window ends at T_i): 156 offers, 80 kept (fifo).
-    EXPECT_EQ(a.replay_stack().size(), 80);
-    EXPECT_NEAR(a.replay_stack().samples().back().time, 8.0, 1e-9);
-    EXPECT_NEAR(a.replay_stack().samples().front().time, 8.0 - 79 * 0.05, 1e-9);
-    EXPECT_GT(a.sigma_min(), 0.0);
-    ASSERT_TRUE(a.informativity_time().has_value());
+  // Samples every 0.05 s over [0.25, 8] s (the first full window ends at T_i): 156 offers, 80 kept.
+  for (const char* selection : {"first", "fifo"}) {
+    const Scenario s = load_scenario(kPaper, {parse_override("learning.enabled=false"), parse_override("time.horizon=10"),
+                                              parse_override(std::string("learning.replay.selection=") + selection)});
+    sim::Simulation sim(s, 1.0);
+    sim.run([](const StepRecord&) {});
+    // first (the paper's retained stack, paper.yaml's setting): the first 80; fifo: the last 80.
+    const double oldest = std::string(selection) == "first" ? 0.25 : 8.0 - 79 * 0.05;
+    for (const auto& a : sim.controllers()) {
+      EXPECT_EQ(a.replay_stack().size(), 80) << selection;
+      EXPECT_NEAR(a.replay_stack().samples().front().time, oldest, 1e-9) << selection;
+      EXPECT_NEAR(a.replay_stack().samples().back().time, oldest + 79 * 0.05, 1e-9) << selection;
+      EXPECT_GT(a.sigma_min(), 0.0);
+      ASSERT_TRUE(a.informativity_time().has_value());
+    }
   }
 }
 
@@ -174,4 +179,33 @@ TEST(Simulation, LearningOffReportsNoResidualAndAFixedAlphaStillReportsTheDesign
     EXPECT_TRUE(req.is_null() || req.get<double>() > 0.0) << req;
     EXPECT_DOUBLE_EQ(a["alpha_c"].get<double>(), 5.0);
   }
+}
+
+// The paper retains the informative stack after T_E: a fifo stack that
+// replaces what made it informative is reported, the retained one is not.
+TEST(Informativity, AStackThatForgetsAfterTEIsReportedAndTheRetainedOneIsNot) {
+  auto with = [](const std::string& selection) {
+    return load_scenario(kBaseline, {parse_override("time.horizon=8.5"), parse_override("learning.replay.selection=" + selection),
+                                     parse_override("learning.replay.informativity_threshold=1e-6")});
+  };
+  const auto fifo = run(with("fifo"), 0.5).summary;
+  const auto first = run(with("first"), 0.5).summary;
+  int lost = 0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& f = fifo["agents"][i];
+    const auto& r = first["agents"][i];
+    ASSERT_TRUE(r["informativity_time_s"].is_number());
+    // Retained: adding samples never lowers sigma_min, so the lowest since T_E is the value at T_E.
+    EXPECT_TRUE(r["informativity_lost_at_s"].is_null()) << r;
+    EXPECT_DOUBLE_EQ(r["sigma_min_lowest_after_informativity"].get<double>(), r["sigma_min_at_informativity"].get<double>());
+    EXPECT_GE(r["sigma_min"].get<double>(), r["sigma_min_at_informativity"].get<double>());
+    if (f["informativity_lost_at_s"].is_number()) {
+      ++lost;
+      EXPECT_GT(f["informativity_lost_at_s"].get<double>(), f["informativity_time_s"].get<double>());
+      EXPECT_LE(f["sigma_min_lowest_after_informativity"].get<double>(), 1e-6);
+    }
+  }
+  EXPECT_GT(lost, 0) << "fifo kept every stack informative: " << fifo["agents"];
+  EXPECT_NE(fifo["verdict"].get<std::string>().find("the replay stack lost rank after T_E"), std::string::npos) << fifo["verdict"];
+  EXPECT_EQ(first["verdict"].get<std::string>().find("lost rank"), std::string::npos) << first["verdict"];
 }

@@ -1,7 +1,9 @@
 // FollowerController::checkpoint / restore: the agent's learned state as JSON.
+#include <limits>
 #include <stdexcept>
 
 #include "kairos/agent/follower.hpp"
+#include "kairos/json_values.hpp"
 
 namespace kairos::agent {
 namespace {
@@ -55,6 +57,9 @@ json FollowerController::checkpoint(long step) const {
   j["sigma_min"] = sigma_min_;
   j["alpha_c"] = alpha_c_;
   j["informativity_time"] = informativity_time_ ? json(*informativity_time_) : json(nullptr);
+  j["informativity_after"] = {{"sigma_min_at", number_or_null(sigma_min_at_informativity_)},
+                              {"sigma_min_lowest", number_or_null(sigma_min_lowest_after_)},
+                              {"lost_at", informativity_lost_at_ ? json(*informativity_lost_at_) : json(nullptr)}};
   j["health"] = {{"healthy", health_.healthy}, {"diverged_at", health_.diverged_at}, {"reason", health_.reason},
                  {"rejected_updates", health_.rejected_updates}};
   json replay = json::array();
@@ -121,6 +126,13 @@ void FollowerController::restore(const json& j, bool contiguous) {
     alpha_c_ = j.at("alpha_c").get<double>();
     informativity_time_ = j.at("informativity_time").is_null() ? std::nullopt
                                                                : std::optional<double>(j.at("informativity_time").get<double>());
+    if (j.contains("informativity_after")) {  // absent in checkpoints of older versions
+      const auto& a = j.at("informativity_after");
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      sigma_min_at_informativity_ = a.at("sigma_min_at").is_null() ? nan : a.at("sigma_min_at").get<double>();
+      sigma_min_lowest_after_ = a.at("sigma_min_lowest").is_null() ? nan : a.at("sigma_min_lowest").get<double>();
+      informativity_lost_at_ = a.at("lost_at").is_null() ? std::nullopt : std::optional<double>(a.at("lost_at").get<double>());
+    }
     const auto& h = j.at("health");
     health_ = {h.at("healthy").get<bool>(), h.at("diverged_at").get<double>(), h.at("reason").get<std::string>(),
                h.at("rejected_updates").get<int>()};

@@ -75,6 +75,22 @@ double FollowerController::running_cost(const Vec& chi, const Vec& command, cons
   return r_hat;
 }
 
+// T_E is the first time varsigma passes the threshold; after it the stack
+// must stay informative (the paper retains it): the lowest varsigma after
+// T_E and the first time it fell back below the threshold are kept.
+void FollowerController::note_informativity(double t, bool enough_samples) {
+  const double threshold = scenario_.learning.replay.informativity_threshold;
+  if (!informativity_time_) {
+    if (enough_samples && sigma_min_ > threshold) {
+      informativity_time_ = t;
+      sigma_min_at_informativity_ = sigma_min_lowest_after_ = sigma_min_;
+    }
+    return;
+  }
+  sigma_min_lowest_after_ = std::min(sigma_min_lowest_after_, sigma_min_);
+  if (!informativity_lost_at_ && !(sigma_min_ > threshold)) informativity_lost_at_ = t;
+}
+
 FollowerOutput FollowerController::step(long k, double t, const Vec& x, const std::vector<NeighbourStatus>& nbs,
                                         const Vec& leader_state) {
   const auto& g = scenario_.graph;
@@ -132,9 +148,7 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
     if (t >= rp.start - 1e-12 && t <= rp.stop + 1e-12 && k % replay_period_steps_ == 0) {
       if (replay_.offer({delta_phi, rho, t})) {
         sigma_min_ = replay_.informativity();
-        if (!informativity_time_ && replay_.size() >= basis_.size() &&
-            sigma_min_ > rp.informativity_threshold)
-          informativity_time_ = t;
+        note_informativity(t, replay_.size() >= basis_.size());
       }
     }
   }
@@ -215,7 +229,7 @@ void FollowerController::off_policy_step(long k, double t, const Vec& chi, const
         for (std::size_t q = 0; q < samples_.size(); ++q)
           psi.col(static_cast<Eigen::Index>(q)) = samples_[q].delta_psi / regressor_norm(samples_[q].delta_psi);
         sigma_min_ = Eigen::JacobiSVD<Mat>(psi).singularValues()(learner_basis_.size() - 1);
-        if (!informativity_time_ && sigma_min_ > L.replay.informativity_threshold) informativity_time_ = tp;
+        note_informativity(tp, true);
       }
     }
   }

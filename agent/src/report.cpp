@@ -12,6 +12,11 @@ nlohmann::json agent_report(const Scenario& s, const FollowerController& a) {
   const auto te = a.informativity_time();
   aj["informativity_time_s"] = te ? nlohmann::json(*te) : nlohmann::json(nullptr);
   aj["sigma_min"] = a.sigma_min();
+  // The paper retains the informative stack after T_E: did it stay informative?
+  aj["sigma_min_at_informativity"] = number_or_null(a.sigma_min_at_informativity());
+  aj["sigma_min_lowest_after_informativity"] = number_or_null(a.sigma_min_lowest_after_informativity());
+  const auto lost = a.informativity_lost_at();
+  aj["informativity_lost_at_s"] = lost ? nlohmann::json(*lost) : nlohmann::json(nullptr);
   aj["replay_samples"] = a.replay_stack().size();
   aj["alpha_c"] = a.alpha_c();
   aj["alpha_c_required"] = number_or_null(a.last_gain().alpha_required);

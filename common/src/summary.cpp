@@ -222,6 +222,14 @@ nlohmann::json build_summary(const Scenario& s, double scale, const DeadlineDesi
                   s.deadline.residual_radius, s.deadline.residual_radius / sigma_h, sigma_h, st.formation_error_final());
     verdict += b;
   }
+  std::string lost;  // replay stacks that lost rank after T_E
+  for (const auto& r : agent_reports)
+    if (r.contains("informativity_lost_at_s") && r["informativity_lost_at_s"].is_number()) {
+      char b[64];
+      std::snprintf(b, sizeof b, "%s%d at %.2f s", lost.empty() ? "" : ", ", r.value("id", 0), r["informativity_lost_at_s"].get<double>());
+      lost += b;
+    }
+  if (!lost.empty()) verdict += "; the replay stack lost rank after T_E (agent " + lost + ")";
   if (!st.command_bound_held()) verdict += "; the command bound was violated";
   if (st.nonfinite_values() > 0) verdict += "; non-finite values in the telemetry";
   j["verdict"] = verdict;

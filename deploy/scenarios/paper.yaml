@@ -163,7 +163,7 @@ learning:
     start: 0.0
     stop: 8.0             # over the pre-attack interval [0, 8] s
     capacity: 80          # at most 80 samples retained
-    selection: fifo
+    selection: first         # the paper retains the informative stack once full (fifo would replace it)
     informativity_threshold: 1.0e-9
   integrator:
     scheme: proximal      # implicit (proximal) step of the critic gradient flow

@@ -6,13 +6,14 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
+#include <mutex>
+#include <thread>
 
 #include "kairos/cli.hpp"
-#include "kairos/scenario.hpp"
-#include "kairos/sim/plots.hpp"
 #include "kairos/files.hpp"
+#include "kairos/scenario.hpp"
+#include "kairos/sim/batch.hpp"
+#include "kairos/sim/plots.hpp"
 #include "kairos/sim/run.hpp"
 #include "kairos/summary.hpp"
 
@@ -20,6 +21,86 @@ namespace fs = std::filesystem;
 using kairos::Override;
 
 namespace {
+
+struct SimOptions {
+  std::string scenario_path, out_dir, sweep, seeds;
+  double scale = 1.0;
+  int jobs = 0;  ///< 0: every core
+  std::vector<std::string> sets;
+  bool no_plots = false, quiet = false, require_deadline = false;
+};
+
+void write_results(const std::string& dir, const std::string& name, const nlohmann::json& j, const std::string& table) {
+  kairos::write_atomically((fs::path(dir) / (name + ".json")).string(), j.dump(2) + "\n");
+  kairos::write_atomically((fs::path(dir) / (name + ".md")).string(), table);
+}
+
+// One job per (scale, seed): the directory, and the resolved scenario with the run's seed.
+std::vector<kairos::sim::BatchRun> plan(const SimOptions& o, const std::vector<Override>& overrides, const std::vector<double>& scales,
+                                        const std::vector<std::uint64_t>& seeds) {
+  std::vector<kairos::sim::BatchRun> jobs;
+  const std::string resolved = kairos::resolved_scenario_yaml(o.scenario_path, overrides);
+  for (double s : scales) {
+    const std::string dir = o.sweep.empty() ? o.out_dir : (fs::path(o.out_dir) / kairos::scale_dir_name(s)).string();
+    if (seeds.empty()) jobs.push_back({s, std::nullopt, dir, resolved});
+    for (auto seed : seeds) {
+      auto ov = overrides;
+      ov.push_back({"faults.seed", std::to_string(seed)});
+      jobs.push_back({s, seed, (fs::path(dir) / ("seed-" + std::to_string(seed))).string(),
+                      kairos::resolved_scenario_yaml(o.scenario_path, ov)});
+    }
+  }
+  return jobs;
+}
+
+int run(const SimOptions& o) {
+  std::vector<Override> overrides;
+  for (const auto& s : o.sets) overrides.push_back(kairos::parse_override(s));
+  const kairos::Scenario scenario = kairos::load_scenario(o.scenario_path, overrides);
+  const std::vector<double> scales = o.sweep.empty() ? std::vector<double>{o.scale} : kairos::parse_scales(o.sweep);
+  const std::vector<std::uint64_t> seeds = o.seeds.empty() ? std::vector<std::uint64_t>{} : kairos::sim::parse_seeds(o.seeds);
+  const auto jobs = plan(o, overrides, scales, seeds);
+  const int workers = o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  spdlog::info("running '{}': {} run(s) of {} followers, {} steps of {} s, {} at a time -> {}", scenario.name, jobs.size(),
+               scenario.followers_count(), scenario.time.steps(), scenario.time.dt, std::min<std::size_t>(workers, jobs.size()),
+               o.out_dir);
+  std::mutex log;
+  std::size_t finished = 0;
+  auto last = std::chrono::steady_clock::now();
+  const auto runs = kairos::sim::run_batch(scenario, jobs, workers, [&](std::size_t) {
+    std::lock_guard<std::mutex> lock(log);  // progress by wall time: a line every 2 s
+    ++finished;
+    if (const auto now = std::chrono::steady_clock::now(); now - last >= std::chrono::seconds(2) && finished < jobs.size()) {
+      last = now;
+      spdlog::info("{} of {} runs done", finished, jobs.size());
+    }
+  });
+  for (std::size_t i = 0; i < runs.size() && seeds.empty(); ++i)
+    spdlog::info("scale {:g}: {}", jobs[i].scale, runs[i]["verdict"].get<std::string>());
+  if (!o.no_plots && seeds.empty())  // figures one run at a time (matplotlib); none for a Monte Carlo
+    for (const auto& j : jobs)
+      if (const auto p = kairos::sim::draw_plots("run", j.out_dir); !p.ok) spdlog::warn("{}", p.message);
+  if (!seeds.empty()) {
+    std::vector<nlohmann::json> stats;
+    for (std::size_t a = 0; a < scales.size(); ++a)
+      stats.push_back(kairos::sim::seed_statistics(
+          std::vector<nlohmann::json>(runs.begin() + static_cast<long>(a * seeds.size()), runs.begin() + static_cast<long>((a + 1) * seeds.size()))));
+    write_results(o.out_dir, "montecarlo", {{"seeds", seeds}, {"statistics", stats}, {"runs", runs}}, kairos::sim::seed_table(stats));
+    std::fputs(kairos::sim::seed_table(stats).c_str(), stdout);
+  } else {
+    if (!o.sweep.empty()) {
+      write_results(o.out_dir, "sweep", nlohmann::json(runs), kairos::summary_table(runs));
+      if (!o.no_plots)
+        if (const auto p = kairos::sim::draw_plots("sweep", o.out_dir); !p.ok) spdlog::warn("{}", p.message);
+    }
+    std::fputs(kairos::summary_table(runs).c_str(), stdout);
+  }
+  std::printf("results: %s\n", fs::absolute(o.out_dir).c_str());
+  if (o.require_deadline)
+    for (const auto& r : runs)
+      if (!r["deadline_met"].is_boolean() || !r["deadline_met"].get<bool>()) return 3;
+  return 0;
+}
 
 }  // namespace
 
@@ -30,77 +111,37 @@ int main(int argc, char** argv) {
       "  telemetry.csv           one row a step: t, leader, states, commands, attacks, disturbances, chi, weights, residuals\n"
       "  summary.json            entry time into ||chi|| <= residual_radius against the deadline T_p, max|u_c|, critics\n"
       "  *.png                   the paper's figures (python3-matplotlib)\n"
-      "With --sweep, one such directory per scale under --out, plus sweep.json, sweep.md and the ||chi(t)|| overlay.\n"
+      "With --sweep, one such directory per scale under --out, plus sweep.json, sweep.md and the ||chi(t)|| overlay;\n"
+      "with --seeds, one per fault seed and the Monte Carlo table. Runs go on every core (--jobs).\n"
       "Exit status: 0 when every run finished (read deadline_met in the summary), 1 on a bad scenario or I/O error,\n"
       "2 on bad arguments, 3 when --require-deadline is given and a run missed its deadline."};
-  std::string scenario_path, out_dir, sweep;
-  double scale = 1.0;
-  std::vector<std::string> sets;
-  bool no_plots = false, quiet = false, require_deadline = false;
-  app.add_option("--scenario", scenario_path, "scenario YAML file (e.g. deploy/scenarios/paper.yaml)")->required();
-  app.add_option("--out", out_dir, "run directory to write (created if missing)")->required();
-  auto* scale_opt = app.add_option("--scale", scale,
+  SimOptions o;
+  app.add_option("--scenario", o.scenario_path, "scenario YAML file (e.g. deploy/scenarios/paper.yaml)")->required();
+  app.add_option("--out", o.out_dir, "run directory to write (created if missing)")->required();
+  auto* scale_opt = app.add_option("--scale", o.scale,
                                    "initial formation-error scaling S: x_i(0) = x0(0) + h_i + S (x_i(0) - x0(0) - h_i)")
                         ->check(kairos::non_negative("a scaling"));
-  app.add_option("--sweep", sweep, "comma-separated scales, e.g. 0.5,1,1.5,2,2.5 (one run each)")->excludes(scale_opt);
-  app.add_option("--set", sets, "override a scenario field, e.g. --set learning.enabled=false (repeatable; a list value such\n"
+  app.add_option("--sweep", o.sweep, "comma-separated scales, e.g. 0.5,1,1.5,2,2.5 (one run each)")->excludes(scale_opt);
+  app.add_option("--set", o.sets, "override a scenario field, e.g. --set learning.enabled=false (repeatable; a list value such\n"
                  "as faults.events=[...] replaces the whole list of the file, it does not append)");
-  app.add_flag("--no-plots", no_plots, "do not draw figures");
-  app.add_flag("--quiet,-q", quiet, "print only the results table");
-  app.add_flag("--require-deadline", require_deadline, "exit 3 unless every run met its deadline");
+  app.add_option("--seeds", o.seeds,
+                 "Monte Carlo over faults.seed: one run per seed, e.g. 1-100 or 1,2,5-9 (per scale with --sweep), into\n"
+                 "<out>/[scale-S/]seed-N/, with montecarlo.json and montecarlo.md: min/p5/p50/p95/max of the entry time,\n"
+                 "final ||e||, J and refused samples (no figures)");
+  app.add_option("--jobs,-j", o.jobs, "runs at once (default: every core); results do not depend on it")->check(CLI::Range(1, 256));
+  app.add_flag("--no-plots", o.no_plots, "do not draw figures");
+  app.add_flag("--quiet,-q", o.quiet, "print only the results table");
+  app.add_flag("--require-deadline", o.require_deadline, "exit 3 unless every run met its deadline");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   spdlog::set_pattern("kairos-sim: %v");
-  if (quiet) spdlog::set_level(spdlog::level::warn);
+  if (o.quiet) spdlog::set_level(spdlog::level::warn);
 
   try {
-    std::vector<Override> overrides;
-    for (const auto& s : sets) overrides.push_back(kairos::parse_override(s));
-    const kairos::Scenario scenario = kairos::load_scenario(scenario_path, overrides);
-    const std::string resolved = kairos::resolved_scenario_yaml(scenario_path, overrides);
-    std::vector<double> scales = sweep.empty() ? std::vector<double>{scale} : kairos::parse_scales(sweep);
-
-    std::vector<nlohmann::json> runs;
-    for (double s : scales) {
-      kairos::sim::RunOptions o;
-      o.out_dir = sweep.empty() ? out_dir : (fs::path(out_dir) / kairos::scale_dir_name(s)).string();
-      o.resolved_yaml = resolved;
-      if (!quiet)  // by wall time: a line every 2 s, none for a short run
-        o.progress = [s, last = std::chrono::steady_clock::now()](double f) mutable {
-          const auto now = std::chrono::steady_clock::now();
-          if (f <= 0 || f >= 1 || now - last < std::chrono::seconds(2)) return;
-          last = now;
-          spdlog::info("scale {:g}: {:3.0f} %", s, 100 * f);
-        };
-      spdlog::info("running '{}' at scale {:g}: {} followers, {} steps of {} s -> {}", scenario.name, s,
-                   scenario.followers_count(), scenario.time.steps(), scenario.time.dt, o.out_dir);
-      auto summary = kairos::sim::run_to_directory(scenario, s, o);
-      spdlog::info("scale {:g}: {}", s, summary["verdict"].get<std::string>());
-      if (!no_plots) {
-        const auto p = kairos::sim::draw_plots("run", o.out_dir);
-        if (!p.ok) spdlog::warn("{}", p.message);
-      }
-      runs.push_back(std::move(summary));
-    }
-    if (!sweep.empty()) {
-      nlohmann::json j = nlohmann::json::array();
-      for (const auto& r : runs) j.push_back(r);
-      std::ofstream(fs::path(out_dir) / "sweep.json") << j.dump(2) << "\n";
-      kairos::write_atomically((fs::path(out_dir) / "sweep.md").string(), kairos::summary_table(runs));
-      if (!no_plots) {
-        const auto p = kairos::sim::draw_plots("sweep", out_dir);
-        if (!p.ok) spdlog::warn("{}", p.message);
-      }
-    }
-    std::fputs(kairos::summary_table(runs).c_str(), stdout);
-    std::printf("results: %s\n", fs::absolute(out_dir).c_str());
-    if (require_deadline)
-      for (const auto& r : runs)
-        if (!r["deadline_met"].is_boolean() || !r["deadline_met"].get<bool>()) return 3;
-    return 0;
+    return run(o);
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "kairos-sim: %s\n", e.what());
     return 2;

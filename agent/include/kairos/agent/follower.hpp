@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include <deque>
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -106,6 +107,12 @@ class FollowerController {
   /// T_E,i: the first time varsigma_i exceeded the threshold, or nullopt.
   std::optional<double> informativity_time() const { return informativity_time_; }
   double sigma_min() const { return sigma_min_; }
+  /// varsigma at T_E and its lowest value since (NaN before T_E).
+  double sigma_min_at_informativity() const { return sigma_min_at_informativity_; }
+  double sigma_min_lowest_after_informativity() const { return sigma_min_lowest_after_; }
+  /// The first time after T_E that varsigma fell to the threshold or below
+  /// (the stack lost rank, e.g. fifo replacing what made it informative).
+  std::optional<double> informativity_lost_at() const { return informativity_lost_at_; }
   double alpha_c() const { return alpha_c_; }
   const CriticGain& last_gain() const { return gain_; }
   bool learning() const { return learning_; }
@@ -138,6 +145,7 @@ class FollowerController {
   /// The greedy policy of learner-basis weights w.
   TargetPolicy learner_policy(const Vec& w) const;
   Vec gradient_in_charge(const Vec& chi) const;
+  void note_informativity(double t, bool enough_samples);
   double running_cost(const Vec& chi, const Vec& command, const Vec& grad, const Vec& input_gain, const Vec& disturbance_gain,
                       const std::vector<NeighbourStatus>& nbs) const;
   Certificate least_squares_candidate(Vec& candidate);
@@ -176,6 +184,9 @@ class FollowerController {
   CriticHealth health_;
   std::optional<double> informativity_time_;
   double sigma_min_ = 0.0;
+  double sigma_min_at_informativity_ = std::numeric_limits<double>::quiet_NaN();
+  double sigma_min_lowest_after_ = std::numeric_limits<double>::quiet_NaN();
+  std::optional<double> informativity_lost_at_;
   double alpha_c_ = 0.0;
   CriticGain gain_;
 
