@@ -87,6 +87,9 @@ add_test(NAME it.echo COMMAND ${PYTHON3} ${IT}/test_echo.py ${IT_ARGS} --domain 
 add_test(NAME it.lost_sample_recovery COMMAND ${PYTHON3} ${IT}/test_lost_sample_recovery.py ${IT_ARGS} --domain 20)
 add_test(NAME it.realtime_100hz COMMAND ${PYTHON3} ${IT}/test_realtime.py ${IT_ARGS} --domain 19)
 add_test(NAME it.faults COMMAND ${PYTHON3} ${IT}/test_faults.py ${IT_ARGS} --domain 23)
+# Real time beside a CPU hog (stress-ng --cpu 2), kill -9 of an agent, SCHED_FIFO: the guarantee holds.
+add_test(NAME it.realtime_under_load
+  COMMAND ${PYTHON3} ${IT}/test_realtime_load.py ${IT_ARGS} --domain 29 --priority 50 --hogs 2 --horizon 15)
 add_test(NAME it.crash_realtime COMMAND ${PYTHON3} ${IT}/test_crash_realtime.py ${IT_ARGS} --domain 24)
 # Namespace mode needs root (CI runs as root): namespaces, a bridge, UDP across them.
 add_test(NAME it.netns COMMAND ${PYTHON3} ${IT}/test_netns.py ${IT_ARGS} --domain 25)
@@ -99,7 +102,7 @@ set_tests_properties(
   it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo it.lost_sample_recovery it.faults it.netns
   PROPERTIES TIMEOUT 300 LABELS integration)
 # Timing-sensitive: alone on the machine.
-set_tests_properties(it.realtime_100hz it.crash_realtime PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS integration)
+set_tests_properties(it.realtime_100hz it.crash_realtime it.realtime_under_load PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS integration)
 
 # The benchmark suite, briefly: checks that it runs end to end; asserts no speed.
 if(KAIROS_BUILD_BENCH)

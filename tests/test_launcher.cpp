@@ -135,6 +135,10 @@ TEST(Plan, EveryProcessOfTheScenarioWithTheSameRunArguments) {
   EXPECT_EQ(arg_after(children.back(), "--id"), std::to_string(paper().followers_count()));
   const auto secure = plan_processes(o, paper(), "/opt/k", "/run/s.yaml", "/run", 1.5, 77, "/run/security");
   EXPECT_EQ(arg_after(secure[0], "--security"), "/run/security");
+  EXPECT_EQ(arg_after(children[0], "--realtime-priority"), "(none)");  // normal scheduling unless asked
+  o.realtime_priority = 40;  // the plant, which paces the run, one above the rest
+  for (const auto& c : plan_processes(o, paper(), "/opt/k", "/run/s.yaml", "/run", 1.5, 77, ""))
+    EXPECT_EQ(arg_after(c, "--realtime-priority"), c.name == "kairos-plant" ? "41" : "40") << c.name;
 }
 
 TEST(Plan, TheDiscoveryServerComesFirstAndEveryProcessUsesItsProfile) {

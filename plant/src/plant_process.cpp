@@ -345,6 +345,8 @@ class PlantProcess {
     j["stale_command_steps"] = stale_commands_;    // follower-steps that applied an older command
     j["missing_command_steps"] = missing_commands_;  // follower-steps with no command yet (zero applied)
     j["overrun_steps"] = overruns_;                // periods the plant itself missed
+    j["hold_limit_s"] = s_.bus.hold_limit;         // a command older than this falls to the silent-agent fallback
+    j["realtime_priority"] = o_.realtime_priority;  // SCHED_FIFO priority of the processes (0: normal)
     return j;
   }
 

@@ -67,6 +67,11 @@ void add_launch_options(CLI::App& app, LaunchOptions& o) {
       ->check(CLI::Range(1, 10))->capture_default_str()->group("Security");
   app.add_option("--valid-days", o.valid_days, "validity of made certificates and permissions")
       ->check(CLI::Range(1, 3650))->capture_default_str()->group("Security");
+  app.add_option("--realtime-priority", o.realtime_priority,
+                 "run every process under SCHED_FIFO at this priority (1-99; the plant one above) with memory locked,\n"
+                 "so that other load on the host cannot delay a real-time step; needs root (or CAP_SYS_NICE,\n"
+                 "CAP_IPC_LOCK); 0: normal")
+      ->check(CLI::Range(0, 99))->capture_default_str();
   app.add_flag("--quiet,-q", o.quiet, "print only the results");
 }
 

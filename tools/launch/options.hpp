@@ -25,6 +25,7 @@ struct LaunchOptions {
   std::string make_security;  ///< --make-security DIR: make the artifacts and exit
   int valid_days = 30;
   int startup_attempts = 5;  ///< secure runs: startups that never matched are retried
+  int realtime_priority = 0;  ///< every process under SCHED_FIFO at this priority (0: normal)
 };
 
 /// Declares every option on `app` (with its help text).

@@ -1,5 +1,6 @@
 #include "preflight.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -55,12 +56,20 @@ std::vector<Child> plan_processes(const LaunchOptions& o, const Scenario& s, con
       argv.push_back(a);
     return argv;
   };
+  // --realtime-priority: the plant, which paces the run, one above the rest,
+  // so that an agent's long computation (a hand-over's evaluation) cannot
+  // delay a period on a busy core.
+  auto priority = [&](std::vector<std::string> argv, int boost) {
+    if (o.realtime_priority > 0)
+      argv.insert(argv.end(), {"--realtime-priority", std::to_string(std::min(99, o.realtime_priority + boost))});
+    return argv;
+  };
   std::vector<Child> children;
-  children.push_back({"kairos-plant", args({bin + "/kairos-plant"})});
-  children.push_back({"kairos-leader", args({bin + "/kairos-leader"})});
-  if (s.has_attacker()) children.push_back({"kairos-attacker", args({bin + "/kairos-attacker"})});
+  children.push_back({"kairos-plant", priority(args({bin + "/kairos-plant"}), 1)});
+  children.push_back({"kairos-leader", priority(args({bin + "/kairos-leader"}), 0)});
+  if (s.has_attacker()) children.push_back({"kairos-attacker", priority(args({bin + "/kairos-attacker"}), 0)});
   for (int i = 1; i <= s.followers_count(); ++i)
-    children.push_back({"kairos-agent-" + std::to_string(i), args({bin + "/kairos-agent", "--id", std::to_string(i)})});
+    children.push_back({"kairos-agent-" + std::to_string(i), priority(args({bin + "/kairos-agent", "--id", std::to_string(i)}), 0)});
   return children;
 }
 

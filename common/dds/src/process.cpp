@@ -2,7 +2,12 @@
 
 #include <spdlog/spdlog.h>
 
+#include <sched.h>
+#include <sys/mman.h>
+
+#include <cerrno>
 #include <csignal>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 
@@ -36,6 +41,29 @@ void add_process_options(CLI::App& app, ProcessOptions& o) {
   app.add_option("--security", o.security,
                  "DDS-Security: DIR with the artifacts (kairos-launch --make-security DIR makes them), or off.\n"
                  "Default: on when the scenario says security: enabled, with DIR = <run-dir>/security");
+  app.add_option("--realtime-priority", o.realtime_priority,
+                 "run under SCHED_FIFO at this priority (1-99, every thread, DDS's included) with memory locked\n"
+                 "(mlockall), so that other load on the host cannot delay a step; needs root or CAP_SYS_NICE and\n"
+                 "CAP_IPC_LOCK, refused with a message otherwise. 0: the normal scheduler")
+      ->check(CLI::Range(0, 99))->capture_default_str();
+}
+
+void apply_realtime_priority(int priority) {
+  if (priority <= 0) return;
+  // Before any thread exists: Fast DDS's threads inherit the policy.
+  sched_param p{};
+  p.sched_priority = priority;
+  if (sched_setscheduler(0, SCHED_FIFO, &p) != 0)
+    throw UsageError("--realtime-priority " + std::to_string(priority) + ": cannot use SCHED_FIFO: " + std::strerror(errno) +
+                     " (needs root, or CAP_SYS_NICE and an RLIMIT_RTPRIO of at least " + std::to_string(priority) + ")");
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    const std::string why = std::strerror(errno);
+    sched_param normal{};
+    sched_setscheduler(0, SCHED_OTHER, &normal);
+    throw UsageError("--realtime-priority " + std::to_string(priority) + ": cannot lock memory (mlockall): " + why +
+                     " (needs root or CAP_IPC_LOCK)");
+  }
+  spdlog::info("SCHED_FIFO priority {}, memory locked", priority);
 }
 
 Scenario load_process_scenario(ProcessOptions& o) {
@@ -91,6 +119,7 @@ int process_main(const std::string& description, int argc, char** argv, ProcessO
   install_stop_handlers();
   const std::string name = app.get_name().empty() ? std::string(argv[0]) : app.get_name();
   try {
+    apply_realtime_priority(options.realtime_priority);
     return body();
   } catch (const UsageError& e) {
     spdlog::error("{}", e.what());

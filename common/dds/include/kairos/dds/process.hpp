@@ -45,9 +45,15 @@ struct ProcessOptions {
   std::string security;
   /// Filled by load_process_scenario: the artifacts directory, empty = off.
   std::string security_dir;
+  /// --realtime-priority: SCHED_FIFO priority with memory locked; 0 = normal scheduling.
+  int realtime_priority = 0;
 };
 
 void add_process_options(CLI::App& app, ProcessOptions& o);
+/// --realtime-priority: SCHED_FIFO at `priority` and mlockall for the whole
+/// process (call before any thread starts); throws UsageError saying why
+/// when the system refuses. 0: nothing.
+void apply_realtime_priority(int priority);
 /// Loads the scenario with the --set overrides and decides whether security
 /// is on (o.security_dir).
 Scenario load_process_scenario(ProcessOptions& o);
