@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Size limits of docs/architecture.md: a process's *_main.cpp stays short
+"""Size limits of docs/architecture.md: an executable's *_main.cpp (agent/,
+plant/, leader/, attacker/, sim/, tools/) stays short
 (its work lives in the parts it wires together) and no function in agent/,
 plant/, leader/, attacker/ or tools/ grows past a screenful.
 
@@ -17,7 +18,8 @@ import pathlib
 import re
 import sys
 
-FOLDERS = ("agent", "plant", "leader", "attacker", "tools")
+FOLDERS = ("agent", "plant", "leader", "attacker", "tools")  # function sizes
+MAIN_FOLDERS = FOLDERS + ("sim",)                            # *_main.cpp sizes
 NOT_A_FUNCTION = re.compile(r"^\s*(if|for|while|switch|else|do|try|catch|namespace|class|struct|enum|union|return)\b|=\s*\[|^\s*\[")
 
 
@@ -74,12 +76,14 @@ def main() -> int:
     args = ap.parse_args()
     root = pathlib.Path(args.root)
     bad, counted = [], 0
-    for folder in FOLDERS:
+    for folder in MAIN_FOLDERS:
         for path in sorted((root / folder).rglob("*.cpp")):
             rel = path.relative_to(root).as_posix()
             text = path.read_text(errors="replace")
             if rel.endswith("_main.cpp") and len(text.splitlines()) > args.main_lines:
                 bad.append(f"{rel}: {len(text.splitlines())} lines (a *_main.cpp may have {args.main_lines})")
+            if folder not in FOLDERS:
+                continue
             for name, start, length in functions(text):
                 counted += 1
                 if length > args.function_lines:

@@ -44,7 +44,7 @@ TEST(Batch, SeedStatisticsCountAndSpreadEveryFigure) {
   for (int i = 1; i <= 4; ++i)
     runs.push_back({{"scale", 1.0}, {"entry_time_s", i == 4 ? nlohmann::json(nullptr) : nlohmann::json(5.0 + i)},
                     {"deadline_met", i != 4}, {"formation_error_final", 0.1 * i}, {"cost", {{"total", 100.0 * i}}},
-                    {"messages", {{"rejected", 10 * i}}}});
+                    {"messages", {{"rejected", 10 * i}, {"held_steps", i}}}});
   const auto s = seed_statistics(runs);
   EXPECT_EQ(s["runs"], 4);
   EXPECT_EQ(s["deadline_met"], 3);
@@ -52,6 +52,7 @@ TEST(Batch, SeedStatisticsCountAndSpreadEveryFigure) {
   EXPECT_DOUBLE_EQ(s["entry_time_s"]["max"].get<double>(), 8.0);
   EXPECT_DOUBLE_EQ(s["J"]["p50"].get<double>(), 250.0);
   EXPECT_DOUBLE_EQ(s["refused_samples"]["min"].get<double>(), 10.0);
+  EXPECT_DOUBLE_EQ(s["held_steps"]["max"].get<double>(), 4.0);
   EXPECT_NE(seed_table({s}).find("| 1 | 4 | 3 | J | 100 |"), std::string::npos) << seed_table({s});
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <limits>
 #include <mutex>
 #include <sstream>
@@ -12,8 +13,26 @@
 #include <thread>
 
 #include "kairos/sim/run.hpp"
+#include "kairos/summary.hpp"
 
 namespace kairos::sim {
+
+std::vector<BatchRun> plan_batch(const std::string& scenario_path, const std::vector<Override>& overrides, const std::string& out_dir,
+                                 const std::vector<double>& scales, const std::vector<std::uint64_t>& seeds, bool per_scale_dirs) {
+  namespace fs = std::filesystem;
+  std::vector<BatchRun> jobs;
+  const std::string resolved = resolved_scenario_yaml(scenario_path, overrides);
+  for (double s : scales) {
+    const std::string dir = per_scale_dirs ? (fs::path(out_dir) / scale_dir_name(s)).string() : out_dir;
+    if (seeds.empty()) jobs.push_back({s, std::nullopt, dir, resolved});
+    for (auto seed : seeds) {
+      auto ov = overrides;
+      ov.push_back({"faults.seed", std::to_string(seed)});
+      jobs.push_back({s, seed, (fs::path(dir) / ("seed-" + std::to_string(seed))).string(), resolved_scenario_yaml(scenario_path, ov)});
+    }
+  }
+  return jobs;
+}
 
 std::vector<nlohmann::json> run_batch(const Scenario& scenario, const std::vector<BatchRun>& jobs, int workers,
                                       const std::function<void(std::size_t)>& done) {
@@ -99,13 +118,14 @@ nlohmann::json spread(const std::vector<double>& v) {
 }  // namespace
 
 nlohmann::json seed_statistics(const std::vector<nlohmann::json>& runs) {
-  std::vector<double> entry, error, cost, refused;
+  std::vector<double> entry, error, cost, refused, held;
   long met = 0;
   for (const auto& r : runs) {
     entry.push_back(number(r.value("entry_time_s", nlohmann::json())));
     error.push_back(number(r.value("formation_error_final", nlohmann::json())));
     cost.push_back(r.contains("cost") ? number(r["cost"].value("total", nlohmann::json())) : std::nan(""));
     refused.push_back(r.contains("messages") ? number(r["messages"].value("rejected", nlohmann::json())) : std::nan(""));
+    held.push_back(r.contains("messages") ? number(r["messages"].value("held_steps", nlohmann::json())) : std::nan(""));
     if (r.value("deadline_met", false)) ++met;
   }
   return {{"scale", runs.empty() ? nlohmann::json(nullptr) : runs.front().value("scale", nlohmann::json())},
@@ -114,7 +134,15 @@ nlohmann::json seed_statistics(const std::vector<nlohmann::json>& runs) {
           {"entry_time_s", spread(entry)},
           {"formation_error_final", spread(error)},
           {"J", spread(cost)},
-          {"refused_samples", spread(refused)}};
+          {"refused_samples", spread(refused)},
+          {"held_steps", spread(held)}};
+}
+
+std::vector<nlohmann::json> seed_statistics_by_scale(const std::vector<nlohmann::json>& runs, std::size_t seeds) {
+  std::vector<nlohmann::json> out;
+  for (std::size_t a = 0; seeds > 0 && a + seeds <= runs.size(); a += seeds)
+    out.push_back(seed_statistics(std::vector<nlohmann::json>(runs.begin() + static_cast<long>(a), runs.begin() + static_cast<long>(a + seeds))));
+  return out;
 }
 
 std::string seed_table(const std::vector<nlohmann::json>& statistics) {
@@ -126,7 +154,7 @@ std::string seed_table(const std::vector<nlohmann::json>& statistics) {
     return std::string(b);
   };
   for (const auto& s : statistics)
-    for (const char* key : {"entry_time_s", "formation_error_final", "J", "refused_samples"}) {
+    for (const char* key : {"entry_time_s", "formation_error_final", "J", "refused_samples", "held_steps"}) {
       const auto& d = s[key];
       t += "| " + cell(s["scale"]) + " | " + std::to_string(s["runs"].get<long>()) + " | " + std::to_string(s["deadline_met"].get<long>()) +
            " | " + key + " | " + cell(d["min"]) + " | " + cell(d["p5"]) + " | " + cell(d["p50"]) + " | " + cell(d["p95"]) + " | " +

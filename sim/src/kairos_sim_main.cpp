@@ -35,31 +35,13 @@ void write_results(const std::string& dir, const std::string& name, const nlohma
   kairos::write_atomically((fs::path(dir) / (name + ".md")).string(), table);
 }
 
-// One job per (scale, seed): the directory, and the resolved scenario with the run's seed.
-std::vector<kairos::sim::BatchRun> plan(const SimOptions& o, const std::vector<Override>& overrides, const std::vector<double>& scales,
-                                        const std::vector<std::uint64_t>& seeds) {
-  std::vector<kairos::sim::BatchRun> jobs;
-  const std::string resolved = kairos::resolved_scenario_yaml(o.scenario_path, overrides);
-  for (double s : scales) {
-    const std::string dir = o.sweep.empty() ? o.out_dir : (fs::path(o.out_dir) / kairos::scale_dir_name(s)).string();
-    if (seeds.empty()) jobs.push_back({s, std::nullopt, dir, resolved});
-    for (auto seed : seeds) {
-      auto ov = overrides;
-      ov.push_back({"faults.seed", std::to_string(seed)});
-      jobs.push_back({s, seed, (fs::path(dir) / ("seed-" + std::to_string(seed))).string(),
-                      kairos::resolved_scenario_yaml(o.scenario_path, ov)});
-    }
-  }
-  return jobs;
-}
-
 int run(const SimOptions& o) {
   std::vector<Override> overrides;
   for (const auto& s : o.sets) overrides.push_back(kairos::parse_override(s));
   const kairos::Scenario scenario = kairos::load_scenario(o.scenario_path, overrides);
   const std::vector<double> scales = o.sweep.empty() ? std::vector<double>{o.scale} : kairos::parse_scales(o.sweep);
   const std::vector<std::uint64_t> seeds = o.seeds.empty() ? std::vector<std::uint64_t>{} : kairos::sim::parse_seeds(o.seeds);
-  const auto jobs = plan(o, overrides, scales, seeds);
+  const auto jobs = kairos::sim::plan_batch(o.scenario_path, overrides, o.out_dir, scales, seeds, !o.sweep.empty());
   const int workers = o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   spdlog::info("running '{}': {} run(s) of {} followers, {} steps of {} s, {} at a time -> {}", scenario.name, jobs.size(),
                scenario.followers_count(), scenario.time.steps(), scenario.time.dt, std::min<std::size_t>(workers, jobs.size()),
@@ -81,10 +63,7 @@ int run(const SimOptions& o) {
     for (const auto& j : jobs)
       if (const auto p = kairos::sim::draw_plots("run", j.out_dir); !p.ok) spdlog::warn("{}", p.message);
   if (!seeds.empty()) {
-    std::vector<nlohmann::json> stats;
-    for (std::size_t a = 0; a < scales.size(); ++a)
-      stats.push_back(kairos::sim::seed_statistics(
-          std::vector<nlohmann::json>(runs.begin() + static_cast<long>(a * seeds.size()), runs.begin() + static_cast<long>((a + 1) * seeds.size()))));
+    const auto stats = kairos::sim::seed_statistics_by_scale(runs, seeds.size());
     write_results(o.out_dir, "montecarlo", {{"seeds", seeds}, {"statistics", stats}, {"runs", runs}}, kairos::sim::seed_table(stats));
     std::fputs(kairos::sim::seed_table(stats).c_str(), stdout);
   } else {

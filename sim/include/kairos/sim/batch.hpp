@@ -22,6 +22,12 @@ struct BatchRun {
   std::string resolved_yaml;  ///< written as scenario.resolved.yaml
 };
 
+/// One job per (scale, seed), scales outer: the run directory
+/// (<out>[/scale-S][/seed-N]; scale-S with `per_scale_dirs`) and the resolved
+/// scenario with the run's seed. No seeds: one job per scale.
+std::vector<BatchRun> plan_batch(const std::string& scenario_path, const std::vector<Override>& overrides, const std::string& out_dir,
+                                 const std::vector<double>& scales, const std::vector<std::uint64_t>& seeds, bool per_scale_dirs);
+
 /// Runs every job, at most `workers` at a time; summaries in job order.
 /// `done(i)` is called (from a worker) when job i finished. The first
 /// error is rethrown once every worker has stopped.
@@ -37,8 +43,11 @@ double percentile(std::vector<double> values, double p);
 
 /// Monte Carlo statistics of the runs of one scale: runs, deadline met,
 /// and min / p5 / p50 / p95 / max of the entry time (runs that entered),
-/// the final ||e||, J and the refused samples.
+/// the final ||e||, J, the refused samples and the reader-steps that held a value (drops, delays).
 nlohmann::json seed_statistics(const std::vector<nlohmann::json>& runs);
+
+/// seed_statistics of each scale of a plan_batch's runs (`seeds` runs a scale).
+std::vector<nlohmann::json> seed_statistics_by_scale(const std::vector<nlohmann::json>& runs, std::size_t seeds);
 
 /// A Markdown table of seed_statistics, one row a scale and figure.
 std::string seed_table(const std::vector<nlohmann::json>& statistics);
