@@ -77,6 +77,29 @@ def datasharing_segments():
         return set()
 
 
+def agent_pid(run_id, i):
+    """The pid of kairos-agent --id i of this run, or None."""
+    for pid in run_processes(run_id):
+        with open(f"/proc/{pid}/cmdline", "rb") as f:
+            argv = [x.decode() for x in f.read().split(b"\0") if x]
+        if os.path.basename(argv[0]) == "kairos-agent" and "--id" in argv and argv[argv.index("--id") + 1] == str(i):
+            return pid
+    return None
+
+
+def kill_agent_by_hand(run_id, out, i, wait, settle=3.0):
+    """kill -9 of agent i once it has written its first checkpoint (within
+    `wait` s) and `settle` s more have passed, as a user would."""
+    deadline = time.time() + wait
+    while time.time() < deadline and not os.path.exists(os.path.join(out, "checkpoints", f"agent-{i}.json")):
+        time.sleep(0.1)
+    time.sleep(settle)
+    pid = agent_pid(run_id, i)
+    if pid is None:
+        fail(f"kairos-agent {i} is not running")
+    os.kill(pid, signal.SIGKILL)
+
+
 class Launch:
     """kairos-launch in the background, killed (with its children) on exit."""
 

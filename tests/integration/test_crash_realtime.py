@@ -5,36 +5,17 @@ the silent-agent fallback beyond bus.hold_limit and reports the span;
 the launcher restarts the agent with --resume; it rejoins from its checkpoint
 and the run completes. No process is left behind."""
 import os
-import signal
-import time
 
-from kairos_it import Launch, args, assert_no_leftovers, fail, new_run_id, run_processes, summary
+from kairos_it import Launch, args, assert_no_leftovers, fail, kill_agent_by_hand, new_run_id, summary
 
 a = args()
-
-
-def agent_pid(run_id, i):
-    for pid in run_processes(run_id):
-        with open(f"/proc/{pid}/cmdline", "rb") as f:
-            argv = [x.decode() for x in f.read().split(b"\0") if x]
-        if os.path.basename(argv[0]) == "kairos-agent" and "--id" in argv and argv[argv.index("--id") + 1] == str(i):
-            return pid
-    return None
 
 
 run_id = new_run_id()
 out = os.path.join(a.work, "crash-realtime")
 with Launch(a, "paper-baseline.yaml", out, run_id,
             ["--mode", "realtime", "--restart-crashed", "--set", "time.horizon=14"]) as l:
-    deadline = time.time() + 30
-    while time.time() < deadline and not os.path.exists(os.path.join(out, "checkpoints", "agent-3.json")):
-        time.sleep(0.1)
-    time.sleep(3.0)
-    pid = agent_pid(run_id, 3)
-    if pid is None:
-        fail("kairos-agent 3 is not running")
-    os.kill(pid, signal.SIGKILL)
-    killed_at = time.time()
+    kill_agent_by_hand(run_id, out, 3, wait=30)
     code, log = l.wait(timeout=90)
 print(log)
 assert_no_leftovers(run_id)

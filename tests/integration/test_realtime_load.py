@@ -14,9 +14,8 @@ import os
 import shutil
 import signal
 import subprocess
-import time
 
-from kairos_it import Launch, args, assert_no_leftovers, fail, new_run_id, run_processes, summary
+from kairos_it import Launch, args, assert_no_leftovers, fail, kill_agent_by_hand, new_run_id, summary
 
 
 def extra(p):
@@ -29,15 +28,6 @@ def extra(p):
 
 
 a = args(extra)
-
-
-def agent_pid(run_id, i):
-    for pid in run_processes(run_id):
-        with open(f"/proc/{pid}/cmdline", "rb") as f:
-            argv = [x.decode() for x in f.read().split(b"\0") if x]
-        if os.path.basename(argv[0]) == "kairos-agent" and "--id" in argv and argv[argv.index("--id") + 1] == str(i):
-            return pid
-    return None
 
 
 hog = None
@@ -54,14 +44,7 @@ try:
     if a.priority:
         opts += ["--realtime-priority", str(a.priority)]
     with Launch(a, a.scenario, out, run_id, opts) as l:
-        deadline = time.time() + 60
-        while time.time() < deadline and not os.path.exists(os.path.join(out, "checkpoints", "agent-3.json")):
-            time.sleep(0.1)
-        time.sleep(3.0)
-        pid = agent_pid(run_id, 3)
-        if pid is None:
-            fail("kairos-agent 3 is not running")
-        os.kill(pid, signal.SIGKILL)
+        kill_agent_by_hand(run_id, out, 3, wait=60)
         code, log = l.wait(timeout=a.horizon + 120)
 finally:
     if hog is not None:
