@@ -9,6 +9,7 @@ add_library(kairos_agent_core
   src/off_policy.cpp
   src/certification.cpp
   src/policy_iteration.cpp
+  src/transient_plan.cpp
   src/checkpoint.cpp
   src/report.cpp
 )

@@ -1,23 +1,48 @@
 #!/usr/bin/env python3
-"""Episode to episode: K runs in a row, each agent starting from the critic
-that was in charge at the end of the run before (critic.initial_from), with
-a guard: an agent carries its newest critic on while its own J_i over the
-whole run does not rise, and at the first rise returns to the critic of its
-best episode and keeps it (the research note's guard).
+"""Episode to episode: K runs in a row, each agent starting from what the
+run before taught it (critic.initial_from).
 
     episodes.py --scenario F --episodes K --scale S --out DIR [--distributed] [--bin BUILD/bin]
+                [--carry plan|learned] [--plan-tolerance X] [--explore-planned]
                 [--baseline F] [--set key=value ...]
+
+--carry plan (the default): more than 99 % of J is the transient of the
+first seconds, which the critic learned near chi = 0 says nothing about.
+After the first episode each agent tries the planned transient
+("transient_plan": true, agent/transient_plan.hpp): from its chi_i(0) and its
+own running cost it picks the line chi_v = -r chi_p whose closed-form
+sliding cost is least, and a quadratic_bowl critic sliding on it is in
+charge from the first step. A plan is certified by what it predicted: the
+agent keeps it while its measured J_i stays within --plan-tolerance of the
+closed form (default 0.25: 1/1.25 <= J_i / predicted <= 1.25, summary
+agents[].transient) or, where its neighbours' motion moves chi_i more than
+the closed form knows, while J_i stays below the J_i of its last episode
+before the plan; otherwise it returns to the critic it started the first
+episode with and keeps it. In planned episodes the exploration is off
+(--explore-planned keeps it): the planned critic is certifiable as it
+stands and the in-run learner still hands over.
+--carry learned: the critic in charge at the end of the episode is carried
+(the previous scheme; docs/learning.md shows why it fails in the transient).
+
+--carry learned has a guard: an agent carries its newest critic while its
+own J_i over the whole run does not rise, and at the first rise returns to
+the start of its best episode and keeps it.
+
+The baseline's J is accounted with the episodes' lambda_x (its law does not
+depend on it; a learning section's deadline.informativity_bound moves the
+synthesised value).
 
 Each episode is a kairos-sim run (or, with --distributed, a kairos-launch
 lockstep run, which equals it value for value) in DIR/episode-<k>; the
 critics it starts from are DIR/critics-<k>.json. Prints and writes
 DIR/episodes.md, DIR/episodes.json and DIR/episodes.png: per episode the
 entry time, final ||e||, total J (and its ratio to the fixed-critic
-baseline's), J after hand-over, hand-overs accepted per agent, and which
-agents the guard froze.
+baseline's), J after hand-over, hand-overs accepted per agent, the agents on
+a planned transient and the agents the guard froze.
 """
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -48,6 +73,18 @@ def critic_of(agent):
     return c
 
 
+def scenario_critic(agent):
+    """The scenario's own critic, as a record critic.initial_from reads."""
+    return {"id": agent["id"], "learned_in_charge": False, "weights_final": agent["weights_initial"]}
+
+
+def plan_check(agent, j_measured):
+    """J_i measured / the closed-form cost of the planned way in, or None."""
+    t = agent.get("transient") or {}
+    predicted = t.get("predicted_cost_planned")
+    return j_measured / predicted if predicted else None
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scenario", required=True)
@@ -58,10 +95,17 @@ def main():
     p.add_argument("--baseline", default=os.path.join(HERE, "scenarios", "paper-baseline.yaml"),
                    help="the fixed-critic scenario J is compared with (none: no comparison)")
     p.add_argument("--distributed", action="store_true", help="kairos-launch lockstep runs instead of kairos-sim")
+    p.add_argument("--carry", choices=("plan", "learned"), default="plan",
+                   help="plan: the certified transient plan (default); learned: the critic in charge at the end")
+    p.add_argument("--plan-tolerance", type=float, default=0.25,
+                   help="a plan is kept while 1/(1+X) <= J_i / predicted <= 1+X (default 0.25)")
+    p.add_argument("--explore-planned", action="store_true", help="keep the exploration in planned episodes")
     p.add_argument("--set", action="append", default=[], help="an override for every episode (repeatable)")
     args = p.parse_args()
     if args.episodes < 1:
         sys.exit("episodes: --episodes must be at least 1")
+    if not args.plan_tolerance > 0:
+        sys.exit("episodes: --plan-tolerance must be positive")
     for tool in ("kairos-sim", "kairos-launch") if args.distributed else ("kairos-sim",):
         if not os.access(os.path.join(args.bin, tool), os.X_OK):
             sys.exit(f"episodes: no {tool} in {args.bin} (build first, or pass --bin)")
@@ -74,10 +118,12 @@ def main():
     rows = []
     # J_i of an episode is what the critic it *started* with achieved (most of
     # it is the transient of the first seconds), so the guard keeps, per
-    # agent, the starting critic of its best episode.
-    best = {}       # agent id -> (J_i, the critic that episode started from)
-    frozen = set()  # agents whose J_i rose once: they keep their best starting critic
+    # agent, the start of its best episode.
+    best = {}       # agent id -> (J_i, the record that episode started from)
+    frozen = set()  # agents whose J_i rose once: they keep their best start
     last_j = {}
+    first_start = {}  # agent id -> the record of its first episode
+    before_plan = {}  # agent id -> its J_i in the episode before its first plan
     carry = None
     for k in range(1, args.episodes + 1):
         sets = list(args.set)
@@ -86,39 +132,72 @@ def main():
             with open(path, "w") as f:
                 json.dump({"agents": carry}, f, indent=2)
             sets.append(f"critic.initial_from={path}")
+            if any(c.get("transient_plan") for c in carry) and not args.explore_planned:
+                sets.append("learning.excitation={kind: none}")
         out = os.path.join(args.out, f"episode-{k}")
         print(f"episodes: episode {k} of {args.episodes} ...", file=sys.stderr, flush=True)
         j = run(args, scenario, out, sets)
+        if k == 1 and base and not math.isclose(base["design"]["lambda_x"], j["design"]["lambda_x"], rel_tol=1e-12):
+            # The same J for both: lambda_x is synthesised from T_p and bar T_E, which
+            # a learning section can move; it does not enter the fixed critic's law.
+            lam = j["design"]["lambda_x"]
+            print(f"episodes: the baseline's lambda_x {base['design']['lambda_x']:.6g} is not the episodes' {lam:.6g}; "
+                  f"its J is accounted again with cost.lambda_x={lam!r}", file=sys.stderr)
+            base = run(argparse.Namespace(**{**vars(args), "distributed": False}), os.path.abspath(args.baseline),
+                       os.path.join(args.out, "baseline"), [f"cost.lambda_x={lam!r}"])
         per_agent = j["cost"]["per_agent"]
         new_carry = []
         started = {c["id"]: c for c in carry} if carry is not None else {}
+        checks = {}
         for a in j["agents"]:
             i = a["id"]
             ji = per_agent[i - 1]
-            start = started.get(i, {"id": i, "learned_in_charge": False, "weights_final": a["weights_initial"]})
+            start = started.get(i, scenario_critic(a))
+            first_start.setdefault(i, start)
             if i not in best or ji < best[i][0]:
                 best[i] = (ji, start)
-            if i in last_j and ji > last_j[i] and i not in frozen:
+            # The guard of --carry learned. A certified plan answers to its own
+            # prediction instead: in a coupled graph J_i also rises when the
+            # neighbours' plans change chi_i, which is no fault of agent i's.
+            if args.carry == "learned" and i in last_j and ji > last_j[i] and i not in frozen:
                 frozen.add(i)
             last_j[i] = ji
-            new_carry.append(best[i][1] if i in frozen else critic_of(a))
+            if i in frozen:
+                new_carry.append(best[i][1])
+            elif args.carry == "learned":
+                new_carry.append(critic_of(a))
+            elif not start.get("transient_plan"):
+                before_plan[i] = ji
+                new_carry.append({"id": i, "transient_plan": True})  # try the plan next
+            else:
+                checks[i] = plan_check(a, ji)
+                came_true = checks[i] is not None and 1 / (1 + args.plan_tolerance) <= checks[i] <= 1 + args.plan_tolerance
+                if not came_true and not ji < before_plan[i]:
+                    frozen.add(i)  # neither predicted nor better than before: back to the first start
+                    best[i] = (ji, first_start[i])
+                    new_carry.append(first_start[i])
+                else:
+                    new_carry.append(start)
         carry = new_carry
         after = j["cost"]["after_handover"]
         rows.append({"episode": k, "entry_time_s": j["entry_time_s"], "formation_error_final": j["formation_error_final"],
                      "deadline_met": j["deadline_met"], "J": j["cost"]["total"], "J_per_agent": per_agent,
                      "J_over_baseline": j["cost"]["total"] / base["cost"]["total"] if base else None,
                      "J_after_handover": after["total"] if after else None,
-                     "accepted": [a["updates_accepted"] for a in j["agents"]], "frozen_after": sorted(frozen)})
-    lines = ["| episode | entry [s] | final ‖e‖ | J | J / baseline | J after hand-over | hand-overs per agent | guard froze |",
-             "|---|---|---|---|---|---|---|---|"]
+                     "accepted": [a["updates_accepted"] for a in j["agents"]],
+                     "planned": sorted(c["id"] for c in started.values() if c.get("transient_plan")),
+                     "plan_check": checks, "frozen_after": sorted(frozen)})
+    lines = ["| episode | entry [s] | final ‖e‖ | J | J / baseline | J after hand-over | hand-overs per agent | planned transient | guard froze |",
+             "|---|---|---|---|---|---|---|---|---|"]
     if base:
-        lines.append(f"| baseline | {base['entry_time_s']:.2f} | {base['formation_error_final']:.3f} | {base['cost']['total']:.1f} | 1 | | | |")
+        lines.append(f"| baseline | {base['entry_time_s']:.2f} | {base['formation_error_final']:.3f} | {base['cost']['total']:.1f} | 1 | | | | |")
     for r in rows:
         entry = "never" if r["entry_time_s"] is None else f"{r['entry_time_s']:.2f}"
         ratio = "" if r["J_over_baseline"] is None else f"{r['J_over_baseline']:.3f}"
         after = "none" if r["J_after_handover"] is None else f"{r['J_after_handover']:.1f}"
         lines.append(f"| {r['episode']} | {entry} | {r['formation_error_final']:.3f} | {r['J']:.1f} | {ratio} | {after} | "
-                     f"{'/'.join(str(x) for x in r['accepted'])} | {','.join(str(x) for x in r['frozen_after']) or '-'} |")
+                     f"{'/'.join(str(x) for x in r['accepted'])} | {','.join(str(x) for x in r['planned']) or '-'} | "
+                     f"{','.join(str(x) for x in r['frozen_after']) or '-'} |")
     md = "\n".join(lines) + "\n"
     with open(os.path.join(args.out, "episodes.md"), "w") as f:
         f.write(md)

@@ -9,7 +9,7 @@
 #   runs/paper-learned-secure/  the learned run at s = 1 on a secure bus
 #                         (DDS-Security), checked equal to the insecure one
 #   runs/learning/        fixed / control / learned: J after the hand-over (in process)
-#   runs/episodes/        five episodes at s = 1, each starting from the critics the last ended with
+#   runs/episodes/        five episodes at s = 1, from the second on with the planned transient
 # Each run is lockstep, so its telemetry equals kairos-sim's value for value.
 # Usage: bash deploy/run-paper.sh [OUT_DIR] [extra kairos-launch options, e.g. --mode realtime]
 set -euo pipefail
@@ -46,7 +46,7 @@ echo
 echo "== did learning help? fixed critic / control (learning.hand_over=false) / learned, in process (equal to lockstep) =="
 "$py" "$here/deploy/learning-table.py" --bin "$build/bin" --out "$out/learning"
 echo
-echo "== episode to episode at s = 1: each agent starts from the critic it ended with (guarded) =="
+echo "== episode to episode at s = 1: the planned transient, kept where the measured cost confirms it =="
 "$py" "$here/deploy/episodes.py" --scenario "$here/deploy/scenarios/paper-learned.yaml" --episodes 5 --scale 1 \
   --bin "$build/bin" --out "$out/episodes"
 echo

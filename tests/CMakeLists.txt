@@ -17,6 +17,7 @@ add_executable(kairos_unit_tests
   test_step_protocol.cpp
   test_launcher.cpp
   test_batch.cpp
+  test_transient_plan.cpp
 )
 target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core kairos_security kairos_launch GTest::gtest_main kairos_warnings)
 target_compile_definitions(kairos_unit_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
@@ -68,6 +69,8 @@ foreach(scale 0.5 1 1.5 2 2.5)
 endforeach()
 add_test(NAME it.lockstep_equals_sim.learned
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 22 --scenario paper-learned.yaml --scale 0.5)
+add_test(NAME it.lockstep_equals_sim.planned
+  COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 30 --scenario paper-learned.yaml --scale 2.5 --planned 4)
 add_test(NAME it.lockstep_equals_sim.baseline
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 12 --scenario paper-baseline.yaml)
 add_test(NAME it.lockstep_equals_sim.baseline_udp
@@ -96,7 +99,7 @@ add_test(NAME it.netns COMMAND ${PYTHON3} ${IT}/test_netns.py ${IT_ARGS} --domai
 add_test(NAME cli.emit_deployments COMMAND ${PYTHON3} ${IT}/test_emit.py ${IT_ARGS})
 set_tests_properties(
   it.lockstep_equals_sim.paper.s0.5 it.lockstep_equals_sim.paper.s1 it.lockstep_equals_sim.paper.s1.5
-  it.lockstep_equals_sim.paper.s2 it.lockstep_equals_sim.paper.s2.5 it.lockstep_equals_sim.baseline it.lockstep_equals_sim.learned
+  it.lockstep_equals_sim.paper.s2 it.lockstep_equals_sim.paper.s2.5 it.lockstep_equals_sim.baseline it.lockstep_equals_sim.learned it.lockstep_equals_sim.planned
   it.lockstep_equals_sim.baseline_udp it.lockstep_equals_sim.directed_ring5 it.lockstep_equals_sim.paper_secure it.security
   it.discovery_graph.paper
   it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo it.lost_sample_recovery it.faults it.netns

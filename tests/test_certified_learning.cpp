@@ -157,6 +157,14 @@ LearnedRun run(const std::vector<Override>& ov, double scale) {
   out.summary = build_summary(s, scale, sim.design(), st, reports, 0.0);
   return out;
 }
+/// A critic.initial_from file that has every agent of paper-learned plan its transient.
+std::string plan_for_every_agent() {
+  const std::string path = ::testing::TempDir() + "/kairos-plan-" + std::to_string(::getpid()) + ".json";
+  nlohmann::json plan;
+  for (int id = 1; id <= 4; ++id) plan["agents"].push_back({{"id", id}, {"transient_plan", true}});
+  std::ofstream(path) << plan.dump();
+  return path;
+}
 /// J over [from, T] of a run, from its cumulative cost.
 double cost_from(const LearnedRun& r, double from) {
   for (std::size_t k = 0; k < r.t.size(); ++k)
@@ -181,7 +189,9 @@ TEST_P(CertifiedNeverWorse, ThanThePolicyItStartedFrom) {
        "learning.certification.ready_saturation=1", "learning.certification.policy_trust=0.1",
        "learning.certification.residual_tolerance=0.2", "learning.integrator.newton_iterations=3"},
       // the gradient flow with the structured learner: the same projection and closed-loop checks
-      {"learning.learner.evaluation=gradient_flow"}};
+      {"learning.learner.evaluation=gradient_flow"},
+      // the planned transient of deploy/episodes.py's planned episodes: learning on top of the plan
+      {"critic.initial_from=" + plan_for_every_agent(), "learning.excitation={kind: none}"}};
   const auto [c, scale] = GetParam();
   std::vector<Override> ov;
   for (const auto& x : configs[static_cast<std::size_t>(c)]) ov.push_back(parse_override(x));
@@ -202,7 +212,7 @@ TEST_P(CertifiedNeverWorse, ThanThePolicyItStartedFrom) {
     EXPECT_NEAR(after["total"].get<double>(), cost_from(learned, t_l), 1e-6 * cost_from(learned, t_l));
     EXPECT_LE(after["total"].get<double>(), 1.02 * cost_from(fixed, t_l)) << "from t_L = " << t_l;
   }
-  if (c == 0) {  // the structured learner takes charge on every agent
+  if (c == 0 || c == 4) {  // the structured learner takes charge on every agent
     for (const auto& a : l["agents"]) EXPECT_GE(a["updates_accepted"].get<long>(), 1) << "agent " << a["id"];
     ASSERT_FALSE(after.is_null());
     EXPECT_LE(after["total"].get<double>(), 0.7 * cost_from(fixed, after["from_s"].get<double>()));
@@ -210,7 +220,7 @@ TEST_P(CertifiedNeverWorse, ThanThePolicyItStartedFrom) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Ablation, CertifiedNeverWorse,
-                         ::testing::Combine(::testing::Values(0, 1, 2, 3), ::testing::Values(0.5, 1.0, 1.5, 2.0, 2.5)));
+                         ::testing::Combine(::testing::Values(0, 1, 2, 3, 4), ::testing::Values(0.5, 1.0, 1.5, 2.0, 2.5)));
 
 // The control switch: learning.hand_over=false learns and certifies as with
 // hand-overs but never hands over, so its closed loop is the fixed critic's

@@ -236,3 +236,16 @@ TEST(Scenario, AFormationToleranceSetsTheResidualRadius) {
     EXPECT_NE(std::string(e.what()).find("not both"), std::string::npos) << e.what();
   }
 }
+
+// A quadratic_bowl critic has no centres: as the critic in charge from t = 0
+// (no Gaussian basis at all) it loads, and its centres are not asked for.
+TEST(Scenario, AQuadraticBowlCriticNeedsNoCentres) {
+  std::string text = read(kBaseline);
+  const auto from = text.find("  basis: gaussian_bowl"), to = text.find("\ncost:");
+  ASSERT_NE(from, std::string::npos);
+  ASSERT_NE(to, std::string::npos);
+  text.replace(from, to - from, "  basis: quadratic_bowl\n  normalisation: [5, 5, 3, 3]\n  initial_weights: [30, 20, 10]\n");
+  const Scenario s = load_scenario_text(text, "quadratic-bowl.yaml");
+  EXPECT_EQ(s.critic.basis, CriticSpec::Basis::QuadraticBowl);
+  EXPECT_EQ(s.critic.size(), 3);
+}

@@ -18,6 +18,16 @@ Vec vec(const json& j, Eigen::Index size, const char* what) {
                                 " entries, this scenario needs " + std::to_string(size));
   return Eigen::Map<const Vec>(v.data(), static_cast<Eigen::Index>(v.size()));
 }
+TransientObserver::State transient_state(const json& tj) {
+  TransientObserver::State ts;
+  ts.chi_p0 = vec(tj.at("chi_p0"), -1, "transient chi_p0");
+  ts.chi0_norm = tj.at("chi0_norm").get<double>();
+  ts.sum_pv = tj.at("sum_pv").get<double>();
+  ts.sum_pp = tj.at("sum_pp").get<double>();
+  ts.samples = tj.at("samples").get<long>();
+  ts.entered = tj.at("entered").get<bool>();
+  return ts;
+}
 json mat(const Mat& m) {
   json rows = json::array();
   for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(vec(m.row(r).transpose()));
@@ -91,6 +101,10 @@ json FollowerController::checkpoint(long step) const {
   j["recent_gain"] = recent_g;
   j["learned_in_charge"] = charge_learned_;
   j["learned_weights"] = vec(learned_weights_);
+  const auto ts = transient_.state();
+  j["transient"] = {{"planned_slope", planned_slope_ ? json(*planned_slope_) : json(nullptr)},
+                    {"chi_p0", vec(ts.chi_p0)}, {"chi0_norm", ts.chi0_norm}, {"sum_pv", ts.sum_pv},
+                    {"sum_pp", ts.sum_pp}, {"samples", ts.samples}, {"entered", ts.entered}};
 
   json cands = json::array();
   for (const auto& c : handovers_.candidates)
@@ -120,6 +134,11 @@ void FollowerController::restore(const json& j, bool contiguous) {
     learner_ = vec(j.at("learner"), KL, "learner");
     charge_learned_ = j.at("learned_in_charge").get<bool>();
     learned_weights_ = vec(j.at("learned_weights"), charge_learned_ ? KL : -1, "learned weights");
+    if (j.contains("transient")) {  // absent in checkpoints of older versions
+      const auto& tj = j.at("transient");
+      planned_slope_ = tj.at("planned_slope").is_null() ? std::nullopt : std::optional<double>(tj.at("planned_slope").get<double>());
+      transient_.restore(transient_state(tj));
+    }
     last_command_ = vec(j.at("last_command"), m, "last_command");
     learning_ = j.at("learning").get<bool>();
     sigma_min_ = j.at("sigma_min").get<double>();

@@ -30,11 +30,14 @@ FollowerController::FollowerController(const Scenario& s, int index, const Deadl
       replay_period_steps_(std::llround(s.learning.replay.period / s.time.dt)),
       learner_basis_(s.learner_critic()),
       learner_(s.learner_critic().initial_weights),
-      certification_period_steps_(std::llround(s.learning.certification.period / s.time.dt)) {
+      certification_period_steps_(std::llround(s.learning.certification.period / s.time.dt)),
+      transient_(s.deadline.residual_radius) {
   if (index < 0 || index >= s.followers_count()) throw std::out_of_range("FollowerController: bad follower index");
   if (!s.critic.initial_critics.empty()) {  // critic.initial_from: carried from an earlier run
     const auto& ic = s.critic.initial_critics[static_cast<std::size_t>(index)];
-    if (ic.learned) {
+    if (ic.planned_transient) {
+      plan_transient_ = true;  // the critic is made at the first step, from chi_i(0)
+    } else if (ic.learned) {
       charge_learned_ = true;
       learned_weights_ = ic.weights;
       learner_ = ic.weights;
@@ -106,6 +109,8 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
   for (const auto& s : nbs) shifted.push_back(s.shifted_state);
   FollowerOutput out;
   out.chi = coordination_error(g, index_, x - f.offset, shifted, leader_state);
+  if (plan_transient_ && !planned_slope_) plan_transient(out.chi);
+  transient_.add(out.chi);
 
   // 2. policy and running cost with W_k (the critic in charge)
   basis_.evaluate(out.chi, phi_, jac_);
@@ -363,6 +368,34 @@ TargetPolicy FollowerController::learner_policy(const Vec& w) const {
     learner_basis_.evaluate(chi, phi, jac);
     return saturated_policy(scenario_.control.u_bar, scenario_.control.r, velocity_channel_matrix(gain), jac.transpose() * w);
   };
+}
+
+// The planned transient (transient_plan.hpp): slide in on the line that
+// minimises the closed-form cost from chi_i(0), with c at half the
+// sampled-data gain cap, so the critic in charge is certifiable as it stands.
+void FollowerController::plan_transient(const Vec& chi) {
+  const auto m = scenario_.m;
+  planned_slope_ = planned_slope(penalty_, chi.head(m), scenario_.time.horizon);
+  const auto& C = scenario_.learning.certification;
+  const Vec gain_bound = scenario_.graph.kappa(index_) * input_diagonal_bound(scenario_.input_matrix);
+  const Vec& norm = scenario_.critic.normalisation;
+  const double c_max = velocity_weight_cap(C.gain_margin > 0 ? C.gain_margin : 0.95, scenario_.time.dt, scenario_.control.u_bar,
+                                           scenario_.control.r, gain_bound, norm.tail(m));
+  learned_weights_ = learner_ = transient_critic(*planned_slope_, c_max, norm(0), norm(m));
+  charge_learned_ = true;
+}
+
+FollowerController::TransientSummary FollowerController::transient_summary() const {
+  TransientSummary s;
+  const Vec& p0 = transient_.initial_position_error();
+  const double H = scenario_.time.horizon;
+  s.planned_slope = planned_slope_;
+  s.realized_slope = transient_.slope();
+  if (p0.size() == scenario_.m && p0.norm() > 0) {
+    if (planned_slope_) s.predicted_cost_planned = sliding_cost(penalty_, p0, *planned_slope_, H);
+    if (s.realized_slope && *s.realized_slope > 0) s.predicted_cost_realized = sliding_cost(penalty_, p0, *s.realized_slope, H);
+  }
+  return s;
 }
 
 std::string FollowerController::project_candidate(Vec& candidate) const {

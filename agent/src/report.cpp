@@ -30,6 +30,12 @@ nlohmann::json agent_report(const Scenario& s, const FollowerController& a) {
     aj["learned_in_charge"] = a.learned_in_charge();
     aj["weights_in_charge"] = to_json(a.weights_in_charge());
   }
+  const auto tr = a.transient_summary();
+  const auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  aj["transient"] = {{"planned_slope", opt(tr.planned_slope)},
+                     {"realized_slope", opt(tr.realized_slope)},
+                     {"predicted_cost_planned", opt(tr.predicted_cost_planned)},
+                     {"predicted_cost_realized", opt(tr.predicted_cost_realized)}};
   aj["updates_accepted"] = ho.accepted;
   aj["hand_over"] = s.learning.hand_over;
   aj["certified_not_handed_over"] = ho.certified_not_handed_over;

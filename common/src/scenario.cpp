@@ -410,6 +410,20 @@ void load_initial_critics(Scenario& s, const std::string& file) {
     const int id = a.value("id", 0);
     if (id < 1 || id > N) throw ScenarioError(file, field, "'" + where + "': agent id " + std::to_string(id) + " is not a follower of this scenario");
     auto& ic = s.critic.initial_critics[static_cast<std::size_t>(id - 1)];
+    if (seen[static_cast<std::size_t>(id - 1)])
+      throw ScenarioError(file, field, "'" + where + "': agent " + std::to_string(id) + " appears twice");
+    if (a.contains("transient_plan")) {
+      if (!a["transient_plan"].is_boolean())
+        throw ScenarioError(file, field, "'" + where + "': agent " + std::to_string(id) + ": transient_plan must be true or false");
+      ic.planned_transient = a["transient_plan"].get<bool>();
+    }
+    if (ic.planned_transient) {
+      if (!s.learning.learner.basis || *s.learning.learner.basis != CriticSpec::Basis::QuadraticBowl)
+        throw ScenarioError(file, field, "'" + where + "': agent " + std::to_string(id) +
+                                             ": a planned transient needs learning.learner.basis: quadratic_bowl (its critic is one)");
+      seen[static_cast<std::size_t>(id - 1)] = true;
+      continue;
+    }
     ic.learned = a.value("learned_in_charge", false);
     const char* key = ic.learned ? "weights_in_charge" : "weights_final";
     if (!a.contains(key) || !a[key].is_array())
@@ -995,7 +1009,8 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
   s.security = top.choice<bool>("security", {{"enabled", true}, {"disabled", false}}, false);
 
   // Cross-field checks.
-  if (s.critic.basis != CriticSpec::Basis::Quadratic && s.critic.centres.cols() != n)
+  const bool gaussian = s.critic.basis == CriticSpec::Basis::Gaussian || s.critic.basis == CriticSpec::Basis::GaussianBowl;
+  if (gaussian && s.critic.centres.cols() != n)
     throw ScenarioError(file, "critic.centres", "each centre needs n = " + std::to_string(n) + " coordinates");
   top.done();
   return s;

@@ -1,7 +1,11 @@
 """A lockstep distributed run (N + 3 processes over Fast DDS) reproduces
 kairos-sim: identical telemetry.csv, value for value. With --secure the run
 uses DDS-Security (artifacts made by the launcher in the run directory), so a
-secure run equals the insecure ones, which equal kairos-sim."""
+secure run equals the insecure ones, which equal kairos-sim. With --planned
+every agent plans its transient (critic.initial_from "transient_plan", as
+deploy/episodes.py's planned episodes) and the agents' transient reports
+equal kairos-sim's too."""
+import json
 import os
 
 from kairos_it import Launch, args, assert_no_leftovers, compare_telemetry, fail, new_run_id, run_sim, summary
@@ -12,16 +16,25 @@ def extra(p):
     p.add_argument("--scale", default="1")
     p.add_argument("--transport", default="default")
     p.add_argument("--secure", action="store_true")
+    p.add_argument("--planned", type=int, metavar="N", help="plan the transient of all N followers")
 
 
 a = args(extra)
-tag = f"{os.path.splitext(a.scenario)[0]}-s{a.scale}-{a.transport}" + ("-secure" if a.secure else "")
+tag = f"{os.path.splitext(a.scenario)[0]}-s{a.scale}-{a.transport}" + ("-secure" if a.secure else "") + \
+    ("-planned" if a.planned else "")
 sim_dir = os.path.join(a.work, tag + "-sim")
 dist_dir = os.path.join(a.work, tag + "-dist")
-run_sim(a, a.scenario, sim_dir, ["--scale", a.scale])
+sets = []
+if a.planned:
+    os.makedirs(a.work, exist_ok=True)
+    plan = os.path.join(a.work, tag + "-plan.json")
+    with open(plan, "w") as f:
+        json.dump({"agents": [{"id": i, "transient_plan": True} for i in range(1, a.planned + 1)]}, f)
+    sets = ["--set", f"critic.initial_from={plan}", "--set", "learning.excitation={kind: none}"]
+run_sim(a, a.scenario, sim_dir, ["--scale", a.scale] + sets)
 run_id = new_run_id()
 with Launch(a, a.scenario, dist_dir, run_id,
-            ["--scale", a.scale, "--transport", a.transport] + (["--secure"] if a.secure else [])) as l:
+            ["--scale", a.scale, "--transport", a.transport] + (["--secure"] if a.secure else []) + sets) as l:
     code, out = l.wait(timeout=240)
 print(out)
 if code != 0:
@@ -45,5 +58,9 @@ if s["mode"] != "lockstep" or not s.get("completed"):
 for key in ("entry_time_s", "deadline_met", "max_abs_u", "formation_error_final"):
     if s[key] != summary(sim_dir)[key]:
         fail(f"summary {key}: {s[key]} vs {summary(sim_dir)[key]}")
+if a.planned:
+    for da, sa in zip(s["agents"], summary(sim_dir)["agents"]):
+        if da.get("transient") != sa.get("transient") or da["transient"]["planned_slope"] is None:
+            fail(f"agent {da['id']}: transient {da.get('transient')} vs kairos-sim's {sa.get('transient')}")
 print(f"OK: {tag}: {len(procs)} processes, telemetry identical to kairos-sim, {s['steps_per_second']:.0f} steps/s, "
       f"first step {s['launch_to_first_step_s']:.3f} s after launch")

@@ -111,6 +111,10 @@ struct ControlSpec {
 struct InitialCritic {
   bool learned = false;  ///< a critic of the learner's basis (learning.learner.basis) is in charge from t = 0
   Vec weights;           ///< in that basis, or the critic's own
+  /// "transient_plan": true — the agent plans its transient at its first step
+  /// (agent/transient_plan.hpp) and a quadratic_bowl critic sliding on the
+  /// planned line is in charge from then on; no weights are carried.
+  bool planned_transient = false;
 };
 
 struct CriticSpec {

@@ -32,6 +32,7 @@
 #include "kairos/agent/critic_update.hpp"
 #include "kairos/deadline.hpp"
 #include "kairos/agent/replay_stack.hpp"
+#include "kairos/agent/transient_plan.hpp"
 #include "kairos/linalg.hpp"
 #include "kairos/neighbour_status.hpp"
 #include "kairos/scenario.hpp"
@@ -97,6 +98,14 @@ class FollowerController {
   /// The weights in charge, in the basis in charge.
   const Vec& weights_in_charge() const { return charge_learned_ ? learned_weights_ : weights_; }
   const CriticBasis& basis_in_charge() const { return charge_learned_ ? learner_basis_ : basis_; }
+  /// The run's transient (transient_plan.hpp): the planned slope when this
+  /// agent planned it (critic.initial_from "transient_plan"), the realised
+  /// one from its own chi_i, and sliding_cost at each — what an episode
+  /// runner checks against the measured J_i before it trusts a plan.
+  struct TransientSummary {
+    std::optional<double> planned_slope, realized_slope, predicted_cost_planned, predicted_cost_realized;
+  };
+  TransientSummary transient_summary() const;
   /// The weights published per step (telemetry W columns, Scenario::weight_columns()):
   /// the critic's own; with a separate learner basis followed by the learned
   /// critic's, the part not in charge NaN.
@@ -205,6 +214,12 @@ class FollowerController {
   std::vector<Vec> previous_neighbour_gains_;
   HandoverRecord handovers_;
   long certification_period_steps_ = 100;
+
+  // The planned transient
+  void plan_transient(const Vec& chi);
+  bool plan_transient_ = false;           ///< critic.initial_from asked for it
+  std::optional<double> planned_slope_;   ///< set at the first step
+  TransientObserver transient_;
 };
 
 }  // namespace kairos::agent
