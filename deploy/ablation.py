@@ -22,6 +22,7 @@ GRADIENT_FLOW = ["learning.learner.basis=same", "learning.learner.evaluation=gra
                  "learning.replay.stop=8", "learning.certification.start=0", "learning.certification.stop=60",
                  "learning.certification.ready_saturation=1", "learning.certification.policy_trust=0.1",
                  "learning.certification.residual_tolerance=0.2", "learning.integrator.newton_iterations=3"]
+PLANNED = ["critic.initial_from={plan}", "learning.excitation={kind: none}"]
 CONFIGS = [
     ("baseline (fixed critic)", "paper-baseline.yaml", []),
     ("paper, literal learning", "paper.yaml", []),
@@ -30,13 +31,19 @@ CONFIGS = [
     ("  without the improvement check", "paper-learned.yaml", ["learning.certification.improvement=false"]),
     ("  without the sampled-data gain cap", "paper-learned.yaml", ["learning.certification.gain_margin=0"]),
     ("  without the position-feedback check", "paper-learned.yaml", ["learning.certification.position_feedback=0"]),
+    ("  without the damping check", "paper-learned.yaml", ["learning.certification.damping=0"]),
     ("  without the command check", "paper-learned.yaml", ["learning.certification.command_limit=0"]),
+    ("  command check at 0.5 u_bar (the research note's)", "paper-learned.yaml",
+     ["learning.certification.command_limit=0.5"]),
     ("  without the readiness rule (attempts while saturated)", "paper-learned.yaml",
      ["learning.certification.ready_saturation=1", "learning.certification.unsaturated=1"]),
     ("  without exploration", "paper-learned.yaml", ["learning.excitation={kind: none}"]),
     ("  no neighbour compensation", "paper-learned.yaml", ["learning.compensate_neighbours=false"]),
     ("  no two-power shaping (lambda_x = 0)", "paper-learned.yaml", ["cost.lambda_x=0"]),
     ("  uncertified (every candidate handed over)", "paper-learned.yaml", ["learning.certification.enabled=false"]),
+    # deploy/episodes.py's planned episodes: every agent plans its transient, no exploration
+    ("planned transient, no learning", "paper-learned.yaml", PLANNED + ["learning.enabled=false"]),
+    ("planned transient + least squares (episodes 2-5)", "paper-learned.yaml", PLANNED),
     ("gradient flow, quadratic_bowl learner", "paper-learned.yaml", ["learning.learner.evaluation=gradient_flow"]),
     ("gradient flow in the critic's basis (the previous learner)", "paper-learned.yaml", GRADIENT_FLOW),
     ("  the same, uncertified", "paper-learned.yaml", GRADIENT_FLOW + ["learning.certification.enabled=false"]),
@@ -50,12 +57,16 @@ def main():
     p.add_argument("--out", required=True)
     a = p.parse_args()
     rows = []
+    os.makedirs(a.out, exist_ok=True)
+    plan = os.path.abspath(os.path.join(a.out, "plan.json"))
+    with open(plan, "w") as f:
+        json.dump({"agents": [{"id": i, "transient_plan": True} for i in range(1, 5)]}, f)
     for k, (name, scenario, sets) in enumerate(CONFIGS):
         out = os.path.join(a.out, f"config-{k}")
         cmd = [os.path.join(a.bin, "kairos-sim"), "--scenario", os.path.join(S, scenario), "--sweep", ",".join(SCALES),
                "--out", out, "--no-plots", "-q"]
         for s in sets:
-            cmd += ["--set", s]
+            cmd += ["--set", s.replace("{plan}", plan)]
         subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=600)
         for sc in SCALES:
             j = json.load(open(os.path.join(out, f"scale-{sc}", "summary.json")))

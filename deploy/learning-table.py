@@ -62,6 +62,9 @@ def main():
         scen["learning"] = src["learning"]
         if "informativity_bound" in src.get("deadline", {}):
             scen.setdefault("deadline", {})["informativity_bound"] = src["deadline"]["informativity_bound"]
+            # The fixed runs' J in the same cost: lambda_x is synthesised from T_p and bar T_E
+            # (the fixed critic's law does not depend on it).
+            a.baseline_set = a.baseline_set + [f"deadline.informativity_bound={src['deadline']['informativity_bound']}"]
         scen["name"] = str(scen.get("name", "scenario")) + "-learned"
         a.scenario = os.path.join(a.out, "learned.yaml")
         with open(a.scenario, "w") as f:

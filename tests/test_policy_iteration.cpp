@@ -7,7 +7,9 @@
 
 #include "kairos/agent/critic.hpp"
 #include "kairos/agent/off_policy.hpp"
+#include "kairos/agent/policy.hpp"
 #include "kairos/agent/policy_iteration.hpp"
+#include "kairos/input_model.hpp"
 #include "kairos/rk4.hpp"
 #include "kairos/scenario.hpp"
 #include "kairos/telemetry.hpp"
@@ -189,4 +191,30 @@ TEST(CostAccounting, MatchesTheClosedFormIntegralAndTheHandOverWindow) {
     EXPECT_NEAR(cost.after_handover_per_agent[static_cast<std::size_t>(i)],
                 cost.per_agent[static_cast<std::size_t>(i)] - at_07[static_cast<std::size_t>(i)], 1e-9);
   }
+}
+
+// damping_ratio against the closed loop itself: the double integrator
+// chi_p' = chi_v, chi_v' = G u(chi) under the greedy policy of the critic,
+// linearised at chi = 0 by finite differences of saturated_policy, has
+// zeta = -trace / (2 sqrt(det)) on each axis.
+TEST(PolicyIteration, DampingRatioIsTheLinearisedClosedLoops) {
+  CriticSpec spec;
+  spec.basis = CriticSpec::Basis::QuadraticBowl;
+  spec.normalisation = Vec{{5.0, 5.0, 3.0, 3.0}};
+  spec.initial_weights = Vec::Ones(3);
+  const CriticBasis basis(spec);
+  const Vec u_bar{{40.0, 40.0}}, r{{0.08, 0.08}};
+  for (const Vec& w : {Vec{{234.57, 7.48, 0.22}}, Vec{{374.85, 6.04, 1.68}}, Vec{{30.0, 20.0, 10.0}}})
+    for (double G : {1.0, 2.9}) {
+      const Mat g = velocity_channel_matrix(Vec::Constant(2, G));
+      const auto u = [&](const Vec& chi) { return saturated_policy(u_bar, r, g, basis.jacobian(chi).transpose() * w); };
+      const double h = 1e-7;
+      Vec dp = Vec::Zero(4), dv = Vec::Zero(4);
+      dp(0) = h, dv(2) = h;
+      const double du_dp = (u(dp)(0) - u(-dp)(0)) / (2 * h), du_dv = (u(dv)(0) - u(-dv)(0)) / (2 * h);
+      const double trace = G * du_dv, det = -G * du_dp;  // A = [[0, 1], [G du/dp, G du/dv]]
+      const double zeta = -trace / (2 * std::sqrt(det));
+      EXPECT_NEAR(damping_ratio(w, G, 0.08, 5.0, 3.0) / zeta, 1.0, 1e-5) << w.transpose() << ", G = " << G;
+    }
+  EXPECT_TRUE(std::isinf(damping_ratio(Vec{{1.0, 0.0, 1.0}}, 1.0, 0.08, 5.0, 3.0)));
 }

@@ -419,6 +419,16 @@ std::string FollowerController::closed_loop_refusal(const Vec& candidate) const 
       !(candidate(1) >= C.position_feedback * 2.0 * std::sqrt(candidate(0) * candidate(2)))) {
     return "too little position feedback: b = " + std::to_string(candidate(1));
   }
+  if (structured && C.damping > 0 && !recent_gain_.empty()) {
+    const auto m = scenario_.m;
+    const Vec& norm = scenario_.critic.normalisation;
+    Vec least = recent_gain_.front();
+    for (const auto& g : recent_gain_) least = least.cwiseMin(g);
+    for (Eigen::Index l = 0; l < m; ++l) {
+      const double zeta = damping_ratio(candidate, least(l), scenario_.control.r(l), norm(l), norm(m + l));
+      if (!(zeta >= C.damping)) return "too little damping: zeta = " + std::to_string(zeta) + " on axis " + std::to_string(l + 1);
+    }
+  }
   const std::vector<Vec> recent(recent_chi_.begin(), recent_chi_.end());
   Vec phi;
   Mat jac;

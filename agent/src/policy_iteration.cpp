@@ -67,4 +67,10 @@ BowlProjection project_to_bowl(const Vec& w, double c_max) {
   return p;
 }
 
+double damping_ratio(const Vec& weights, double gain, double r, double s_p, double s_v) {
+  const double b = weights(1), c = weights(2);
+  if (!(b > 0)) return std::numeric_limits<double>::infinity();
+  return gain * (c / (s_v * s_v)) / std::sqrt(2.0 * r * b / (s_p * s_v));
+}
+
 }  // namespace kairos::agent

@@ -834,6 +834,7 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
       C.min_informativity = fraction("min_informativity", 0.0, true);
       C.gain_margin = fraction("gain_margin", 0.0, true);
       C.position_feedback = fraction("position_feedback", 0.0, true);
+      C.damping = nonnegative(c, "damping", 0.0);
       C.command_limit = fraction("command_limit", 0.0, true);
       C.predicted_decrease = c.boolean("predicted_decrease", false);
       C.improvement = c.boolean("improvement", false);

@@ -173,7 +173,8 @@ learning:
     residual_tolerance: 0.5
     gain_margin: 0.95       # sampled-data gain limit: Ts |d(G mu)/d chi_v| <= 0.95
     position_feedback: 0.1  # b >= 0.1 * 2 sqrt(a c)
-    command_limit: 0.5      # the candidate's command on the last 2 s within 0.5 u_bar
+    damping: 0.5            # damping ratio of the linearised closed loop >= 0.5 (at the recent loop's least G)
+    command_limit: 0.9      # the candidate's command on the last 2 s within 0.9 u_bar (the readiness bound)
     predicted_decrease: true   # its value falls along the recent windows under its own policy
     improvement: true       # its own value, evaluated on the same windows, is not above the value in charge
     recent: 2.0

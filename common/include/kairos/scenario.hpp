@@ -192,6 +192,7 @@ struct CertificationSpec {
   // Checks for the structured quadratic (quadratic_bowl) learner; 0 / off = not checked.
   double gain_margin = 0.0;        ///< c is capped so that Ts |d(G mu)/d chi_v| <= gain_margin (0: no cap)
   double position_feedback = 0.0;  ///< b >= this * 2 sqrt(a c)
+  double damping = 0.0;            ///< the linearised closed loop's damping ratio >= this, at the recent loop's least G (0: off)
   double command_limit = 0.0;      ///< the candidate's command on the recent loop within this * u_bar (0: off)
   bool predicted_decrease = false; ///< the candidate's value falls on average along the recent windows under its own policy
   /// least squares: the candidate's policy, evaluated on the same windows,

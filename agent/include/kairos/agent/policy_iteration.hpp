@@ -44,6 +44,16 @@ std::optional<PolicyEvaluation> evaluate_policy(const std::vector<OffPolicySampl
 double velocity_weight_cap(double margin, double dt, const Vec& u_bar, const Vec& r, const Vec& gain_bound,
                            const Vec& velocity_scale);
 
+/// Damping ratio of the closed loop near chi = 0 under the greedy policy of
+/// quadratic_bowl weights [a, b, c], on one axis with input gain G:
+/// linearised, u = -U_bar k_z G (b chi_p/(s_p s_v) + 2c chi_v/s_v^2), k_z = 1/(2 U_bar R),
+/// so chi_p'' = G u gives omega^2 = G^2 b/(2R s_p s_v), 2 zeta omega = G^2 c/(R s_v^2):
+///   zeta = G (c / s_v^2) / sqrt(2 R b / (s_p s_v)).
+/// A small zeta rings after every disturbance (measured: a candidate at
+/// zeta = 0.3 raised its agent's cost 1.4x on a random 8-follower graph).
+/// +inf when b <= 0 (no position feedback: refused elsewhere).
+double damping_ratio(const Vec& weights, double gain, double r, double s_p, double s_v);
+
 /// [a, b, c] projected onto the certifiable set: c capped at c_max, then
 /// |b| <= 0.98 * 2 sqrt(a c). Returns an explanation instead when a or c is
 /// not positive (no projection makes a saddle a bowl honestly).
