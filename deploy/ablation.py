@@ -31,6 +31,7 @@ CONFIGS = [
     ("  without the improvement check", "paper-learned.yaml", ["learning.certification.improvement=false"]),
     ("  without the sampled-data gain cap", "paper-learned.yaml", ["learning.certification.gain_margin=0"]),
     ("  without the position-feedback check", "paper-learned.yaml", ["learning.certification.position_feedback=0"]),
+    ("  without the step back (only the full greedy step)", "paper-learned.yaml", ["learning.certification.step_back=0"]),
     ("  without the damping check", "paper-learned.yaml", ["learning.certification.damping=0"]),
     ("  without the command check", "paper-learned.yaml", ["learning.certification.command_limit=0"]),
     ("  command check at 0.5 u_bar (the research note's)", "paper-learned.yaml",

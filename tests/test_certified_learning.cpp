@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include <unistd.h>
+#include <yaml-cpp/yaml.h>
 
 #include "kairos/agent/certification.hpp"
 #include "kairos/agent/off_policy.hpp"
@@ -304,4 +305,44 @@ TEST(InitialFrom, AgentsStartFromTheCriticsAnEarlierRunEndedWith) {
     EXPECT_NE(std::string(e.what()).find("no learning.learner.basis"), std::string::npos) << e.what();
   }
   std::filesystem::remove_all(dir);
+}
+
+// On another graph (a random seven-follower one, tests/scenarios/random7.yaml,
+// with paper-learned.yaml's learning section and deadline.informativity_bound,
+// as learning-table.py --learning-from builds it) at s = 2.5: every agent
+// hands over, and no agent's J over [t_L, T] is above 1.02 of its own in the
+// control that never hands over. Without the step back (certification.step_back)
+// agent 1 ended 1.20x its control here.
+TEST(OtherGraphs, OnARandomSevenFollowerGraphNoAgentEndsWorseThanItsControl) {
+  YAML::Node graph = YAML::LoadFile(KAIROS_SOURCE_DIR "/tests/scenarios/random7.yaml");
+  const YAML::Node learned = YAML::LoadFile(KAIROS_SOURCE_DIR "/deploy/scenarios/paper-learned.yaml");
+  graph["learning"] = learned["learning"];
+  graph["deadline"]["informativity_bound"] = learned["deadline"]["informativity_bound"];
+  YAML::Emitter out;
+  out << graph;
+  const auto per_agent = [&](const std::vector<Override>& ov) {
+    const Scenario s = load_scenario_text(out.c_str(), "random7-learned.yaml", ov);
+    sim::Simulation sim(s, 2.5);
+    RunStatistics st(s, sim.design().lambda_x);
+    std::vector<std::vector<double>> cost(static_cast<std::size_t>(s.followers_count()));
+    sim.run([&](StepRecord& r) {
+      st.add(r);
+      for (std::size_t i = 0; i < r.followers.size(); ++i) cost[i].push_back(r.followers[i].cost);
+    });
+    std::vector<nlohmann::json> reports;
+    for (const auto& a : sim.controllers()) reports.push_back(agent::agent_report(s, a));
+    return std::make_pair(build_summary(s, 2.5, sim.design(), st, reports, 0.0), cost);
+  };
+  const auto [learned_summary, learned_cost] = per_agent({});
+  const auto [control_summary, control_cost] = per_agent({parse_override("learning.hand_over=false")});
+  const auto& after = learned_summary["cost"]["after_handover"];
+  ASSERT_FALSE(after.is_null());
+  const auto k = static_cast<std::size_t>(std::llround(after["from_s"].get<double>() / 0.01));
+  for (std::size_t i = 0; i < learned_cost.size(); ++i) {
+    EXPECT_GE(learned_summary["agents"][i]["updates_accepted"].get<long>(), 1) << "agent " << i + 1;
+    const double mine = learned_cost[i].back() - learned_cost[i][k], control = control_cost[i].back() - control_cost[i][k];
+    EXPECT_LE(mine, 1.02 * control) << "agent " << i + 1 << " from t_L = " << after["from_s"];
+  }
+  EXPECT_TRUE(learned_summary["deadline_met"].get<bool>());
+  EXPECT_LE(learned_summary["formation_error_final"].get<double>(), control_summary["formation_error_final"].get<double>());
 }

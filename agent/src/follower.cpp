@@ -524,13 +524,16 @@ Certificate FollowerController::least_squares_candidate(Vec& candidate) {
     return cert;
   }
   if (cert.reason = residual_refusal(eval->residual_ratio, C.residual_tolerance); !cert.reason.empty()) return cert;
-  // 3. The structural and closed-loop checks.
-  if (const auto refusal = closed_loop_refusal(candidate); !refusal.empty()) {
-    cert.reason = refusal;
-    return cert;
-  }
-  if (C.improvement) {
-    if (cert.reason = improvement_refusal(candidate, eval->weights, used_index); !cert.reason.empty()) return cert;
+  // 3. The structural and closed-loop checks, and the improvement inequality;
+  //    a projected greedy step that fails them may pass as a shorter step from
+  //    the learned critic in charge (step_back halvings, each checked again).
+  const Vec greedy = candidate;
+  for (int half = 0;; ++half) {
+    cert.reason = closed_loop_refusal(candidate);
+    if (cert.reason.empty() && C.improvement) cert.reason = improvement_refusal(candidate, eval->weights, used_index);
+    if (cert.reason.empty()) break;
+    if (half >= C.step_back || !charge_learned_) return cert;
+    candidate = learned_weights_ + std::ldexp(1.0, -(half + 1)) * (greedy - learned_weights_);
   }
   if (C.policy_trust < 1.0) {
     cert.policy_change = policy_change(candidate);

@@ -835,6 +835,11 @@ Scenario parse(const YAML::Node& root, const std::string& file) {
       C.gain_margin = fraction("gain_margin", 0.0, true);
       C.position_feedback = fraction("position_feedback", 0.0, true);
       C.damping = nonnegative(c, "damping", 0.0);
+      {
+        const long sb = c.integer("step_back", 0);
+        require(c, "step_back", sb >= 0 && sb <= 10, "an integer in [0, 10]", static_cast<double>(sb));
+        C.step_back = static_cast<int>(sb);
+      }
       C.command_limit = fraction("command_limit", 0.0, true);
       C.predicted_decrease = c.boolean("predicted_decrease", false);
       C.improvement = c.boolean("improvement", false);

@@ -177,6 +177,7 @@ learning:
     command_limit: 0.9      # the candidate's command on the last 2 s within 0.9 u_bar (the readiness bound)
     predicted_decrease: true   # its value falls along the recent windows under its own policy
     improvement: true       # its own value, evaluated on the same windows, is not above the value in charge
+    step_back: 2            # a refused greedy step is tried again at 1/2 and 1/4 of the way from the learned critic in charge
     recent: 2.0
     policy_trust: 1.0       # no trust region (1 = off with least squares)
     radius_min: 1.0

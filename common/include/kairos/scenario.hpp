@@ -193,6 +193,9 @@ struct CertificationSpec {
   double gain_margin = 0.0;        ///< c is capped so that Ts |d(G mu)/d chi_v| <= gain_margin (0: no cap)
   double position_feedback = 0.0;  ///< b >= this * 2 sqrt(a c)
   double damping = 0.0;            ///< the linearised closed loop's damping ratio >= this, at the recent loop's least G (0: off)
+  /// least squares, a learned critic in charge: a candidate refused by the closed-loop or improvement
+  /// checks is tried again as W + 2^-h (candidate - W), h = 1 .. step_back (0: off)
+  int step_back = 0;
   double command_limit = 0.0;      ///< the candidate's command on the recent loop within this * u_bar (0: off)
   bool predicted_decrease = false; ///< the candidate's value falls on average along the recent windows under its own policy
   /// least squares: the candidate's policy, evaluated on the same windows,
