@@ -1,7 +1,9 @@
 // Micro-benchmarks of the hot paths (Google Benchmark). Run by bench/run.sh.
 #include <benchmark/benchmark.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
 
 #include "kairos/deadline.hpp"
 #include "kairos/agent/follower.hpp"
@@ -11,9 +13,46 @@
 
 using namespace kairos;
 
+// Heap allocations per step, counted by interposing the C allocator (Eigen's
+// dynamic matrices allocate with malloc, not operator new). glibc exports
+// __libc_malloc & co.; this binary's malloc, calloc and realloc count and call them (free stays glibc's).
+// Counted only between count_allocations(true) and (false), on any thread.
 namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+void count_allocations(bool on) { g_counting.store(on, std::memory_order_relaxed); }
+}  // namespace
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* malloc(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t k, std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(k, n);
+}
+void* realloc(void* p, std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+}
+
+namespace {
+/// Runs `step` `n` times with counting on; allocations per call.
+template <class F>
+double allocations_per_call(F&& step, int n = 100) {
+  g_allocations = 0;
+  count_allocations(true);
+  for (int i = 0; i < n; ++i) step();
+  count_allocations(false);
+  return static_cast<double>(g_allocations.load()) / n;
+}
 const std::string kPaper = KAIROS_SOURCE_DIR "/deploy/scenarios/paper.yaml";
 const std::string kBaseline = KAIROS_SOURCE_DIR "/deploy/scenarios/paper-baseline.yaml";
+const std::string kLearned = KAIROS_SOURCE_DIR "/deploy/scenarios/paper-learned.yaml";
 
 // Learning that never stops: the health limits out of the way.
 std::vector<Override> keep_learning() {
@@ -61,10 +100,18 @@ void agent_step(benchmark::State& state, const Scenario& s) {
   }
   state.counters["replay_samples"] = c.replay_stack().size();
   state.counters["learning"] = c.learning();
+  const auto in = inputs_at(s, k * s.time.dt);
+  state.counters["allocs_per_step"] = allocations_per_call([&] {
+    auto out = c.step(k, k * s.time.dt, in.x, in.nbs, in.leader);
+    benchmark::DoNotOptimize(out);
+    ++k;
+  });
 }
 
 void BM_AgentStep_Learning(benchmark::State& state) { agent_step(state, load_scenario(kPaper, keep_learning())); }
 void BM_AgentStep_FixedCritic(benchmark::State& state) { agent_step(state, load_scenario(kBaseline)); }
+// The shipped learner (paper-learned.yaml: certified off-policy, a hand-over attempt every 100 steps).
+void BM_AgentStep_CertifiedLearning(benchmark::State& state) { agent_step(state, load_scenario(kLearned)); }
 
 void BM_PlantStep(benchmark::State& state) {
   const Scenario s = load_scenario(kPaper);
@@ -72,6 +119,7 @@ void BM_PlantStep(benchmark::State& state) {
   const std::vector<Vec> u(4, Vec::Constant(2, 0.5));
   for (auto _ : state) p.step(u);
   benchmark::DoNotOptimize(p.state(0));
+  state.counters["allocs_per_step"] = allocations_per_call([&] { p.step(u); });
 }
 
 void BM_ScenarioLoad(benchmark::State& state) {
@@ -95,6 +143,7 @@ void BM_Sim60s_Learning(benchmark::State& state) { sim_run(state, load_scenario(
 
 BENCHMARK(BM_AgentStep_Learning)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_AgentStep_FixedCritic)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_AgentStep_CertifiedLearning)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PlantStep)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ScenarioLoad)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Sim60s_Baseline)->Unit(benchmark::kMillisecond);
