@@ -63,9 +63,16 @@ add_test(NAME cli.hostile_corpus
   COMMAND ${PYTHON3} ${KAIROS_SOURCE_DIR}/tests/hostile/run_corpus.py --bin ${CMAKE_BINARY_DIR}/bin
           --work ${CMAKE_CURRENT_BINARY_DIR}/hostile)
 
+# One domain per test: when a run ends, the participants of another run on the
+# same domain remove its participants, and Fast DDS 2.9 can then abort on an
+# assertion in PDP::check_remote_participant_liveliness (a lease callback racing
+# remove_remote_participant; docs/runtime.md). Seen once in CI with two scales
+# sharing a domain.
+set(domain 41)
 foreach(scale 0.5 1 1.5 2 2.5)
   add_test(NAME it.lockstep_equals_sim.paper.s${scale}
-    COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 11 --scenario paper.yaml --scale ${scale})
+    COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain ${domain} --scenario paper.yaml --scale ${scale})
+  math(EXPR domain "${domain} + 1")
 endforeach()
 add_test(NAME it.lockstep_equals_sim.learned
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 22 --scenario paper-learned.yaml --scale 0.5)
@@ -74,7 +81,7 @@ add_test(NAME it.lockstep_equals_sim.planned
 add_test(NAME it.lockstep_equals_sim.baseline
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 12 --scenario paper-baseline.yaml)
 add_test(NAME it.lockstep_equals_sim.baseline_udp
-  COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 12 --scenario paper-baseline.yaml --transport udp)
+  COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 46 --scenario paper-baseline.yaml --transport udp)
 add_test(NAME it.lockstep_equals_sim.directed_ring5
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 13 --scenario directed-ring5.yaml)
 add_test(NAME it.lockstep_equals_sim.paper_secure
