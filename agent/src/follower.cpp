@@ -370,18 +370,23 @@ TargetPolicy FollowerController::learner_policy(const Vec& w) const {
   };
 }
 
+// The largest velocity weight c this agent's sampled velocity loop carries
+// (policy_iteration.hpp), with G_bar = kappa_i * max g_i.
+double FollowerController::gain_cap(double margin) const {
+  const Vec gain_bound = scenario_.graph.kappa(index_) * input_diagonal_bound(scenario_.input_matrix);
+  return velocity_weight_cap(margin, scenario_.time.dt, scenario_.control.u_bar, scenario_.control.r, gain_bound,
+                             scenario_.critic.normalisation.tail(scenario_.m));
+}
+
 // The planned transient (transient_plan.hpp): slide in on the line that
 // minimises the closed-form cost from chi_i(0), with c at half the
 // sampled-data gain cap, so the critic in charge is certifiable as it stands.
 void FollowerController::plan_transient(const Vec& chi) {
   const auto m = scenario_.m;
   planned_slope_ = planned_slope(penalty_, chi.head(m), scenario_.time.horizon);
-  const auto& C = scenario_.learning.certification;
-  const Vec gain_bound = scenario_.graph.kappa(index_) * input_diagonal_bound(scenario_.input_matrix);
+  const double margin = scenario_.learning.certification.gain_margin;
   const Vec& norm = scenario_.critic.normalisation;
-  const double c_max = velocity_weight_cap(C.gain_margin > 0 ? C.gain_margin : 0.95, scenario_.time.dt, scenario_.control.u_bar,
-                                           scenario_.control.r, gain_bound, norm.tail(m));
-  learned_weights_ = learner_ = transient_critic(*planned_slope_, c_max, norm(0), norm(m));
+  learned_weights_ = learner_ = transient_critic(*planned_slope_, gain_cap(margin > 0 ? margin : 0.95), norm(0), norm(m));
   charge_learned_ = true;
 }
 
@@ -401,11 +406,7 @@ FollowerController::TransientSummary FollowerController::transient_summary() con
 std::string FollowerController::project_candidate(Vec& candidate) const {
   if (learner_basis_.kind() != CriticSpec::Basis::QuadraticBowl) return {};
   const auto& C = scenario_.learning.certification;
-  const Vec gain_bound = scenario_.graph.kappa(index_) * input_diagonal_bound(scenario_.input_matrix);
-  const double c_max = C.gain_margin > 0
-                           ? velocity_weight_cap(C.gain_margin, scenario_.time.dt, scenario_.control.u_bar, scenario_.control.r,
-                                                 gain_bound, scenario_.critic.normalisation.tail(scenario_.m))
-                           : std::numeric_limits<double>::infinity();
+  const double c_max = C.gain_margin > 0 ? gain_cap(C.gain_margin) : std::numeric_limits<double>::infinity();
   const auto proj = project_to_bowl(candidate, c_max);
   if (proj.refusal.empty()) candidate = proj.weights;
   return proj.refusal;

@@ -166,6 +166,8 @@ class FollowerController {
   /// quadratic_bowl learner: the candidate projected onto the certifiable set
   /// (gain cap, bowl margin); the refusal when it cannot be, else empty.
   std::string project_candidate(Vec& candidate) const;
+  /// The sampled-data cap on c at this margin (velocity_weight_cap for this agent).
+  double gain_cap(double margin) const;
   /// The closed-loop checks (position feedback, command, predicted decrease); the refusal, else empty.
   std::string closed_loop_refusal(const Vec& candidate) const;
   Certificate gradient_flow_candidate(Vec& candidate);
