@@ -50,6 +50,8 @@ add_subdirectory(attacker)
 add_subdirectory(agent)
 add_subdirectory(sim)
 add_subdirectory(tools)
+# The heap-allocation counter shared by the allocation tests and the micro benchmarks.
+add_subdirectory(tests/support)
 
 option(KAIROS_BUILD_BENCH "Build the benchmarks (bench/)" ON)
 if(KAIROS_BUILD_BENCH)

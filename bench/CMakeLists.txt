@@ -5,5 +5,5 @@ add_executable(kairos-floor floor/kairos_floor.cpp)
 target_link_libraries(kairos-floor PRIVATE kairos_dds kairos_warnings)
 
 add_executable(kairos-micro-bench micro_bench.cpp)
-target_link_libraries(kairos-micro-bench PRIVATE kairos_sim_core benchmark::benchmark kairos_warnings)
+target_link_libraries(kairos-micro-bench PRIVATE kairos_sim_core kairos_allocation_counter benchmark::benchmark kairos_warnings)
 target_compile_definitions(kairos-micro-bench PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")

@@ -18,10 +18,17 @@ add_executable(kairos_unit_tests
   test_launcher.cpp
   test_batch.cpp
   test_transient_plan.cpp
+  test_ring_buffer.cpp
 )
 target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core kairos_security kairos_launch GTest::gtest_main kairos_warnings)
 target_compile_definitions(kairos_unit_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
 gtest_discover_tests(kairos_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Heap allocations per step: a binary of its own, since it interposes malloc.
+add_executable(kairos_allocation_tests test_allocations.cpp)
+target_link_libraries(kairos_allocation_tests PRIVATE kairos_sim_core kairos_allocation_counter GTest::gtest_main kairos_warnings)
+target_compile_definitions(kairos_allocation_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
+gtest_discover_tests(kairos_allocation_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 # Command-line behaviour of the tools.
 set(SCN ${KAIROS_SOURCE_DIR}/deploy/scenarios)

@@ -48,6 +48,10 @@ TEST_P(BasisJacobian, MatchesFiniteDifferences) {
     spec.centres.resize(0, 4);
     spec.initial_weights = Vec::Ones(10);
   }
+  if (GetParam() == CriticSpec::Basis::QuadraticBowl) {
+    spec.centres.resize(0, 4);
+    spec.initial_weights = Vec::Ones(3);
+  }
   const CriticBasis basis(spec);
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-30, 30);
@@ -57,12 +61,17 @@ TEST_P(BasisJacobian, MatchesFiniteDifferences) {
     const Mat analytic = basis.jacobian(chi);
     const Mat numeric = numeric_jacobian(basis, chi);
     EXPECT_LT((analytic - numeric).norm(), 1e-6 * (1.0 + analytic.norm())) << "chi = " << chi.transpose();
+    // The direct gradient (no Jacobian formed) against the finite differences.
+    Vec w(basis.size());
+    for (Eigen::Index k = 0; k < w.size(); ++k) w(k) = u(rng) / 10.0;
+    const Vec grad_numeric = numeric.transpose() * w;
+    EXPECT_LT((Vec(basis.gradient(chi, w)) - grad_numeric).norm(), 1e-6 * (1.0 + grad_numeric.norm())) << "chi = " << chi.transpose();
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(AllFamilies, BasisJacobian,
                          ::testing::Values(CriticSpec::Basis::Gaussian, CriticSpec::Basis::GaussianBowl,
-                                           CriticSpec::Basis::Quadratic));
+                                           CriticSpec::Basis::Quadratic, CriticSpec::Basis::QuadraticBowl));
 
 TEST(CriticBasis, QuadraticWeightsReproduceQuadraticForm) {
   CriticSpec spec;

@@ -85,7 +85,7 @@ TEST(Graph, LocalChiEqualsStackedKroneckerForm) {
     }
     const Vec chi = kairos::stacked_coordination_error(g, e, n);
     for (int i = 0; i < N; ++i) {
-      std::vector<Vec> nb;
+      std::vector<kairos::SmallVec> nb;
       for (int j : g.neighbours(i)) nb.push_back(x[j] - h[j]);
       const Vec local = kairos::coordination_error(g, i, x[i] - h[i], nb, x0);
       EXPECT_LT((local - chi.segment(i * n, n)).norm(), 1e-12 * (1 + chi.norm())) << "trial " << trial << " i " << i;
@@ -95,7 +95,7 @@ TEST(Graph, LocalChiEqualsStackedKroneckerForm) {
 
 TEST(Graph, CoordinationErrorChecksNeighbourCount) {
   const Graph g = paper_graph();
-  EXPECT_THROW(kairos::coordination_error(g, 0, Vec::Zero(4), {Vec::Zero(4)}, Vec::Zero(4)), std::invalid_argument);
+  EXPECT_THROW(kairos::coordination_error(g, 0, kairos::SmallVec::Zero(4), {kairos::SmallVec::Zero(4)}, kairos::SmallVec::Zero(4)), std::invalid_argument);
 }
 
 // ||e|| <= ||chi|| / sigma_min(H): closed forms of sigma_min(H).

@@ -242,7 +242,7 @@ class AgentProcess {
       }
       return;
     }
-    const auto out = controller_.step(k, t, x, nbs, x0);
+    const auto& out = controller_.step(k, t, x, nbs, x0);
 
     msg::Command c = agent::command_message(out, s_, id_, o_.run_id, k, t);
     if (k == drop_command_at_) {

@@ -23,6 +23,7 @@ void BellmanWindow::push(const Vec& phi, double running_cost) {
 }
 
 Vec BellmanWindow::delta_phi() const { return phi_.col(index(0)) - phi_.col(index(window_steps_)); }
+void BellmanWindow::delta_phi(Vec& out) const { out = phi_.col(index(0)) - phi_.col(index(window_steps_)); }
 
 double BellmanWindow::integral() const {
   // Trapezoid, summed oldest to newest so that the result does not depend on

@@ -15,10 +15,10 @@ CriticBasis::CriticBasis(const CriticSpec& spec)
     throw std::invalid_argument("critic: the quadratic_bowl basis needs chi = (position, velocity) of even dimension");
 }
 
-void CriticBasis::evaluate(const Vec& chi, Vec& phi, Mat& jac) const {
+void CriticBasis::evaluate(const SmallVec& chi, Vec& phi, Mat& jac) const {
   const auto n = scale_.size();
   if (chi.size() != n) throw std::invalid_argument("critic: chi has the wrong dimension");
-  const Vec x = chi.cwiseQuotient(scale_);
+  const SmallVec x = chi.cwiseQuotient(scale_);
   phi.resize(size_);
   jac.resize(size_, n);
   if (basis_ == CriticSpec::Basis::QuadraticBowl) {
@@ -49,7 +49,7 @@ void CriticBasis::evaluate(const Vec& chi, Vec& phi, Mat& jac) const {
   }
   const double sign = basis_ == CriticSpec::Basis::Gaussian ? 1.0 : -1.0;
   for (int k = 0; k < size_; ++k) {
-    const Vec d = x - centres_.row(k).transpose();
+    const SmallVec d = x - centres_.row(k).transpose();
     const double s2 = widths_(k) * widths_(k);
     const double g = std::exp(-d.squaredNorm() / s2);
     phi(k) = basis_ == CriticSpec::Basis::Gaussian ? g : 1.0 - g;
@@ -58,14 +58,46 @@ void CriticBasis::evaluate(const Vec& chi, Vec& phi, Mat& jac) const {
   }
 }
 
-Vec CriticBasis::features(const Vec& chi) const {
+SmallVec CriticBasis::gradient(const SmallVec& chi, const Vec& w) const {
+  const auto n = scale_.size();
+  if (chi.size() != n || w.size() != size_) throw std::invalid_argument("critic: chi or the weights have the wrong dimension");
+  const SmallVec x = chi.cwiseQuotient(scale_);
+  SmallVec g = SmallVec::Zero(n);
+  if (basis_ == CriticSpec::Basis::QuadraticBowl) {
+    // d/dp_l = (2a p_bar_l + b v_bar_l) / s_l,  d/dv_l = (b p_bar_l + 2c v_bar_l) / s_{m+l}
+    const Eigen::Index m = n / 2;
+    for (Eigen::Index l = 0; l < m; ++l) {
+      g(l) = (2.0 * w(0) * x(l) + w(1) * x(m + l)) / scale_(l);
+      g(m + l) = (w(1) * x(l) + 2.0 * w(2) * x(m + l)) / scale_(m + l);
+    }
+    return g;
+  }
+  if (basis_ == CriticSpec::Basis::Quadratic) {
+    int k = 0;
+    for (Eigen::Index a = 0; a < n; ++a)
+      for (Eigen::Index b = a; b < n; ++b, ++k) {
+        g(a) += w(k) * x(b) / scale_(a);
+        g(b) += w(k) * x(a) / scale_(b);
+      }
+    return g;
+  }
+  const double sign = basis_ == CriticSpec::Basis::Gaussian ? 1.0 : -1.0;
+  for (int k = 0; k < size_; ++k) {
+    const SmallVec d = x - centres_.row(k).transpose();
+    const double s2 = widths_(k) * widths_(k);
+    g += (w(k) * sign * std::exp(-d.squaredNorm() / s2) * (-2.0 / s2)) * d;
+  }
+  return g.cwiseQuotient(scale_);
+}
+
+Vec CriticBasis::features(const SmallVec& chi) const {
   Vec phi;
   Mat jac;
   evaluate(chi, phi, jac);
   return phi;
 }
 
-Mat CriticBasis::jacobian(const Vec& chi) const {
+Mat CriticBasis::jacobian(const SmallVec& chi) const {
   Vec phi;
   Mat jac;
   evaluate(chi, phi, jac);

@@ -8,12 +8,20 @@
 namespace kairos::agent {
 
 void ResidualObjective::add(const Vec& delta_phi, double rho, double k1, double k2) {
-  terms_.push_back({delta_phi, rho, regressor_norm(delta_phi), k1, k2});
+  if (count_ < static_cast<int>(terms_.size())) {
+    auto& t = terms_[static_cast<std::size_t>(count_)];
+    t.delta_phi = delta_phi;  // same size: no allocation
+    t.rho = rho, t.mu = regressor_norm(delta_phi), t.k1 = k1, t.k2 = k2;
+  } else {
+    terms_.push_back({delta_phi, rho, regressor_norm(delta_phi), k1, k2});
+  }
+  ++count_;
 }
 
 double ResidualObjective::value(const Vec& w) const {
   double v = 0.0;
-  for (const auto& t : terms_) {
+  for (int q = 0; q < count_; ++q) {
+    const auto& t = terms_[static_cast<std::size_t>(q)];
     const double a = std::abs(bellman_residual(w, t.delta_phi, t.rho));
     v += (t.k1 * std::pow(a, e_.gamma1 + 1.0) / (e_.gamma1 + 1.0) + t.k2 * std::pow(a, e_.gamma2 + 1.0) / (e_.gamma2 + 1.0)) /
          t.mu;
@@ -21,53 +29,82 @@ double ResidualObjective::value(const Vec& w) const {
   return v;
 }
 
-Vec ResidualObjective::gradient(const Vec& w) const {
-  Vec g = Vec::Zero(w.size());
-  for (const auto& t : terms_) {
+void ResidualObjective::gradient(const Vec& w, Vec& g) const {
+  g.setZero(w.size());
+  for (int q = 0; q < count_; ++q) {
+    const auto& t = terms_[static_cast<std::size_t>(q)];
     const double d = bellman_residual(w, t.delta_phi, t.rho);
     const double a = std::abs(d);
     const double s = (d > 0) - (d < 0);
     g += (s * (t.k1 * std::pow(a, e_.gamma1) + t.k2 * std::pow(a, e_.gamma2)) / t.mu) * t.delta_phi;
   }
+}
+
+Vec ResidualObjective::gradient(const Vec& w) const {
+  Vec g;
+  gradient(w, g);
   return g;
 }
 
-Mat ResidualObjective::hessian(const Vec& w, double floor) const {
-  Mat h = Mat::Zero(w.size(), w.size());
-  for (const auto& t : terms_) {
+void ResidualObjective::hessian(const Vec& w, Mat& h, double floor) const {
+  h.setZero(w.size(), w.size());
+  for (int q = 0; q < count_; ++q) {
+    const auto& t = terms_[static_cast<std::size_t>(q)];
     const double a = std::max(std::abs(bellman_residual(w, t.delta_phi, t.rho)), floor);
     const double c = (t.k1 * e_.gamma1 * std::pow(a, e_.gamma1 - 1.0) + t.k2 * e_.gamma2 * std::pow(a, e_.gamma2 - 1.0)) / t.mu;
     h.selfadjointView<Eigen::Lower>().rankUpdate(t.delta_phi, c);
   }
-  return h.selfadjointView<Eigen::Lower>();
+  for (Eigen::Index c = 1; c < h.cols(); ++c)  // the upper triangle from the lower
+    for (Eigen::Index r = 0; r < c; ++r) h(r, c) = h(c, r);
+}
+
+Mat ResidualObjective::hessian(const Vec& w, double floor) const {
+  Mat h;
+  hessian(w, h, floor);
+  return h;
+}
+
+void euler_update(const ResidualObjective& objective, const Vec& w, double step, Vec& out, CriticUpdateWorkspace& ws) {
+  objective.gradient(w, ws.grad);
+  out = w - step * ws.grad;
 }
 
 Vec euler_update(const ResidualObjective& objective, const Vec& w, double step) {
-  return w - step * objective.gradient(w);
+  CriticUpdateWorkspace ws;
+  Vec out;
+  euler_update(objective, w, step, out, ws);
+  return out;
 }
 
-Vec proximal_update(const ResidualObjective& objective, const Vec& w, double step, int iterations) {
-  if (objective.terms() == 0) return w;
+void proximal_update(const ResidualObjective& objective, const Vec& w, double step, int iterations, Vec& v,
+                     CriticUpdateWorkspace& ws) {
+  v = w;
+  if (objective.terms() == 0) return;
   const double inv = 1.0 / step;
-  auto prox = [&](const Vec& v) { return objective.value(v) + 0.5 * inv * (v - w).squaredNorm(); };
-  Vec v = w;
+  auto prox = [&](const Vec& x) { return objective.value(x) + 0.5 * inv * (x - w).squaredNorm(); };
   double f = prox(v);
   for (int it = 0; it < iterations; ++it) {
-    const Vec grad = objective.gradient(v) + inv * (v - w);
-    const double gnorm = grad.norm();
+    objective.gradient(v, ws.grad);
+    ws.grad += inv * (v - w);
+    const double gnorm = ws.grad.norm();
     if (!(gnorm > 1e-14 * (1.0 + inv * v.norm()))) break;
-    Mat h = objective.hessian(v);
-    h.diagonal().array() += inv;
-    Vec dir = -h.ldlt().solve(grad);
-    if (!dir.allFinite() || dir.dot(grad) >= 0) dir = -grad / (objective.hessian(v).norm() + inv);
+    objective.hessian(v, ws.hessian);
+    ws.hessian.diagonal().array() += inv;
+    ws.ldlt.compute(ws.hessian);
+    ws.dir = ws.ldlt.solve(ws.grad);
+    ws.dir = -ws.dir;
+    if (!ws.dir.allFinite() || ws.dir.dot(ws.grad) >= 0) {
+      objective.hessian(v, ws.hessian);
+      ws.dir = -ws.grad / (ws.hessian.norm() + inv);
+    }
     // Armijo backtracking: accept only a decrease of the proximal objective.
     double t = 1.0;
     bool moved = false;
     for (int ls = 0; ls < 40; ++ls, t *= 0.5) {
-      const Vec cand = v + t * dir;
-      const double fc = prox(cand);
-      if (std::isfinite(fc) && fc <= f + 1e-4 * t * grad.dot(dir)) {
-        v = cand;
+      ws.candidate = v + t * ws.dir;
+      const double fc = prox(ws.candidate);
+      if (std::isfinite(fc) && fc <= f + 1e-4 * t * ws.grad.dot(ws.dir)) {
+        v = ws.candidate;
         f = fc;
         moved = true;
         break;
@@ -75,7 +112,13 @@ Vec proximal_update(const ResidualObjective& objective, const Vec& w, double ste
     }
     if (!moved) break;
   }
-  return v;
+}
+
+Vec proximal_update(const ResidualObjective& objective, const Vec& w, double step, int iterations) {
+  CriticUpdateWorkspace ws;
+  Vec out;
+  proximal_update(objective, w, step, iterations, out, ws);
+  return out;
 }
 
 }  // namespace kairos::agent

@@ -30,6 +30,10 @@ FollowerController::FollowerController(const Scenario& s, int index, const Deadl
       replay_period_steps_(std::llround(s.learning.replay.period / s.time.dt)),
       learner_basis_(s.learner_critic()),
       learner_(s.learner_critic().initial_weights),
+      recent_command_(static_cast<std::size_t>(std::llround(s.learning.certification.recent / s.time.dt))),
+      recent_gain_(recent_command_.capacity()),
+      window_points_(static_cast<std::size_t>(window_.window_steps()) + 1),
+      recent_chi_(recent_command_.capacity()),
       certification_period_steps_(std::llround(s.learning.certification.period / s.time.dt)),
       transient_(s.deadline.residual_radius) {
   if (index < 0 || index >= s.followers_count()) throw std::out_of_range("FollowerController: bad follower index");
@@ -48,7 +52,7 @@ FollowerController::FollowerController(const Scenario& s, int index, const Deadl
   }
 }
 
-NeighbourStatus FollowerController::status(const Vec& x) const {
+NeighbourStatus FollowerController::status(const SmallVec& x) const {
   const auto& f = scenario_.followers[static_cast<std::size_t>(index_)];
   return {index_ + 1, x - f.offset, input_diagonal(scenario_.input_matrix, index_, x),
           input_diagonal(scenario_.disturbance_matrix, index_, x), last_command_};
@@ -57,21 +61,22 @@ NeighbourStatus FollowerController::status(const Vec& x) const {
 // The paper's running cost r_hat(k) with the adversarial terms: Q_ii(chi) +
 // U(u_i) - gamma^2 |varpi_i|^2_T + sum over neighbours j of U_j(u_j) - gamma^2 |varpi_j|^2_T,
 // where varpi_j sees j's channels through -a_ij.
-double FollowerController::running_cost(const Vec& chi, const Vec& command, const Vec& grad, const Vec& input_gain,
-                                        const Vec& disturbance_gain, const std::vector<NeighbourStatus>& nbs) const {
+double FollowerController::running_cost(const SmallVec& chi, const SmallVec& command, const SmallVec& grad,
+                                        const SmallVec& input_gain, const SmallVec& disturbance_gain,
+                                        const std::vector<NeighbourStatus>& nbs) const {
   const auto& g = scenario_.graph;
   const auto& nb_ids = g.neighbours(index_);
   const double gamma = scenario_.cost.attenuation;
-  Mat Bi(scenario_.n, 2 * scenario_.m);
+  SmallMat Bi(scenario_.n, 2 * scenario_.m);
   Bi << velocity_channel_matrix(disturbance_gain), velocity_channel_matrix(input_gain);
-  const Vec varpi_i = adversary_estimate(gamma, scenario_.cost.t_self, Bi, grad);
+  const SmallVec varpi_i = adversary_estimate(gamma, scenario_.cost.t_self, Bi, grad);
   double r_hat = penalty_(chi) + saturated_utility(command, scenario_.control.u_bar, scenario_.control.r) -
                  gamma * gamma * varpi_i.cwiseAbs2().dot(scenario_.cost.t_self);
   for (std::size_t q = 0; q < nbs.size(); ++q) {
     const double a = g.a(index_, nb_ids[q]);
-    Mat Bij(scenario_.n, 2 * scenario_.m);
+    SmallMat Bij(scenario_.n, 2 * scenario_.m);
     Bij << velocity_channel_matrix(-a * nbs[q].disturbance_diagonal), velocity_channel_matrix(-a * nbs[q].input_diagonal);
-    const Vec varpi_j = adversary_estimate(gamma, scenario_.cost.t_neighbour, Bij, grad);
+    const SmallVec varpi_j = adversary_estimate(gamma, scenario_.cost.t_neighbour, Bij, grad);
     r_hat += saturated_utility(nbs[q].last_command, scenario_.control.u_bar, scenario_.control.r_neighbour) -
              gamma * gamma * varpi_j.cwiseAbs2().dot(scenario_.cost.t_neighbour);
   }
@@ -94,8 +99,8 @@ void FollowerController::note_informativity(double t, bool enough_samples) {
   if (!informativity_lost_at_ && !(sigma_min_ > threshold)) informativity_lost_at_ = t;
 }
 
-FollowerOutput FollowerController::step(long k, double t, const Vec& x, const std::vector<NeighbourStatus>& nbs,
-                                        const Vec& leader_state) {
+const FollowerOutput& FollowerController::step(long k, double t, const SmallVec& x,
+                                               const std::vector<NeighbourStatus>& nbs, const SmallVec& leader_state) {
   const auto& g = scenario_.graph;
   const auto& f = scenario_.followers[static_cast<std::size_t>(index_)];
   const auto& nb_ids = g.neighbours(index_);
@@ -104,22 +109,24 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
                                 std::to_string(nb_ids.size()) + " neighbour statuses, got " + std::to_string(nbs.size()));
 
   // 1. chi_i
-  std::vector<Vec> shifted;
-  shifted.reserve(nbs.size());
-  for (const auto& s : nbs) shifted.push_back(s.shifted_state);
-  FollowerOutput out;
-  out.chi = coordination_error(g, index_, x - f.offset, shifted, leader_state);
+  shifted_.resize(nbs.size());
+  for (std::size_t q = 0; q < nbs.size(); ++q) shifted_[q] = nbs[q].shifted_state;
+  FollowerOutput& out = out_;
+  out.residual = out.sigma_min = out.alpha_c = 0.0;
+  out.chi = coordination_error(g, index_, x - f.offset, shifted_, leader_state);
   if (plan_transient_ && !planned_slope_) plan_transient(out.chi);
   transient_.add(out.chi);
 
   // 2. policy and running cost with W_k (the critic in charge)
   basis_.evaluate(out.chi, phi_, jac_);
-  const Vec grad = charge_learned_ ? gradient_in_charge(out.chi) : Vec(jac_.transpose() * weights_);
+  SmallVec grad(scenario_.n);
+  if (charge_learned_) grad = gradient_in_charge(out.chi);
+  else grad.noalias() = jac_.transpose() * weights_;
   const double kappa = g.kappa(index_);
-  const Vec gi = input_diagonal(scenario_.input_matrix, index_, x);
-  const Vec di = input_diagonal(scenario_.disturbance_matrix, index_, x);
-  const Mat G = velocity_channel_matrix(kappa * gi);
-  Vec z = policy_argument(scenario_.control.u_bar, scenario_.control.r, G, grad);
+  const SmallVec gi = input_diagonal(scenario_.input_matrix, index_, x);
+  const SmallVec di = input_diagonal(scenario_.disturbance_matrix, index_, x);
+  const SmallMat G = velocity_channel_matrix(kappa * gi);
+  SmallVec z = policy_argument(scenario_.control.u_bar, scenario_.control.r, G, grad);
   const auto& ex = scenario_.learning.excitation;
   if (ex.kind == ExcitationSpec::Kind::Sines && t < ex.stop)
     for (Eigen::Index l = 0; l < z.size(); ++l)
@@ -129,7 +136,7 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
 
   // The off-policy learner evaluates its own running cost from the stored windows.
   if (scenario_.learning.method == LearningSpec::Method::CertifiedOffPolicy) {
-    out.weights = published_weights();
+    published_weights(out.weights);
     off_policy_step(k, t, out.chi, out.command, kappa * gi, nbs, out);
     if (!out.command.allFinite()) throw std::runtime_error("follower " + std::to_string(index_ + 1) + ": non-finite command");
     last_command_ = out.command;
@@ -142,16 +149,15 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
   window_.push(phi_, r_hat);
   out.weights = weights_;
   out.residual = std::numeric_limits<double>::quiet_NaN();
-  Vec delta_phi;
   double rho = 0.0;
   if (window_.full()) {
-    delta_phi = window_.delta_phi();
+    window_.delta_phi(delta_phi_);
     rho = window_.integral();
     // With learning off there is no residual to report (the fixed critic is not fitted).
-    if (learning_) out.residual = bellman_residual(weights_, delta_phi, rho);
+    if (learning_) out.residual = bellman_residual(weights_, delta_phi_, rho);
     const auto& rp = scenario_.learning.replay;
     if (t >= rp.start - 1e-12 && t <= rp.stop + 1e-12 && k % replay_period_steps_ == 0) {
-      if (replay_.offer({delta_phi, rho, t})) {
+      if (replay_.offer({delta_phi_, rho, t})) {
         sigma_min_ = replay_.informativity();
         note_informativity(t, replay_.size() >= basis_.size());
       }
@@ -160,7 +166,7 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
   out.sigma_min = sigma_min_;
 
   // 4. critic update
-  if (learning_) update_critic(t, delta_phi, rho, window_.full());
+  if (learning_) update_critic(t, delta_phi_, rho, window_.full());
   out.alpha_c = learning_ ? alpha_c_ : 0.0;
 
   // 5. command
@@ -170,25 +176,29 @@ FollowerOutput FollowerController::step(long k, double t, const Vec& x, const st
   return out;
 }
 
-Vec FollowerController::published_weights() const {
-  if (!scenario_.separate_learner()) return weights_;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  Vec w = Vec::Constant(basis_.size() + learner_basis_.size(), nan);
+void FollowerController::published_weights(Vec& w) const {
+  if (!scenario_.separate_learner()) {
+    w = weights_;
+    return;
+  }
+  w.setConstant(basis_.size() + learner_basis_.size(), std::numeric_limits<double>::quiet_NaN());
   if (charge_learned_) w.tail(learner_basis_.size()) = learned_weights_;
   else w.head(basis_.size()) = weights_;
+}
+
+Vec FollowerController::published_weights() const {
+  Vec w;
+  published_weights(w);
   return w;
 }
 
-Vec FollowerController::gradient_in_charge(const Vec& chi) const {
-  Vec phi;
-  Mat jac;
-  basis_in_charge().evaluate(chi, phi, jac);
-  return jac.transpose() * weights_in_charge();
+SmallVec FollowerController::gradient_in_charge(const SmallVec& chi) const {
+  return basis_in_charge().gradient(chi, weights_in_charge());
 }
 
 TargetPolicy FollowerController::target_policy() const {
   // The policy of the certified critic (the one in charge).
-  return [this](const Vec& chi, const Vec& gain) {
+  return [this](const SmallVec& chi, const SmallVec& gain) {
     return saturated_policy(scenario_.control.u_bar, scenario_.control.r, velocity_channel_matrix(gain),
                             gradient_in_charge(chi));
   };
@@ -202,22 +212,22 @@ void FollowerController::reevaluate_samples() {
                                          scenario_.control.r));
 }
 
-void FollowerController::off_policy_step(long k, double t, const Vec& chi, const Vec& command, const Vec& gain,
-                                         const std::vector<NeighbourStatus>& nbs, FollowerOutput& out) {
+void FollowerController::off_policy_step(long k, double t, const SmallVec& chi, const SmallVec& command,
+                                         const SmallVec& gain, const std::vector<NeighbourStatus>& nbs,
+                                         FollowerOutput& out) {
   const auto& L = scenario_.learning;
   const auto& g = scenario_.graph;
   const auto& nb_ids = g.neighbours(index_);
   // Complete step k-1 now that the neighbours' commands u_j(k-1) are known.
   if (pending_) {
-    Vec drive = Vec::Zero(scenario_.n);
+    SmallVec drive = SmallVec::Zero(scenario_.n);
     if (L.compensate_neighbours && previous_neighbour_gains_.size() == nbs.size())
       for (std::size_t q = 0; q < nbs.size(); ++q)
         drive.tail(scenario_.m) -= g.a(index_, nb_ids[q]) * previous_neighbour_gains_[q].cwiseProduct(nbs[q].last_command);
     pending_->neighbour_drive = drive;
-    window_points_.push_back(std::move(*pending_));
+    window_points_.push_back(*pending_);
     pending_.reset();
     const auto w_steps = static_cast<std::size_t>(window_.window_steps());
-    while (window_points_.size() > w_steps + 1) window_points_.pop_front();
     const long kp = k - 1;
     const double tp = static_cast<double>(kp) * scenario_.time.dt;
     if (window_points_.size() == w_steps + 1 && tp >= L.replay.start - 1e-12 && tp <= L.replay.stop + 1e-12 &&
@@ -238,16 +248,12 @@ void FollowerController::off_policy_step(long k, double t, const Vec& chi, const
       }
     }
   }
-  pending_ = WindowPoint{chi, command, gain, Vec()};
-  previous_neighbour_gains_.clear();
-  for (const auto& n : nbs) previous_neighbour_gains_.push_back(n.input_diagonal);
-  const auto recent_steps = static_cast<std::size_t>(std::llround(L.certification.recent / scenario_.time.dt));
+  pending_ = WindowPoint{chi, command, gain, SmallVec()};
+  previous_neighbour_gains_.resize(nbs.size());
+  for (std::size_t q = 0; q < nbs.size(); ++q) previous_neighbour_gains_[q] = nbs[q].input_diagonal;
   recent_chi_.push_back(chi);
   recent_command_.push_back(command);
   recent_gain_.push_back(gain);
-  while (recent_chi_.size() > recent_steps) recent_chi_.pop_front();
-  while (recent_command_.size() > recent_steps) recent_command_.pop_front();
-  while (recent_gain_.size() > recent_steps) recent_gain_.pop_front();
 
   out.sigma_min = sigma_min_;
   out.residual = samples_.empty() ? std::numeric_limits<double>::quiet_NaN()
@@ -362,11 +368,9 @@ Certificate FollowerController::gradient_flow_candidate(Vec& candidate) {
 }
 
 TargetPolicy FollowerController::learner_policy(const Vec& w) const {
-  return [this, w](const Vec& chi, const Vec& gain) {
-    Vec phi;
-    Mat jac;
-    learner_basis_.evaluate(chi, phi, jac);
-    return saturated_policy(scenario_.control.u_bar, scenario_.control.r, velocity_channel_matrix(gain), jac.transpose() * w);
+  return [this, w](const SmallVec& chi, const SmallVec& gain) {
+    return saturated_policy(scenario_.control.u_bar, scenario_.control.r, velocity_channel_matrix(gain),
+                            learner_basis_.gradient(chi, w));
   };
 }
 
@@ -381,7 +385,7 @@ double FollowerController::gain_cap(double margin) const {
 // The planned transient (transient_plan.hpp): slide in on the line that
 // minimises the closed-form cost from chi_i(0), with c at half the
 // sampled-data gain cap, so the critic in charge is certifiable as it stands.
-void FollowerController::plan_transient(const Vec& chi) {
+void FollowerController::plan_transient(const SmallVec& chi) {
   const auto m = scenario_.m;
   planned_slope_ = planned_slope(penalty_, chi.head(m), scenario_.time.horizon);
   const double margin = scenario_.learning.certification.gain_margin;
@@ -597,9 +601,11 @@ void FollowerController::update_critic(double t, const Vec& delta_phi, double rh
   if (objective_.terms() == 0) return;
   alpha_c_ = alpha_for_current_stack();
   const double h = alpha_c_ * scenario_.time.dt;
-  const Vec next = L.integrator.scheme == CriticIntegratorSpec::Scheme::Proximal
-                       ? proximal_update(objective_, weights_, h, L.integrator.newton_iterations)
-                       : euler_update(objective_, weights_, h);
+  Vec& next = next_weights_;
+  if (L.integrator.scheme == CriticIntegratorSpec::Scheme::Proximal)
+    proximal_update(objective_, weights_, h, L.integrator.newton_iterations, next, update_workspace_);
+  else
+    euler_update(objective_, weights_, h, next, update_workspace_);
 
   // Critic-health monitor.
   std::string reason;

@@ -54,7 +54,7 @@ Vec transient_critic(double slope, double c_max, double s_p, double s_v, double 
   return w;
 }
 
-void TransientObserver::add(const Vec& chi) {
+void TransientObserver::add(const SmallVec& chi) {
   const Eigen::Index m = chi.size() / 2;
   const double n = chi.norm();
   if (chi0_norm_ < 0) {

@@ -5,7 +5,7 @@
 
 namespace kairos {
 
-double saturated_utility(const Vec& u, const Vec& u_bar, const Vec& r) {
+double saturated_utility(const SmallVec& u, const SmallVec& u_bar, const SmallVec& r) {
   double total = 0.0;
   for (Eigen::Index l = 0; l < u.size(); ++l) {
     const double x = u(l) / u_bar(l);
@@ -18,13 +18,13 @@ double saturated_utility(const Vec& u, const Vec& u_bar, const Vec& r) {
   return total;
 }
 
-Vec saturated_utility_gradient(const Vec& u, const Vec& u_bar, const Vec& r) {
-  Vec g(u.size());
+SmallVec saturated_utility_gradient(const SmallVec& u, const SmallVec& u_bar, const SmallVec& r) {
+  SmallVec g(u.size());
   for (Eigen::Index l = 0; l < u.size(); ++l) g(l) = 2.0 * u_bar(l) * r(l) * std::atanh(u(l) / u_bar(l));
   return g;
 }
 
-double StatePenalty::operator()(const Vec& chi) const {
+double StatePenalty::operator()(const SmallVec& chi) const {
   const double n2 = chi.squaredNorm();
   double v = chi.cwiseAbs2().dot(q);
   if (lambda_x > 0.0 && n2 > 0.0) v += lambda_x * (kappa1 * std::pow(n2, gamma1) + kappa2 * std::pow(n2, nu));

@@ -87,14 +87,14 @@ bool Graph::leader_globally_reachable() const {
   return smin > 1e-12 * std::max(1.0, smax) && unreachable_from_leader().empty();
 }
 
-Vec coordination_error(const Graph& graph, int i, const Vec& own_shifted,
-                       const std::vector<Vec>& neighbour_shifted, const Vec& leader_state) {
+SmallVec coordination_error(const Graph& graph, int i, const SmallVec& own_shifted,
+                            const std::vector<SmallVec>& neighbour_shifted, const SmallVec& leader_state) {
   const auto& nb = graph.neighbours(i);
   if (neighbour_shifted.size() != nb.size())
     throw std::invalid_argument("coordination_error: follower " + std::to_string(i + 1) + " expects " +
                                 std::to_string(nb.size()) + " neighbour states, got " +
                                 std::to_string(neighbour_shifted.size()));
-  Vec chi = Vec::Zero(own_shifted.size());
+  SmallVec chi = SmallVec::Zero(own_shifted.size());
   for (std::size_t k = 0; k < nb.size(); ++k) chi += graph.a(i, nb[k]) * (own_shifted - neighbour_shifted[k]);
   if (graph.b(i) > 0) chi += graph.b(i) * (own_shifted - leader_state);
   return chi;

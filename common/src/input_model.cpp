@@ -4,10 +4,10 @@
 
 namespace kairos {
 
-Vec input_diagonal(const InputModelSpec& spec, int index, const Vec& x) {
+SmallVec input_diagonal(const InputModelSpec& spec, int index, const SmallVec& x) {
   const auto m = spec.base.size();
   if (spec.model == InputModelSpec::Model::Constant) return spec.base;
-  Vec g(m);
+  SmallVec g(m);
   for (Eigen::Index l = 0; l < m; ++l) {
     const double arg = spec.frequency(l) * x(l) + spec.phase_step(l) * index;
     const double trig =
@@ -22,9 +22,9 @@ Vec input_diagonal_bound(const InputModelSpec& spec) {
   return spec.base.cwiseAbs() + spec.amplitude.cwiseAbs();
 }
 
-Mat velocity_channel_matrix(const Vec& diagonal) {
+SmallMat velocity_channel_matrix(const SmallVec& diagonal) {
   const auto m = diagonal.size();
-  Mat g = Mat::Zero(2 * m, m);
+  SmallMat g = SmallMat::Zero(2 * m, m);
   for (Eigen::Index l = 0; l < m; ++l) g(m + l, l) = diagonal(l);
   return g;
 }

@@ -19,7 +19,7 @@ namespace kairos {
 namespace {
 
 constexpr int kMaxFollowers = 64;
-constexpr int kMaxInputDim = 8;
+constexpr int kMaxInputDim = kMaxStateDim / 2;  // n = 2m <= kMaxStateDim (linalg.hpp)
 constexpr int kMaxBasis = 512;
 const std::vector<std::pair<std::string, CriticSpec::Basis>> kBasisNames{
     {"gaussian", CriticSpec::Basis::Gaussian},

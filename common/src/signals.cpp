@@ -4,8 +4,8 @@
 
 namespace kairos {
 
-Vec DecayingSinusoids::value(double t) const {
-  Vec out = Vec::Zero(dimension());
+SmallVec DecayingSinusoids::value(double t) const {
+  SmallVec out = SmallVec::Zero(dimension());
   if (!active(t)) return out;
   const double envelope = std::exp(-decay * (t - start));
   for (int c = 0; c < dimension(); ++c) {

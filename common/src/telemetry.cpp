@@ -143,13 +143,13 @@ void RunStatistics::add(StepRecord& r) {
   // believed, which faults on its inputs can make wrong. Same function and
   // inputs as the agents', so fault-free runs agree bit for bit.
   double chi2 = 0.0, e2 = 0.0;
-  std::vector<Vec> shifted(r.followers.size());
-  for (std::size_t i = 0; i < r.followers.size(); ++i) shifted[i] = r.followers[i].x - scenario_.followers[i].offset;
+  shifted_.resize(r.followers.size());
+  for (std::size_t i = 0; i < r.followers.size(); ++i) shifted_[i] = r.followers[i].x - scenario_.followers[i].offset;
   for (std::size_t i = 0; i < r.followers.size(); ++i) {
     const auto& f = r.followers[i];
-    std::vector<Vec> nbs;
-    for (int j : scenario_.graph.neighbours(static_cast<int>(i))) nbs.push_back(shifted[static_cast<std::size_t>(j)]);
-    const Vec chi_i = coordination_error(scenario_.graph, static_cast<int>(i), shifted[i], nbs, r.leader);
+    neighbours_.clear();
+    for (int j : scenario_.graph.neighbours(static_cast<int>(i))) neighbours_.push_back(shifted_[static_cast<std::size_t>(j)]);
+    const SmallVec chi_i = coordination_error(scenario_.graph, static_cast<int>(i), shifted_[i], neighbours_, r.leader);
     chi2 += chi_i.squaredNorm();
     // J_i: the state term by the trapezoid rule, the held command exactly.
     const double q = penalty_(chi_i);

@@ -6,9 +6,9 @@
 
 namespace kairos::leader {
 
-Vec leader_dynamics(const LeaderSpec& s, double t, const Vec& x) {
+SmallVec leader_dynamics(const LeaderSpec& s, double t, const SmallVec& x) {
   const auto m = x.size() / 2;
-  Vec f(x.size());
+  SmallVec f(x.size());
   f.head(m) = x.tail(m);
   for (Eigen::Index l = 0; l < m; ++l)
     f(m + l) = -s.stiffness(l) * x(l) - s.damping(l) * x(m + l) + s.amplitude(l) * std::cos(s.frequency(l) * t + s.phase(l));
@@ -16,7 +16,7 @@ Vec leader_dynamics(const LeaderSpec& s, double t, const Vec& x) {
 }
 
 void Leader::step() {
-  x_ = rk4_step([this](double t, const Vec& x) { return leader_dynamics(spec_, t, x); }, t_, x_, dt_);
+  x_ = rk4_step([this](double t, const SmallVec& x) { return leader_dynamics(spec_, t, x); }, t_, SmallVec(x_), dt_);
   ++k_;
   t_ = static_cast<double>(k_) * dt_;
 }

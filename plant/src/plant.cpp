@@ -7,9 +7,9 @@
 
 namespace kairos::plant {
 
-Vec drift(const DriftSpec& d, int index, double t, const Vec& x) {
+SmallVec drift(const DriftSpec& d, int index, double t, const SmallVec& x) {
   const auto m = x.size() / 2;
-  Vec f(x.size());
+  SmallVec f(x.size());
   f.head(m) = x.tail(m);  // p' = v
   if (d.model == DriftSpec::Model::DampedDoubleIntegrator) {
     f.tail(m) = -d.damping.cwiseProduct(x.tail(m));
@@ -69,27 +69,27 @@ Plant::Plant(const Scenario& scenario, double scale) : scenario_(scenario) {
   for (int i = 0; i < scenario.followers_count(); ++i) states_.push_back(scenario.scaled_initial_state(i, scale));
 }
 
-Vec Plant::disturbance(int i, double t) const {
+SmallVec Plant::disturbance(int i, double t) const {
   const auto& f = scenario_.followers[static_cast<std::size_t>(i)];
-  if (!f.disturbance) return Vec::Zero(scenario_.m);
+  if (!f.disturbance) return SmallVec::Zero(scenario_.m);
   return f.disturbance->value(t);
 }
 
 void Plant::step(const std::vector<Vec>& applied) {
   const double dt = scenario_.time.dt;
   for (int i = 0; i < followers(); ++i) {
-    const Vec& u = applied[static_cast<std::size_t>(i)];
-    auto rhs = [&](double t, const Vec& x) -> Vec {
-      Vec dx = drift(scenario_.drift, i, t, x);
-      const Vec g = input_diagonal(scenario_.input_matrix, i, x);
-      const Vec d = input_diagonal(scenario_.disturbance_matrix, i, x);
-      const Vec w = disturbance(i, t);
+    const SmallVec u = applied[static_cast<std::size_t>(i)];
+    auto rhs = [&](double t, const SmallVec& x) -> SmallVec {
+      SmallVec dx = drift(scenario_.drift, i, t, x);
+      const SmallVec g = input_diagonal(scenario_.input_matrix, i, x);
+      const SmallVec d = input_diagonal(scenario_.disturbance_matrix, i, x);
+      const SmallVec w = disturbance(i, t);
       const auto m = u.size();
       dx.tail(m) += g.cwiseProduct(u) + d.cwiseProduct(w);
       return dx;
     };
     auto& x = states_[static_cast<std::size_t>(i)];
-    x = rk4_step(rhs, t_, x, dt);
+    x = rk4_step(rhs, t_, SmallVec(x), dt);
   }
   ++k_;
   t_ = static_cast<double>(k_) * dt;

@@ -109,7 +109,7 @@ StepRecord Simulation::step(long k) {
       cmds.push_back(command_message(Vec::Zero(s.m), i + 1, kRun, k, t));
       continue;
     }
-    const auto out = agents_[static_cast<std::size_t>(i)].step(k, t, x[static_cast<std::size_t>(i)], nbs, x0);
+    const auto& out = agents_[static_cast<std::size_t>(i)].step(k, t, x[static_cast<std::size_t>(i)], nbs, x0);
     cmds.push_back(agent::command_message(out, s, i + 1, kRun, k, t));
   }
 

@@ -11,10 +11,10 @@ namespace kairos {
 ///   U(u) = sum_l 2 ubar_l r_l int_0^{u_l} atanh(s/ubar_l) ds
 ///        = sum_l ubar_l^2 r_l [ (1+x) log(1+x) + (1-x) log(1-x) ],  x = u_l/ubar_l.
 /// +inf when some |u_l| > ubar_l.
-double saturated_utility(const Vec& u, const Vec& u_bar, const Vec& r);
+double saturated_utility(const SmallVec& u, const SmallVec& u_bar, const SmallVec& r);
 
 /// dU/du = 2 U_bar R atanh(U_bar^-1 u) (eq. utility_gradient_hji).
-Vec saturated_utility_gradient(const Vec& u, const Vec& u_bar, const Vec& r);
+SmallVec saturated_utility_gradient(const SmallVec& u, const SmallVec& u_bar, const SmallVec& r);
 
 /// Two-power state penalty (eq. predefined_time_Qii_design):
 ///   Q_ii(chi) = chi^T Q chi + lambda_x kappa1 ||chi||^(2 gamma1) + lambda_x kappa2 ||chi||^(2 nu),
@@ -24,7 +24,7 @@ struct StatePenalty {
   double lambda_x = 0.0;
   double kappa1 = 1.0, kappa2 = 1.0;
   double gamma1 = 0.65, nu = 1.35;
-  double operator()(const Vec& chi) const;
+  double operator()(const SmallVec& chi) const;
 };
 
 /// The scenario's Q_ii with the deadline design's lambda_x.

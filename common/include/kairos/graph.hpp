@@ -54,8 +54,8 @@ class Graph {
 /// chi_i = sum_j a_ij [(x_i - h_i) - (x_j - h_j)] + b_i0 [(x_i - h_i) - x_0].
 /// `neighbour_shifted` holds x_j - h_j for j in graph.neighbours(i), in that
 /// order; `leader_state` is only read when b_i0 > 0.
-Vec coordination_error(const Graph& graph, int i, const Vec& own_shifted,
-                       const std::vector<Vec>& neighbour_shifted, const Vec& leader_state);
+SmallVec coordination_error(const Graph& graph, int i, const SmallVec& own_shifted,
+                            const std::vector<SmallVec>& neighbour_shifted, const SmallVec& leader_state);
 
 /// chi = (H (x) I_n) e for the stacked formation error e = col(e_1..e_N).
 Vec stacked_coordination_error(const Graph& graph, const Vec& stacked_formation_error, int n);

@@ -33,12 +33,12 @@ struct InputModelSpec {
 };
 
 /// Diagonal of the input matrix of follower `index` (0-based) at state x.
-Vec input_diagonal(const InputModelSpec& spec, int index, const Vec& x);
+SmallVec input_diagonal(const InputModelSpec& spec, int index, const SmallVec& x);
 
 /// max over every state and follower of |g_il|: |base_l| (+ |amplitude_l| for paper_planar).
 Vec input_diagonal_bound(const InputModelSpec& spec);
 
 /// col(0_{m x m}, diag(d)) as an n x m matrix, n = 2m.
-Mat velocity_channel_matrix(const Vec& diagonal);
+SmallMat velocity_channel_matrix(const SmallVec& diagonal);
 
 }  // namespace kairos

@@ -12,10 +12,10 @@ namespace kairos {
 /// command of the previous step.
 struct NeighbourStatus {
   int id = 0;  ///< 1-based
-  Vec shifted_state;
-  Vec input_diagonal;
-  Vec disturbance_diagonal;
-  Vec last_command;
+  SmallVec shifted_state;
+  SmallVec input_diagonal;
+  SmallVec disturbance_diagonal;
+  SmallVec last_command;
 };
 
 }  // namespace kairos

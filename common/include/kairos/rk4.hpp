@@ -4,12 +4,13 @@
 
 namespace kairos {
 
-template <class F>
-Vec rk4_step(const F& f, double t, const Vec& x, double dt) {
-  const Vec k1 = f(t, x);
-  const Vec k2 = f(t + 0.5 * dt, x + 0.5 * dt * k1);
-  const Vec k3 = f(t + 0.5 * dt, x + 0.5 * dt * k2);
-  const Vec k4 = f(t + dt, x + dt * k3);
+// V is the state type (Vec, or SmallVec for a step that allocates nothing).
+template <class F, class V>
+V rk4_step(const F& f, double t, const V& x, double dt) {
+  const V k1 = f(t, x);
+  const V k2 = f(t + 0.5 * dt, V(x + 0.5 * dt * k1));
+  const V k3 = f(t + 0.5 * dt, V(x + 0.5 * dt * k2));
+  const V k4 = f(t + dt, V(x + dt * k3));
   return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
 }
 

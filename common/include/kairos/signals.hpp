@@ -31,8 +31,8 @@ struct DecayingSinusoids {
 
   int dimension() const { return static_cast<int>(channels.size()); }
   bool active(double t) const { return t >= start && t < stop; }
-  /// The signal at time t; zero outside [start, stop).
-  Vec value(double t) const;
+  /// The signal at time t; zero outside [start, stop). At most kMaxStateDim channels.
+  SmallVec value(double t) const;
   /// Upper bound of |s_c(t)| over all t, per channel (sum of amplitudes).
   Vec amplitude_bound() const;
 };

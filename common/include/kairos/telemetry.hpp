@@ -128,6 +128,7 @@ class RunStatistics {
   double dt_ = 0.0;
   StatePenalty penalty_;
   std::vector<double> cost_, last_state_cost_, last_input_cost_;
+  std::vector<SmallVec> shifted_, neighbours_;  ///< per-step buffers (x_i - h_i, and one agent's neighbours')
   std::vector<std::optional<double>> first_handover_;      ///< per agent: its first hand-over time
   std::vector<double> cost_at_latest_first_;               ///< J_i at the latest first hand-over so far
 };

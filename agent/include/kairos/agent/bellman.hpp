@@ -20,6 +20,7 @@ class BellmanWindow {
   /// True once T_i of history is held.
   bool full() const { return count_ > window_steps_; }
   Vec delta_phi() const;
+  void delta_phi(Vec& out) const;  ///< the same, allocating nothing once out has K entries
   double integral() const;
   void clear() { count_ = 0; head_ = 0; }
 

@@ -23,11 +23,14 @@ class CriticBasis {
   int input_dimension() const { return static_cast<int>(scale_.size()); }
 
   /// phi(chi), K entries.
-  Vec features(const Vec& chi) const;
+  Vec features(const SmallVec& chi) const;
   /// d phi / d chi, K x n (row k is grad phi_k).
-  Mat jacobian(const Vec& chi) const;
-  /// Both at once (shares the exponentials).
-  void evaluate(const Vec& chi, Vec& phi, Mat& jacobian) const;
+  Mat jacobian(const SmallVec& chi) const;
+  /// Both at once (shares the exponentials). Allocates nothing once phi and
+  /// jacobian have their sizes (K and K x n).
+  void evaluate(const SmallVec& chi, Vec& phi, Mat& jacobian) const;
+  /// grad V_hat(chi) = (d phi / d chi)^T W, allocating nothing.
+  SmallVec gradient(const SmallVec& chi, const Vec& weights) const;
 
   CriticSpec::Basis kind() const { return basis_; }
   const Vec& scale() const { return scale_; }

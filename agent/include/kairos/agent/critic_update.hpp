@@ -25,17 +25,21 @@ class ResidualObjective {
  public:
   explicit ResidualObjective(const TwoPowerExponents& exponents) : e_(exponents) {}
 
-  void clear() { terms_.clear(); }
+  /// Removes every term; their storage stays, so that rebuilding the same
+  /// number of terms every step allocates nothing.
+  void clear() { count_ = 0; }
   /// Adds one residual delta = W^T delta_phi + rho with gains (k1, k2).
   void add(const Vec& delta_phi, double rho, double k1, double k2);
-  int terms() const { return static_cast<int>(terms_.size()); }
+  int terms() const { return count_; }
 
   double value(const Vec& w) const;
   /// grad E (eq. irl_objective_gradient_basic with the gains).
   Vec gradient(const Vec& w) const;
+  void gradient(const Vec& w, Vec& out) const;
   /// Hessian with |delta|^(g1-1) evaluated at max(|delta|, floor): an
   /// over-estimate near delta = 0, where the true one is unbounded.
   Mat hessian(const Vec& w, double floor = 1e-9) const;
+  void hessian(const Vec& w, Mat& out, double floor = 1e-9) const;
 
  private:
   struct Term {
@@ -43,13 +47,26 @@ class ResidualObjective {
     double rho, mu, k1, k2;
   };
   TwoPowerExponents e_;
-  std::vector<Term> terms_;
+  std::vector<Term> terms_;  ///< the first count_ are in use
+  int count_ = 0;
+};
+
+/// Buffers of the updates below: reused, they make an update allocate
+/// nothing once they have the weights' size.
+struct CriticUpdateWorkspace {
+  Vec grad, dir, candidate;
+  Mat hessian;
+  Eigen::LDLT<Mat> ldlt;
 };
 
 Vec euler_update(const ResidualObjective& objective, const Vec& w, double step);
+void euler_update(const ResidualObjective& objective, const Vec& w, double step, Vec& out, CriticUpdateWorkspace& ws);
 
 /// Returns argmin_V E(V) + ||V - W||^2 / (2 step), to within `iterations`
 /// damped Newton steps; every iterate lowers the proximal objective.
 Vec proximal_update(const ResidualObjective& objective, const Vec& w, double step, int iterations);
+/// The same into `out` (which must not be `w`).
+void proximal_update(const ResidualObjective& objective, const Vec& w, double step, int iterations, Vec& out,
+                     CriticUpdateWorkspace& ws);
 
 }  // namespace kairos::agent

@@ -35,6 +35,7 @@
 #include "kairos/agent/transient_plan.hpp"
 #include "kairos/linalg.hpp"
 #include "kairos/neighbour_status.hpp"
+#include "kairos/ring_buffer.hpp"
 #include "kairos/scenario.hpp"
 
 namespace kairos::agent {
@@ -47,8 +48,8 @@ struct CriticHealth {
 };
 
 struct FollowerOutput {
-  Vec command;   ///< u_ci(k)
-  Vec chi;       ///< chi_i(k)
+  SmallVec command;   ///< u_ci(k)
+  SmallVec chi;       ///< chi_i(k)
   Vec weights;   ///< W_k, the weights u_ci(k) came from
   double residual = 0.0;   ///< delta_i(k); NaN until the window is full
   double sigma_min = 0.0;  ///< varsigma_i after this step's replay offer
@@ -84,12 +85,14 @@ class FollowerController {
 
   int index() const { return index_; }
   /// The status this follower publishes at the current step.
-  NeighbourStatus status(const Vec& own_state) const;
+  NeighbourStatus status(const SmallVec& own_state) const;
 
   /// One control step. `neighbours` are the statuses of graph.neighbours(i),
-  /// in that order; `leader_state` is read only when b_i0 > 0.
-  FollowerOutput step(long k, double t, const Vec& own_state, const std::vector<NeighbourStatus>& neighbours,
-                      const Vec& leader_state);
+  /// in that order; `leader_state` is read only when b_i0 > 0. The output is
+  /// the controller's own, valid until the next step; a steady-state step
+  /// allocates nothing (tests/test_allocations.cpp).
+  const FollowerOutput& step(long k, double t, const SmallVec& own_state, const std::vector<NeighbourStatus>& neighbours,
+                             const SmallVec& leader_state);
 
   /// The critic's own weights (the initial critic's basis).
   const Vec& weights() const { return weights_; }
@@ -110,6 +113,8 @@ class FollowerController {
   /// the critic's own; with a separate learner basis followed by the learned
   /// critic's, the part not in charge NaN.
   Vec published_weights() const;
+  /// The same, into `w` (no allocation once w has its size).
+  void published_weights(Vec& w) const;
   const Vec& initial_weights() const { return initial_weights_; }
   const ReplayStack& replay_stack() const { return replay_; }
   const CriticHealth& health() const { return health_; }
@@ -148,15 +153,15 @@ class FollowerController {
 
  private:
   // certified_off_policy (docs/learning.md)
-  void off_policy_step(long k, double t, const Vec& chi, const Vec& command, const Vec& gain,
+  void off_policy_step(long k, double t, const SmallVec& chi, const SmallVec& command, const SmallVec& gain,
                        const std::vector<NeighbourStatus>& nbs, FollowerOutput& out);
   TargetPolicy target_policy() const;
   /// The greedy policy of learner-basis weights w.
   TargetPolicy learner_policy(const Vec& w) const;
-  Vec gradient_in_charge(const Vec& chi) const;
+  SmallVec gradient_in_charge(const SmallVec& chi) const;
   void note_informativity(double t, bool enough_samples);
-  double running_cost(const Vec& chi, const Vec& command, const Vec& grad, const Vec& input_gain, const Vec& disturbance_gain,
-                      const std::vector<NeighbourStatus>& nbs) const;
+  double running_cost(const SmallVec& chi, const SmallVec& command, const SmallVec& grad, const SmallVec& input_gain,
+                      const SmallVec& disturbance_gain, const std::vector<NeighbourStatus>& nbs) const;
   Certificate least_squares_candidate(Vec& candidate);
   /// The greedy step must not raise the value on the recent states ("" when it does not).
   std::string improvement_refusal(const Vec& candidate, const Vec& evaluated, const std::vector<std::size_t>& used_index) const;
@@ -178,6 +183,13 @@ class FollowerController {
   void offer_replay(double t);
   void update_critic(double t, const Vec& delta_phi, double rho, bool window_full);
 
+  // Per-step buffers, sized once, so that a step allocates nothing.
+  FollowerOutput out_;
+  std::vector<SmallVec> shifted_;  ///< the neighbours' x_j - h_j
+  Vec delta_phi_;
+  Vec next_weights_;
+  CriticUpdateWorkspace update_workspace_;
+
   const Scenario& scenario_;
   int index_;
   DeadlineDesign design_;
@@ -187,7 +199,7 @@ class FollowerController {
   ReplayStack replay_;
   ResidualObjective objective_;
   Vec weights_, initial_weights_;
-  Vec last_command_;
+  SmallVec last_command_;
   Vec phi_;
   Mat jac_;
   bool learning_;
@@ -206,19 +218,19 @@ class FollowerController {
   bool charge_learned_ = false;                    ///< a separate learner's critic is in charge
   Vec learned_weights_;                            ///< that critic's weights
   Vec learner_;                                    ///< W being learned (the value of the certified policy)
-  std::deque<Vec> recent_command_;                 ///< closed-loop u for the readiness check, as recent_chi_
-  std::deque<Vec> recent_gain_;                    ///< closed-loop diag G_ii, as recent_chi_
-  std::deque<WindowPoint> window_points_;          ///< the last T_i + Ts of completed steps
+  RingBuffer<SmallVec> recent_command_;            ///< closed-loop u for the readiness check, as recent_chi_
+  RingBuffer<SmallVec> recent_gain_;               ///< closed-loop diag G_ii, as recent_chi_
+  RingBuffer<WindowPoint> window_points_;          ///< the last T_i + Ts of completed steps
   std::vector<std::vector<WindowPoint>> windows_;  ///< replay windows, at most M (oldest dropped)
   std::vector<OffPolicySample> samples_;           ///< the windows evaluated for the certified policy
-  std::deque<Vec> recent_chi_;                     ///< closed-loop chi for the decrease check
+  RingBuffer<SmallVec> recent_chi_;                ///< closed-loop chi for the decrease check
   std::optional<WindowPoint> pending_;             ///< step k-1, waiting for the neighbours' u(k-1)
-  std::vector<Vec> previous_neighbour_gains_;
+  std::vector<SmallVec> previous_neighbour_gains_;
   HandoverRecord handovers_;
   long certification_period_steps_ = 100;
 
   // The planned transient
-  void plan_transient(const Vec& chi);
+  void plan_transient(const SmallVec& chi);
   bool plan_transient_ = false;           ///< critic.initial_from asked for it
   std::optional<double> planned_slope_;   ///< set at the first step
   TransientObserver transient_;

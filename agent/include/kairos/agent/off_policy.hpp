@@ -31,10 +31,10 @@ namespace kairos::agent {
 
 /// What one step of a window records.
 struct WindowPoint {
-  Vec chi;              ///< chi_i(k)
-  Vec command;          ///< u applied over [t_k, t_k+1) (the behaviour)
-  Vec input_gain;       ///< diag of G_ii = kappa_i g_i(x_i(k))
-  Vec neighbour_drive;  ///< n(k) = -sum_j a_ij g_j(x_j(k)) u_j(k), an n-vector
+  SmallVec chi;              ///< chi_i(k)
+  SmallVec command;          ///< u applied over [t_k, t_k+1) (the behaviour)
+  SmallVec input_gain;       ///< diag of G_ii = kappa_i g_i(x_i(k))
+  SmallVec neighbour_drive;  ///< n(k) = -sum_j a_ij g_j(x_j(k)) u_j(k), an n-vector
 };
 
 struct OffPolicySample {
@@ -43,7 +43,7 @@ struct OffPolicySample {
 };
 
 /// The target policy: chi, diag G -> u.
-using TargetPolicy = std::function<Vec(const Vec& chi, const Vec& input_gain)>;
+using TargetPolicy = std::function<SmallVec(const SmallVec& chi, const SmallVec& input_gain)>;
 
 /// Delta psi and rho of one window of `points` (T = (points - 1) dt), trapezoid rule.
 OffPolicySample off_policy_sample(const CriticBasis& basis, const std::vector<WindowPoint>& points, double dt,

@@ -15,15 +15,15 @@ namespace kairos::agent {
 inline constexpr double kTanhArgumentBound = 15.0;
 
 /// The tanh argument 1/2 R^-1 U_bar^-1 G^T grad (before clipping).
-Vec policy_argument(const Vec& u_bar, const Vec& r, const Mat& g, const Vec& grad_v);
+SmallVec policy_argument(const SmallVec& u_bar, const SmallVec& r, const SmallMat& g, const SmallVec& grad_v);
 
 /// -U_bar tanh(clip(z)): strictly inside (-U_bar, U_bar) for every finite z.
-Vec saturate(const Vec& u_bar, const Vec& z);
+SmallVec saturate(const SmallVec& u_bar, const SmallVec& z);
 
 /// u_hat for the given gradient.
-Vec saturated_policy(const Vec& u_bar, const Vec& r, const Mat& g, const Vec& grad_v);
+SmallVec saturated_policy(const SmallVec& u_bar, const SmallVec& r, const SmallMat& g, const SmallVec& grad_v);
 
 /// 1/(2 gamma^2) T^-1 B^T grad V with T = diag(t_diag).
-Vec adversary_estimate(double gamma, const Vec& t_diag, const Mat& b, const Vec& grad_v);
+SmallVec adversary_estimate(double gamma, const SmallVec& t_diag, const SmallMat& b, const SmallVec& grad_v);
 
 }  // namespace kairos::agent

@@ -48,7 +48,7 @@ Vec transient_critic(double slope, double c_max, double s_p, double s_v, double 
 class TransientObserver {
  public:
   explicit TransientObserver(double radius = 1.0) : radius_(radius) {}
-  void add(const Vec& chi);
+  void add(const SmallVec& chi);
   /// None before enough of the way in was seen (fewer than 10 samples).
   std::optional<double> slope() const;
   const Vec& initial_position_error() const { return chi_p0_; }

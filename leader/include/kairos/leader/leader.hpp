@@ -10,7 +10,7 @@
 namespace kairos::leader {
 
 /// f0(t, x0).
-Vec leader_dynamics(const LeaderSpec& spec, double t, const Vec& x0);
+SmallVec leader_dynamics(const LeaderSpec& spec, double t, const SmallVec& x0);
 
 class Leader {
  public:

@@ -17,7 +17,7 @@
 namespace kairos::plant {
 
 /// f_i(t, x) of follower `index` (0-based) under the scenario's drift model.
-Vec drift(const DriftSpec& spec, int index, double t, const Vec& x);
+SmallVec drift(const DriftSpec& spec, int index, double t, const SmallVec& x);
 
 /// The plant's safe fallback for agent i at step k when no new valid command
 /// arrived (bus.silent_agent): zero, or the last accepted command `last` of
@@ -57,10 +57,10 @@ class Plant {
   const Vec& state(int i) const { return states_[static_cast<std::size_t>(i)]; }
 
   /// omega_i(t) for follower i (zero when the scenario gives none).
-  Vec disturbance(int i, double t) const;
+  SmallVec disturbance(int i, double t) const;
 
   /// Advances every follower from t_k to t_{k+1} with the applied input
-  /// u_i = u_ci + u_ai held constant. `applied[i]` has m entries.
+  /// u_i = u_ci + u_ai held constant. `applied[i]` has m entries. Allocates nothing.
   void step(const std::vector<Vec>& applied);
 
  private:
