@@ -10,6 +10,8 @@
 
 #include "kairos/agent/follower.hpp"
 #include "kairos/deadline.hpp"
+#include "kairos/dds/link.hpp"
+#include "kairos/dds/messages.hpp"
 #include "kairos/plant/plant.hpp"
 #include "kairos/scenario.hpp"
 #include "support/allocation_counter.hpp"
@@ -89,4 +91,27 @@ TEST(Allocations, APlantStepAllocatesNothing) {
   p.step(u);
   EXPECT_EQ(allocations_per_call([&] { p.step(u); }), 0.0);
   EXPECT_TRUE(p.state(0).allFinite());
+}
+
+TEST(Allocations, AFaultFreeLinkStepAllocatesNothing) {
+  // The receiving end of agent 2's status at agent 1 (the check, the held
+  // sample, the link model, the accepted sample): offer and resolve per step.
+  const Scenario s = load_scenario(kScenarios + "paper-baseline.yaml");
+  dds::LinkReceiver<msg::Status> link("status/2", LinkModel(s.faults, BusTopic::Status, 2, 1, s.time.dt),
+                                      [&s](const msg::Status& m) { return dds::check_status(m, s, 1, 2); }, s);
+  NeighbourStatus st{2, SmallVec::Constant(s.n, 0.5), SmallVec::Ones(s.m), SmallVec::Ones(s.m), SmallVec::Zero(s.m)};
+  msg::Status m;
+  long k = 0;
+  auto one_step = [&] {
+    st.shifted_state(0) = 0.001 * static_cast<double>(k);
+    dds::to_message(st, 1, k, static_cast<double>(k) * s.time.dt, m);
+    link.offer(m);
+    ASSERT_TRUE(link.resolve(k));
+    ++k;
+  };
+  for (int i = 0; i < 20; ++i) one_step();
+  EXPECT_EQ(allocations_per_call(one_step, 200), 0.0);
+  EXPECT_EQ(link.counters().accepted, 220);
+  EXPECT_EQ(link.counters().total_rejected(), 0);
+  EXPECT_DOUBLE_EQ(link.latest()->shifted_state()[0], 0.001 * 219);
 }

@@ -202,8 +202,9 @@ class AgentProcess {
     state_->resolve(k);
     if (!state_->latest()) throw std::runtime_error("agent " + std::to_string(id_) + ": no valid state at step " + std::to_string(k));
     const double t = static_cast<double>(k) * s_.time.dt;  // the step's time, also when the state is held
-    const Vec x = to_vec(state_->latest()->x());
-    last_status_ = to_message(controller_.status(x), o_.run_id, k, t);
+    const SmallVec x = to_small(state_->latest()->x());
+    if (!last_status_) last_status_.emplace();
+    to_message(controller_.status(x), o_.run_id, k, t, *last_status_);  // in place: its vectors are reused
     status_->write(*last_status_);
     switch (protocol_->await_inputs(k, first, [&] { status_->write(*last_status_); })) {
       case PeerStep::InputWait::Interrupted: return false;
@@ -216,19 +217,19 @@ class AgentProcess {
   }
 
   // The controller's step on what the links resolved for step k, and cmd(k).
-  void control(long k, double t, const Vec& x) {
-    std::vector<NeighbourStatus> nbs;
+  void control(long k, double t, const SmallVec& x) {
+    nbs_.clear();
     bool missing = false;
     for (auto& n : neighbours_) {
       n.resolve(k);
       if (!n.latest()) missing = true;
-      else nbs.push_back(from_message(*n.latest()));
+      else nbs_.push_back(from_message(*n.latest()));
     }
-    Vec x0 = Vec::Zero(s_.n);
+    SmallVec x0 = SmallVec::Zero(s_.n);
     if (leader_) {
       leader_->resolve(k);
       if (!leader_->latest()) missing = true;
-      else x0 = to_vec(leader_->latest()->x());
+      else x0 = to_small(leader_->latest()->x());
     }
     if (missing) {
       // An input never heard from (its writer died before it spoke): no chi
@@ -242,16 +243,16 @@ class AgentProcess {
       }
       return;
     }
-    const auto& out = controller_.step(k, t, x, nbs, x0);
+    const auto& out = controller_.step(k, t, x, nbs_, x0);
 
-    msg::Command c = agent::command_message(out, s_, id_, o_.run_id, k, t);
+    if (!last_command_) last_command_.emplace();
+    agent::command_message(out, s_, id_, o_.run_id, k, t, *last_command_);  // in place: its vectors are reused
     if (k == drop_command_at_) {
       spdlog::warn("test: not sending cmd({}) the first time", k);
       drop_command_at_ = -1;
     } else {
-      command_->write(c);
+      command_->write(*last_command_);
     }
-    last_command_ = std::move(c);
     maybe_checkpoint(k);
   }
 
@@ -299,6 +300,7 @@ class AgentProcess {
   int listeners_ = 0;
   std::optional<msg::Status> last_status_;
   std::optional<msg::Command> last_command_;
+  std::vector<NeighbourStatus> nbs_;  ///< the neighbours' statuses of this step (a reused buffer)
   std::string checkpoint_path_;
   long checkpoint_period_steps_;
   long last_checkpoint_step_ = -1, last_events_ = -1, checkpoints_written_ = 0, steps_without_input_ = 0;

@@ -8,7 +8,7 @@
 
 namespace kairos::attacker {
 
-Vec Attacker::shape_value(const AttackSpec& a, double t) const {
+SmallVec Attacker::shape_value(const AttackSpec& a, double t) const {
   const int m = scenario_.m;
   using S = AttackSpec::Shape;
   switch (a.shape) {
@@ -17,22 +17,22 @@ Vec Attacker::shape_value(const AttackSpec& a, double t) const {
     case S::Ramp: return a.value + a.slope * (t - a.start);
     case S::Random: {
       const auto k = static_cast<std::uint64_t>(std::llround(t / scenario_.time.dt));
-      Vec u(m);
+      SmallVec u(m);
       for (int c = 0; c < m; ++c)
         u(c) = a.amplitude(c) * (2.0 * seeded_uniform(a.seed, static_cast<std::uint64_t>(a.target), k, static_cast<std::uint64_t>(c), 7) - 1.0);
       return u;
     }
     case S::Replay: {
       const long row = std::llround((t - a.delay) / a.recording_dt);
-      if (row < 0 || row >= static_cast<long>(a.recording.size())) return Vec::Zero(m);
+      if (row < 0 || row >= static_cast<long>(a.recording.size())) return SmallVec::Zero(m);
       return a.gain * a.recording[static_cast<std::size_t>(row)];
     }
   }
-  return Vec::Zero(m);
+  return SmallVec::Zero(m);
 }
 
-Vec Attacker::injection(int index, double t) const {
-  Vec u = Vec::Zero(scenario_.m);
+SmallVec Attacker::injection(int index, double t) const {
+  SmallVec u = SmallVec::Zero(scenario_.m);
   for (const auto& a : scenario_.attacks)
     if (a.target == index + 1 && a.active(t)) u += shape_value(a, t);
   return u;

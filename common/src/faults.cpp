@@ -107,8 +107,17 @@ bool LinkModel::pinned(long s) const {
 }
 
 std::vector<Delivery> LinkModel::deliveries(long k) const {
-  if (faults_.empty()) return {{k, k, std::nullopt}};
   std::vector<Delivery> out;
+  deliveries(k, out);
+  return out;
+}
+
+void LinkModel::deliveries(long k, std::vector<Delivery>& out) const {
+  out.clear();
+  if (faults_.empty()) {
+    out.push_back({k, k, std::nullopt});
+    return;
+  }
   for (long s = k; s >= std::max(0L, k - max_delay_); --s) {  // the newest first
     const auto at = arrival(s);
     if (!at || *at != k) continue;
@@ -123,7 +132,6 @@ std::vector<Delivery> LinkModel::deliveries(long k) const {
     }
     for (int c = 0; c < copies; ++c) out.push_back(d);
   }
-  return out;
 }
 
 }  // namespace kairos

@@ -48,81 +48,88 @@ Simulation::Simulation(const Scenario& s, double scale)
   }
 }
 
-StepRecord Simulation::step(long k) {
+// Every message and record lives in a buffer of the Simulation and is
+// assigned in place, so that a fault-free step allocates little.
+StepRecord& Simulation::step(long k) {
   const auto& s = scenario_;
   const int N = s.followers_count();
+  const auto n_agents = static_cast<std::size_t>(N);
   const double t = static_cast<double>(k) * s.time.dt;
-  StepRecord rec;
+  StepRecord& rec = record_;
   rec.k = k;
   rec.t = t;
   rec.leader = leader_.state();
-  rec.followers.resize(static_cast<std::size_t>(N));
-  msg::LeaderState leader_msg;
-  leader_msg.stamp(stamp(kRun, k, t));
-  leader_msg.x(to_std(leader_.state()));
+  rec.followers.resize(n_agents);
+  leader_msg_.stamp(stamp(kRun, k, t));
+  assign_std(leader_msg_.x(), leader_.state());
 
   // 1-2. Every agent's own state through its link, then its status.
-  std::vector<Vec> x(static_cast<std::size_t>(N));
-  std::vector<msg::Status> status;
-  std::vector<std::optional<msg::Status>> forged(static_cast<std::size_t>(N));
+  x_.resize(n_agents);
+  state_msgs_.resize(n_agents);
+  status_.resize(n_agents);
+  forged_.resize(n_agents);
   for (int i = 0; i < N; ++i) {
-    msg::State st;
+    const auto ui = static_cast<std::size_t>(i);
+    msg::State& st = state_msgs_[ui];
     st.stamp(stamp(kRun, k, t));
     st.follower(static_cast<uint16_t>(i + 1));
-    st.x(to_std(plant_.state(i)));
-    auto& link = links_[static_cast<std::size_t>(i)].state;
+    assign_std(st.x(), plant_.state(i));
+    auto& link = links_[ui].state;
     link.offer(st);
     link.resolve(k);
-    x[static_cast<std::size_t>(i)] = to_vec(link.latest()->x());
-    status.push_back(to_message(agents_[static_cast<std::size_t>(i)].status(x[static_cast<std::size_t>(i)]), kRun, k, t));
+    x_[ui] = to_small(link.latest()->x());
+    to_message(agents_[ui].status(x_[ui]), kRun, k, t, status_[ui]);
     // The attacker published the forgery of step k on tick k-1: it is there first.
     // With DDS-Security the attacker's permissions do not grant the victim's
     // topic: its writer is never created and nothing forged is delivered.
+    forged_[ui].reset();
     if (!s.security)
-      if (auto f = spoofer_.forged_status(i + 1, k)) forged[static_cast<std::size_t>(i)] = to_message(*f, kRun, k, t);
+      if (auto f = spoofer_.forged_status(i + 1, k)) forged_[ui] = to_message(*f, kRun, k, t);
   }
 
   // 3. Every agent's command from what its links hold.
-  std::vector<msg::Command> cmds;
+  cmds_.resize(n_agents);
   for (int i = 0; i < N; ++i) {
-    auto& l = links_[static_cast<std::size_t>(i)];
-    std::vector<NeighbourStatus> nbs;
+    const auto ui = static_cast<std::size_t>(i);
+    auto& l = links_[ui];
+    nbs_.clear();
     bool missing = false;
     const auto& ids = s.graph.neighbours(i);
     for (std::size_t q = 0; q < ids.size(); ++q) {
       const auto j = static_cast<std::size_t>(ids[q]);
-      if (forged[j]) l.neighbours[q].offer(*forged[j], kAttackerWriter);
-      l.neighbours[q].offer(status[j], kTrueWriter);
+      if (forged_[j]) l.neighbours[q].offer(*forged_[j], kAttackerWriter);
+      l.neighbours[q].offer(status_[j], kTrueWriter);
       l.neighbours[q].resolve(k);
       if (!l.neighbours[q].latest()) missing = true;
-      else nbs.push_back(from_message(*l.neighbours[q].latest()));
+      else nbs_.push_back(from_message(*l.neighbours[q].latest()));
     }
-    Vec x0 = Vec::Zero(s.n);
+    SmallVec x0 = SmallVec::Zero(s.n);
     if (l.leader) {
-      l.leader->offer(leader_msg);
+      l.leader->offer(leader_msg_);
       l.leader->resolve(k);
       if (!l.leader->latest()) missing = true;
-      else x0 = to_vec(l.leader->latest()->x());
+      else x0 = to_small(l.leader->latest()->x());
     }
     if (missing) {
       ++l.steps_without_input;
-      cmds.push_back(command_message(Vec::Zero(s.m), i + 1, kRun, k, t));
+      command_message(SmallVec::Zero(s.m), i + 1, kRun, k, t, cmds_[ui]);
       continue;
     }
-    const auto& out = agents_[static_cast<std::size_t>(i)].step(k, t, x[static_cast<std::size_t>(i)], nbs, x0);
-    cmds.push_back(agent::command_message(out, s, i + 1, kRun, k, t));
+    const auto& out = agents_[ui].step(k, t, x_[ui], nbs_, x0);
+    agent::command_message(out, s, i + 1, kRun, k, t, cmds_[ui]);
   }
 
   // 4. The plant's side: commands and attacks through their links, the fallback.
   for (int i = 0; i < N; ++i) {
-    auto& link = commands_[static_cast<std::size_t>(i)];
+    const auto ui = static_cast<std::size_t>(i);
+    auto& link = commands_[ui];
     if (!s.security)
       if (auto u = spoofer_.forged_command(i + 1, k)) link.offer(command_message(*u, i + 1, kRun, k, t), kAttackerWriter);
-    link.offer(cmds[static_cast<std::size_t>(i)], kTrueWriter);
+    link.offer(cmds_[ui], kTrueWriter);
     const bool fresh = link.resolve(k);
-    Vec applied;
+    SmallVec applied;
     if (fresh) {
-      applied = to_vec(link.latest()->u());
+      applied = to_small(link.latest()->u());
     } else {
       const Vec last = link.latest() ? to_vec(link.latest()->u()) : Vec();
       applied = plant::silent_agent_command(s.bus, s.m, link.latest() ? &last : nullptr, link.latest_step(), k, s.time.dt);
@@ -130,15 +137,14 @@ StepRecord Simulation::step(long k) {
     silence_.note(i, k, !fresh, false);
     const msg::Attack* accepted_attack = nullptr;
     if (!attacks_.empty()) {
-      msg::Attack a;
-      a.stamp(stamp(kRun, k, t));
-      a.follower(static_cast<uint16_t>(i + 1));
-      a.u(to_std(attacker_.injection(i, t)));
-      auto& al = attacks_[static_cast<std::size_t>(i)];
-      al.offer(a);
+      attack_msg_.stamp(stamp(kRun, k, t));
+      attack_msg_.follower(static_cast<uint16_t>(i + 1));
+      assign_std(attack_msg_.u(), attacker_.injection(i, t));
+      auto& al = attacks_[ui];
+      al.offer(attack_msg_);
       if (al.resolve(k)) accepted_attack = &*al.latest();
     }
-    auto& f = rec.followers[static_cast<std::size_t>(i)];
+    auto& f = rec.followers[ui];
     f.x = plant_.state(i);
     f.disturbance = plant_.disturbance(i, t);
     fill_from_command(f, link.latest() ? &*link.latest() : nullptr, applied, accepted_attack, s);
@@ -148,13 +154,13 @@ StepRecord Simulation::step(long k) {
 
 void Simulation::run(const std::function<void(StepRecord&)>& observer) {
   const long steps = scenario_.time.steps();
-  std::vector<Vec> applied(static_cast<std::size_t>(scenario_.followers_count()));
+  applied_.resize(static_cast<std::size_t>(scenario_.followers_count()));
   for (long k = 0; k <= steps; ++k) {
-    StepRecord rec = step(k);
+    StepRecord& rec = step(k);
     observer(rec);
     if (k == steps) break;
-    for (std::size_t i = 0; i < applied.size(); ++i) applied[i] = rec.followers[i].command + rec.followers[i].attack;
-    plant_.step(applied);
+    for (std::size_t i = 0; i < applied_.size(); ++i) applied_[i] = rec.followers[i].command + rec.followers[i].attack;
+    plant_.step(applied_);
     leader_.step();
   }
 }

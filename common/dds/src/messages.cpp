@@ -78,6 +78,12 @@ std::vector<double> to_std(const Vec& v) { return std::vector<double>(v.data(), 
 Vec to_vec(const std::vector<double>& v) {
   return Eigen::Map<const Vec>(v.data(), static_cast<Eigen::Index>(v.size()));
 }
+SmallVec to_small(const std::vector<double>& v) {
+  if (v.size() > static_cast<std::size_t>(kMaxStateDim))
+    throw std::invalid_argument("a vector of " + std::to_string(v.size()) + " entries where at most " +
+                                std::to_string(kMaxStateDim) + " are possible");
+  return Eigen::Map<const Vec>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
 
 kairos::msg::StepStamp stamp(unsigned long long run_id, long step, double t) {
   kairos::msg::StepStamp s;
@@ -159,47 +165,61 @@ void corrupt(kairos::msg::Attack& m, BusFault::Corruption c, const Scenario& s) 
   if (c == BusFault::Corruption::WrongSource) m.follower(other_follower(m.follower(), s));
 }
 
-kairos::msg::Status to_message(const NeighbourStatus& st, unsigned long long run_id, long step, double t) {
-  kairos::msg::Status m;
+void to_message(const NeighbourStatus& st, unsigned long long run_id, long step, double t, kairos::msg::Status& m) {
   m.stamp(stamp(run_id, step, t));
   m.follower(static_cast<uint16_t>(st.id));
-  m.shifted_state(to_std(st.shifted_state));
-  m.input_diagonal(to_std(st.input_diagonal));
-  m.disturbance_diagonal(to_std(st.disturbance_diagonal));
-  m.last_command(to_std(st.last_command));
+  assign_std(m.shifted_state(), st.shifted_state);
+  assign_std(m.input_diagonal(), st.input_diagonal);
+  assign_std(m.disturbance_diagonal(), st.disturbance_diagonal);
+  assign_std(m.last_command(), st.last_command);
+}
+
+kairos::msg::Status to_message(const NeighbourStatus& st, unsigned long long run_id, long step, double t) {
+  kairos::msg::Status m;
+  to_message(st, run_id, step, t, m);
   return m;
 }
 
 NeighbourStatus from_message(const kairos::msg::Status& m) {
-  return {m.follower(), to_vec(m.shifted_state()), to_vec(m.input_diagonal()), to_vec(m.disturbance_diagonal()),
-          to_vec(m.last_command())};
+  return {m.follower(), to_small(m.shifted_state()), to_small(m.input_diagonal()), to_small(m.disturbance_diagonal()),
+          to_small(m.last_command())};
 }
 
-void fill_from_command(FollowerRecord& f, const kairos::msg::Command* c, const Vec& applied, const kairos::msg::Attack* a,
+void fill_from_command(FollowerRecord& f, const kairos::msg::Command* c, const SmallVec& applied, const kairos::msg::Attack* a,
                        const Scenario& s) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  auto sized = [&](const std::vector<double>* v, int size) {
-    return v && static_cast<int>(v->size()) == size ? to_vec(*v) : Vec::Constant(size, nan);
+  // Assigned into f's vectors, which keep their storage from step to step.
+  auto assign_sized = [&](Vec& out, const std::vector<double>* v, int size) {
+    if (v && static_cast<int>(v->size()) == size) out = Eigen::Map<const Vec>(v->data(), size);
+    else out.setConstant(size, nan);
   };
   f.command = applied;
-  f.attack = a ? to_vec(a->u()) : Vec::Zero(s.m);
-  f.chi = sized(c ? &c->chi() : nullptr, s.n);
-  f.weights = sized(c ? &c->weights() : nullptr, s.weight_columns());
+  if (a) assign_sized(f.attack, &a->u(), static_cast<int>(a->u().size()));
+  else f.attack.setZero(s.m);
+  assign_sized(f.chi, c ? &c->chi() : nullptr, s.n);
+  assign_sized(f.weights, c ? &c->weights() : nullptr, s.weight_columns());
   f.residual = c ? c->residual() : nan;
   f.sigma_min = c ? c->sigma_min() : nan;
   f.handovers = c ? c->handovers_accepted() : 0;
 }
 
-kairos::msg::Command command_message(const Vec& u, int follower, unsigned long long run_id, long step, double t) {
-  kairos::msg::Command c;
+void command_message(const SmallVec& u, int follower, unsigned long long run_id, long step, double t,
+                     kairos::msg::Command& c) {
   c.stamp(stamp(run_id, step, t));
   c.follower(static_cast<uint16_t>(follower));
-  c.u(to_std(u));
+  assign_std(c.u(), u);
   c.saturated(false);
+  c.chi().clear();
+  c.weights().clear();
   c.residual(std::numeric_limits<double>::quiet_NaN());
   c.sigma_min(0.0);
   c.handovers_accepted(0);
   c.handovers_rejected(0);
+}
+
+kairos::msg::Command command_message(const Vec& u, int follower, unsigned long long run_id, long step, double t) {
+  kairos::msg::Command c;
+  command_message(SmallVec(u), follower, run_id, step, t, c);
   return c;
 }
 

@@ -106,6 +106,8 @@ class LinkModel {
   bool identity() const { return faults_.empty(); }
   /// What the reader is handed at step k, in arrival order.
   std::vector<Delivery> deliveries(long k) const;
+  /// The same into `out` (cleared first; no allocation once it has the room).
+  void deliveries(long k, std::vector<Delivery>& out) const;
   /// The largest delay this link can add (how much history a caller keeps).
   long max_delay() const { return max_delay_; }
   /// True when step s is the first step of a freeze window (its payload is

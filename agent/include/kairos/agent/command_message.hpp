@@ -14,5 +14,8 @@ namespace kairos::agent {
 /// varsigma, hand-overs).
 kairos::msg::Command command_message(const FollowerOutput& out, const Scenario& s, int follower, unsigned long long run_id,
                                      long step, double t);
+/// The same into `c`, reusing its vectors.
+void command_message(const FollowerOutput& out, const Scenario& s, int follower, unsigned long long run_id, long step,
+                     double t, kairos::msg::Command& c);
 
 }  // namespace kairos::agent

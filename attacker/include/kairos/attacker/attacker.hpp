@@ -27,12 +27,12 @@ class Attacker {
  public:
   explicit Attacker(const Scenario& scenario) : scenario_(scenario) {}
   /// u_ai(t_k) for follower `index` (0-based); zero when no attack is active.
-  Vec injection(int index, double t) const;
+  SmallVec injection(int index, double t) const;
   /// True when some attack on `index` is active at t.
   bool active(int index, double t) const;
 
  private:
-  Vec shape_value(const AttackSpec& a, double t) const;
+  SmallVec shape_value(const AttackSpec& a, double t) const;
   const Scenario& scenario_;
 };
 

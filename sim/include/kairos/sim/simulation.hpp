@@ -45,7 +45,7 @@ class Simulation {
   nlohmann::json silent_agents() const { return silence_.report(scenario_.time.dt, scenario_.bus); }
 
  private:
-  StepRecord step(long k);
+  StepRecord& step(long k);  ///< fills record_
 
   struct AgentLinks {
     dds::LinkReceiver<msg::State> state;
@@ -65,6 +65,18 @@ class Simulation {
   std::vector<dds::LinkReceiver<msg::Command>> commands_;
   std::vector<dds::LinkReceiver<msg::Attack>> attacks_;
   plant::SilenceLog silence_;
+
+  // Per-step buffers (step() assigns into them rather than making new ones).
+  StepRecord record_;
+  msg::LeaderState leader_msg_;
+  std::vector<msg::State> state_msgs_;
+  std::vector<SmallVec> x_;
+  std::vector<msg::Status> status_;
+  std::vector<std::optional<msg::Status>> forged_;
+  std::vector<msg::Command> cmds_;
+  std::vector<NeighbourStatus> nbs_;
+  msg::Attack attack_msg_;
+  std::vector<Vec> applied_;
 };
 
 }  // namespace kairos::sim

@@ -20,6 +20,11 @@
 // Counters by reason (reason_key of the check, plus "from the future",
 // "stale", "duplicate", "superseded", "conflicting writers") say what was
 // refused; the log shows the first few of each reason in full.
+//
+// In steady state a link allocates nothing: the held samples' map nodes are
+// recycled (with the vectors inside them), the accepted sample is assigned
+// into the one held, and a delivery that the link model leaves unchanged is
+// read where it is held, not copied.
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -27,6 +32,8 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "kairos/dds/messages.hpp"
 #include "kairos/faults.hpp"
@@ -78,7 +85,17 @@ class LinkReceiver {
       return;
     }
     if (true_.size() >= kMaxBuffered) return reject("stale: more than " + std::to_string(kMaxBuffered) + " steps ahead are buffered");
-    true_.emplace(k, Held{m, writer, false});
+    if (free_.empty()) {
+      true_.emplace(k, Held{m, writer, false});
+      return;
+    }
+    auto node = std::move(free_.back());  // a recycled node: its sample's vectors keep their storage
+    free_.pop_back();
+    node.key() = k;
+    node.mapped().sample = m;
+    node.mapped().writer = writer;
+    node.mapped().conflict = false;
+    true_.insert(std::move(node));
   }
 
   bool has(long k) const { return true_.count(k) > 0; }
@@ -87,27 +104,32 @@ class LinkReceiver {
   bool resolve(long k) {
     if (k <= resolved_) return false;
     const long before = accepted_step_;
-    std::optional<M> best;
+    const M* best = nullptr;  // where it is held, or best_copy_ when the link model changed it
     long best_step = accepted_step_;
-    std::vector<M> refused;  // valid but superseded, for the counters
+    superseded_.clear();  // steps of valid samples a newer one superseded, for the counters
     for (long j = std::max(resolved_ + 1, k - kMaxBuffered); j <= k; ++j) {
-      for (const Delivery& d : model_.deliveries(j)) {
+      model_.deliveries(j, deliveries_);
+      for (const Delivery& d : deliveries_) {
         const M* src = find(d.source_step);
         if (!src) continue;  // never arrived (the writer was silent or dead)
-        M m = *src;
-        if (d.stamp_step != d.source_step) {  // freeze: a stuck writer's payload, a current stamp
-          auto st = m.stamp();
-          st.step(d.stamp_step);
-          st.t(static_cast<double>(d.stamp_step) * scenario_.time.dt);
-          m.stamp(st);
+        const M* m = src;    // unchanged: it passed the check when offered
+        if (d.stamp_step != d.source_step || d.corruption) {
+          candidate_ = *src;
+          if (d.stamp_step != d.source_step) {  // freeze: a stuck writer's payload, a current stamp
+            auto st = candidate_.stamp();
+            st.step(d.stamp_step);
+            st.t(static_cast<double>(d.stamp_step) * scenario_.time.dt);
+            candidate_.stamp(st);
+          }
+          if (d.corruption) corrupt(candidate_, *d.corruption, scenario_);
+          const std::string why = check_(candidate_);
+          if (!why.empty()) {
+            reject(why);
+            continue;
+          }
+          m = &candidate_;
         }
-        if (d.corruption) corrupt(m, *d.corruption, scenario_);
-        const std::string why = check_(m);
-        if (!why.empty()) {
-          reject(why);
-          continue;
-        }
-        const long s = m.stamp().step();
+        const long s = m->stamp().step();
         if (s > k) {
           reject("from the future: step " + std::to_string(s) + " delivered at step " + std::to_string(k));
         } else if (s <= before) {
@@ -115,31 +137,36 @@ class LinkReceiver {
         } else if (best && s == best_step) {
           reject("duplicate: step " + std::to_string(s) + " twice");
         } else if (!best || s > best_step) {
-          if (best) refused.push_back(std::move(*best));
-          best = std::move(m);
+          if (best) superseded_.push_back(best_step);
+          if (m == &candidate_) {
+            std::swap(candidate_, best_copy_);
+            m = &best_copy_;
+          }
+          best = m;
           best_step = s;
         } else {
-          refused.push_back(std::move(m));
+          superseded_.push_back(s);
         }
       }
     }
-    for (const auto& r : refused) reject("superseded: step " + std::to_string(r.stamp().step()) + " arrived with a newer one");
+    for (long r : superseded_) reject("superseded: step " + std::to_string(r) + " arrived with a newer one");
     if (!best && !latest_ && find(k)) {
       // Nothing was ever accepted (an agent resuming under a fault): take the
       // true sample of this step rather than having no value at all.
-      best = *find(k);
+      best = find(k);
       best_step = k;
     }
     resolved_ = k;
-    prune();
-    if (!best) {
+    if (best) {  // before prune(), which may recycle the node best points into
+      if (latest_) *latest_ = *best;  // assigned: the vectors keep their storage
+      else latest_.emplace(*best);
+      accepted_step_ = best_step;
+      ++counters_.accepted;
+    } else {
       ++counters_.held;
-      return false;
     }
-    latest_ = std::move(best);
-    accepted_step_ = best_step;
-    ++counters_.accepted;
-    return true;
+    prune();
+    return best != nullptr;
   }
 
   /// Forgets the samples before step k unseen (a reader joining late);
@@ -147,7 +174,7 @@ class LinkReceiver {
   void skip_to(long k) {
     if (k - 1 <= resolved_) return;
     resolved_ = k - 1;
-    while (!true_.empty() && true_.begin()->first < k) true_.erase(true_.begin());
+    while (!true_.empty() && true_.begin()->first < k) recycle(true_.begin());
   }
 
   /// The last accepted sample (held while nothing new is accepted).
@@ -166,6 +193,7 @@ class LinkReceiver {
 
  private:
   static constexpr long kMaxBuffered = 1100;  ///< > the longest delay (1000 steps)
+  static constexpr std::size_t kMaxFree = 8;
   struct Held {
     M sample;
     std::uint64_t writer;
@@ -183,8 +211,13 @@ class LinkReceiver {
     while (!true_.empty() && true_.begin()->first < resolved_ - model_.max_delay()) {
       if (model_.identity() == false && model_.pinned(true_.begin()->first))
         pinned_.emplace(true_.begin()->first, true_.begin()->second.sample);
-      true_.erase(true_.begin());
+      recycle(true_.begin());
     }
+  }
+  // Keeps a few freed nodes for the next samples (a long delay's backlog is freed).
+  void recycle(typename std::map<long, Held>::iterator it) {
+    if (free_.size() < kMaxFree) free_.push_back(true_.extract(it));
+    else true_.erase(it);
   }
   void reject(const std::string& why) {
     const auto key = reason_key(why);
@@ -196,8 +229,13 @@ class LinkReceiver {
   Check check_;
   const Scenario& scenario_;
   std::map<long, Held> true_;
+  std::vector<typename std::map<long, Held>::node_type> free_;  ///< recycled nodes of true_
   std::map<long, M> pinned_;
   std::optional<M> latest_;
+  // resolve()'s buffers
+  std::vector<Delivery> deliveries_;
+  std::vector<long> superseded_;
+  M candidate_, best_copy_;
   long accepted_step_ = -1;
   long resolved_ = -1;
   bool repeat_ = false;

@@ -25,6 +25,14 @@ namespace kairos::dds {
 
 std::vector<double> to_std(const Vec& v);
 Vec to_vec(const std::vector<double>& v);
+/// v into `out`, reusing out's storage (no allocation once it has the room).
+template <class V>
+void assign_std(std::vector<double>& out, const V& v) {
+  out.assign(v.data(), v.data() + v.size());
+}
+/// A message vector of one agent's dimensions; throws std::invalid_argument
+/// beyond kMaxStateDim entries (a checked message never has them).
+SmallVec to_small(const std::vector<double>& v);
 
 kairos::msg::StepStamp stamp(unsigned long long run_id, long step, double t);
 
@@ -47,14 +55,19 @@ void corrupt(kairos::msg::Command& m, BusFault::Corruption c, const Scenario& s)
 void corrupt(kairos::msg::Attack& m, BusFault::Corruption c, const Scenario& s);
 
 kairos::msg::Status to_message(const NeighbourStatus& status, unsigned long long run_id, long step, double t);
+/// The same into `out`, reusing its vectors.
+void to_message(const NeighbourStatus& status, unsigned long long run_id, long step, double t, kairos::msg::Status& out);
 NeighbourStatus from_message(const kairos::msg::Status& m);
 /// A telemetry row's agent part from what the plant accepted: `cmd` the last
 /// accepted command (its chi, weights, ...; NaN where it carries none, e.g. a
 /// forged one), `applied` the command applied, `attack` the accepted attack
 /// (none: zero).
-void fill_from_command(FollowerRecord& f, const kairos::msg::Command* cmd, const Vec& applied,
+void fill_from_command(FollowerRecord& f, const kairos::msg::Command* cmd, const SmallVec& applied,
                        const kairos::msg::Attack* attack, const Scenario& s);
 
 kairos::msg::Command command_message(const Vec& u, int follower, unsigned long long run_id, long step, double t);
+/// The same into `out`, reusing its vectors.
+void command_message(const SmallVec& u, int follower, unsigned long long run_id, long step, double t,
+                     kairos::msg::Command& out);
 
 }  // namespace kairos::dds
