@@ -8,14 +8,10 @@
 namespace kairos::agent {
 
 void ResidualObjective::add(const Vec& delta_phi, double rho, double k1, double k2) {
-  if (count_ < static_cast<int>(terms_.size())) {
-    auto& t = terms_[static_cast<std::size_t>(count_)];
-    t.delta_phi = delta_phi;  // same size: no allocation
-    t.rho = rho, t.mu = regressor_norm(delta_phi), t.k1 = k1, t.k2 = k2;
-  } else {
-    terms_.push_back({delta_phi, rho, regressor_norm(delta_phi), k1, k2});
-  }
-  ++count_;
+  if (count_ == static_cast<int>(terms_.size())) terms_.emplace_back();
+  auto& t = terms_[static_cast<std::size_t>(count_++)];
+  t.delta_phi = delta_phi;  // a reused term keeps its storage (same size: no allocation)
+  t.rho = rho, t.mu = regressor_norm(delta_phi), t.k1 = k1, t.k2 = k2;
 }
 
 double ResidualObjective::value(const Vec& w) const {
@@ -56,12 +52,6 @@ void ResidualObjective::hessian(const Vec& w, Mat& h, double floor) const {
   }
   for (Eigen::Index c = 1; c < h.cols(); ++c)  // the upper triangle from the lower
     for (Eigen::Index r = 0; r < c; ++r) h(r, c) = h(c, r);
-}
-
-Mat ResidualObjective::hessian(const Vec& w, double floor) const {
-  Mat h;
-  hessian(w, h, floor);
-  return h;
 }
 
 void euler_update(const ResidualObjective& objective, const Vec& w, double step, Vec& out, CriticUpdateWorkspace& ws) {

@@ -186,12 +186,6 @@ void FollowerController::published_weights(Vec& w) const {
   else w.head(basis_.size()) = weights_;
 }
 
-Vec FollowerController::published_weights() const {
-  Vec w;
-  published_weights(w);
-  return w;
-}
-
 SmallVec FollowerController::gradient_in_charge(const SmallVec& chi) const {
   return basis_in_charge().gradient(chi, weights_in_charge());
 }
@@ -270,9 +264,8 @@ void FollowerController::off_policy_step(long k, double t, const SmallVec& chi, 
     for (const auto& smp : samples_) objective_.add(smp.delta_psi, smp.rho, L.k1_replay, L.k2_replay);
     alpha_c_ = alpha_for_current_stack();
     const double h = alpha_c_ * scenario_.time.dt;
-    Vec next = L.integrator.scheme == CriticIntegratorSpec::Scheme::Proximal
-                   ? proximal_update(objective_, learner_, h, L.integrator.newton_iterations)
-                   : euler_update(objective_, learner_, h);
+    integrate_critic(learner_, h);
+    Vec& next = next_weights_;
     if (!next.allFinite() || next.norm() > L.health.max_weight_norm) {
       ++health_.rejected_updates;
       // restart the learner from the certified critic (or where it started, for a learner basis of its own)
@@ -593,6 +586,14 @@ double FollowerController::alpha_for_current_stack() {
   return std::min(gain_.alpha_required, integ.alpha_cap);
 }
 
+void FollowerController::integrate_critic(const Vec& w, double h) {
+  const auto& integ = scenario_.learning.integrator;
+  if (integ.scheme == CriticIntegratorSpec::Scheme::Proximal)
+    proximal_update(objective_, w, h, integ.newton_iterations, next_weights_, update_workspace_);
+  else
+    euler_update(objective_, w, h, next_weights_, update_workspace_);
+}
+
 void FollowerController::update_critic(double t, const Vec& delta_phi, double rho, bool window_full) {
   const auto& L = scenario_.learning;
   objective_.clear();
@@ -601,11 +602,8 @@ void FollowerController::update_critic(double t, const Vec& delta_phi, double rh
   if (objective_.terms() == 0) return;
   alpha_c_ = alpha_for_current_stack();
   const double h = alpha_c_ * scenario_.time.dt;
-  Vec& next = next_weights_;
-  if (L.integrator.scheme == CriticIntegratorSpec::Scheme::Proximal)
-    proximal_update(objective_, weights_, h, L.integrator.newton_iterations, next, update_workspace_);
-  else
-    euler_update(objective_, weights_, h, next, update_workspace_);
+  integrate_critic(weights_, h);
+  const Vec& next = next_weights_;
 
   // Critic-health monitor.
   std::string reason;

@@ -38,7 +38,6 @@ class ResidualObjective {
   void gradient(const Vec& w, Vec& out) const;
   /// Hessian with |delta|^(g1-1) evaluated at max(|delta|, floor): an
   /// over-estimate near delta = 0, where the true one is unbounded.
-  Mat hessian(const Vec& w, double floor = 1e-9) const;
   void hessian(const Vec& w, Mat& out, double floor = 1e-9) const;
 
  private:

@@ -112,8 +112,7 @@ class FollowerController {
   /// The weights published per step (telemetry W columns, Scenario::weight_columns()):
   /// the critic's own; with a separate learner basis followed by the learned
   /// critic's, the part not in charge NaN.
-  Vec published_weights() const;
-  /// The same, into `w` (no allocation once w has its size).
+  /// Written into `w` (no allocation once w has its size).
   void published_weights(Vec& w) const;
   const Vec& initial_weights() const { return initial_weights_; }
   const ReplayStack& replay_stack() const { return replay_; }
@@ -182,6 +181,8 @@ class FollowerController {
   double alpha_for_current_stack();
   void offer_replay(double t);
   void update_critic(double t, const Vec& delta_phi, double rho, bool window_full);
+  /// One step h of the scenario's integrator on objective_ from w into next_weights_.
+  void integrate_critic(const Vec& w, double h);
 
   // Per-step buffers, sized once, so that a step allocates nothing.
   FollowerOutput out_;
