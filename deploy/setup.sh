@@ -12,6 +12,7 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless fastdds-tools
   iproute2 procps openssl libssl-dev stress-ng
   clang-14 libclang-rt-14-dev
+  cyclonedds-dev cyclonedds-tools
 )
 
 missing=()

@@ -1,16 +1,35 @@
 # kairos_idl: the bus types, generated at build time by fastddsgen from
 # kairos.idl (generated code is built, never edited).
+#
+# The types' TypeObjects (fastddsgen -typeobject) come from a second run into
+# a directory of their own, and only kairosTypeObject.{h,cxx} are taken from
+# it: with -typeobject, fastddsgen 2.9 also makes every message constructor
+# call registerkairosTypes(), 18 heap allocations each time a message or a
+# stamp is made (caught by Allocations.AFaultFreeLinkStepAllocatesNothing).
+# Kairos registers them once per process instead (common/dds/src/type_objects.cpp),
+# and every endpoint then announces its type's TypeObject (docs/interop.md).
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 set(KAIROS_IDL_OUT ${CMAKE_CURRENT_BINARY_DIR}/generated)
+set(KAIROS_IDL_TYPEOBJECT_RUN ${CMAKE_CURRENT_BINARY_DIR}/generated-typeobject)
 set(KAIROS_IDL_SOURCES
   ${KAIROS_IDL_OUT}/kairos.cxx
-  ${KAIROS_IDL_OUT}/kairosPubSubTypes.cxx)
+  ${KAIROS_IDL_OUT}/kairosPubSubTypes.cxx
+  ${KAIROS_IDL_OUT}/kairosTypeObject.cxx)
 add_custom_command(
-  OUTPUT ${KAIROS_IDL_SOURCES} ${KAIROS_IDL_OUT}/kairos.h ${KAIROS_IDL_OUT}/kairosPubSubTypes.h
+  OUTPUT ${KAIROS_IDL_OUT}/kairos.cxx ${KAIROS_IDL_OUT}/kairosPubSubTypes.cxx
+         ${KAIROS_IDL_OUT}/kairos.h ${KAIROS_IDL_OUT}/kairosPubSubTypes.h
   COMMAND ${CMAKE_COMMAND} -E make_directory ${KAIROS_IDL_OUT}
   COMMAND ${FASTDDSGEN} -replace -d ${KAIROS_IDL_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/kairos.idl
   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kairos.idl
   COMMENT "fastddsgen kairos.idl"
+  VERBATIM)
+add_custom_command(
+  OUTPUT ${KAIROS_IDL_OUT}/kairosTypeObject.cxx ${KAIROS_IDL_OUT}/kairosTypeObject.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${KAIROS_IDL_TYPEOBJECT_RUN}
+  COMMAND ${FASTDDSGEN} -replace -typeobject -d ${KAIROS_IDL_TYPEOBJECT_RUN} ${CMAKE_CURRENT_SOURCE_DIR}/kairos.idl
+  COMMAND ${CMAKE_COMMAND} -E copy ${KAIROS_IDL_TYPEOBJECT_RUN}/kairosTypeObject.cxx ${KAIROS_IDL_TYPEOBJECT_RUN}/kairosTypeObject.h ${KAIROS_IDL_OUT}
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kairos.idl
+  COMMENT "fastddsgen -typeobject kairos.idl (TypeObjects only)"
   VERBATIM)
 add_library(kairos_idl STATIC ${KAIROS_IDL_SOURCES})
 target_include_directories(kairos_idl SYSTEM PUBLIC ${KAIROS_IDL_OUT})

@@ -111,6 +111,12 @@ add_test(NAME it.crash_realtime COMMAND ${PYTHON3} ${IT}/test_crash_realtime.py 
 # Namespace mode needs root (CI runs as root): namespaces, a bridge, UDP across them.
 add_test(NAME it.netns COMMAND ${PYTHON3} ${IT}/test_netns.py ${IT_ARGS} --domain 25)
 add_test(NAME cli.emit_deployments COMMAND ${PYTHON3} ${IT}/test_emit.py ${IT_ARGS})
+# A foreign DDS peer (Cyclone DDS) as the run's leader and recorder; skipped where Cyclone is absent.
+add_subdirectory(interop)
+if(TARGET kairos-cyclone-peer)
+  add_test(NAME it.interop COMMAND ${PYTHON3} ${IT}/test_interop.py ${IT_ARGS} --domain 50)
+  set_tests_properties(it.interop PROPERTIES TIMEOUT 300 LABELS integration)
+endif()
 set_tests_properties(
   it.lockstep_equals_sim.paper.s0.5 it.lockstep_equals_sim.paper.s1 it.lockstep_equals_sim.paper.s1.5
   it.lockstep_equals_sim.paper.s2 it.lockstep_equals_sim.paper.s2.5 it.lockstep_equals_sim.baseline it.lockstep_equals_sim.learned it.lockstep_equals_sim.planned

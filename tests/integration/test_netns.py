@@ -86,9 +86,12 @@ with Launch(a, "paper-baseline.yaml", out, run_id, ["--isolation", "netns", "--s
     victim = None
     while time.time() < deadline and victim is None:
         for pid in run_processes(run_id):
-            with open(f"/proc/{pid}/cmdline", "rb") as f:
-                argv = [x.decode() for x in f.read().split(b"\0") if x]
-            if os.path.basename(argv[0]) == "kairos-agent" and argv[argv.index("--id") + 1] == "2":
+            try:  # a process that has just exited has no (or an empty) command line
+                with open(f"/proc/{pid}/cmdline", "rb") as f:
+                    argv = [x.decode() for x in f.read().split(b"\0") if x]
+            except OSError:
+                continue
+            if argv and os.path.basename(argv[0]) == "kairos-agent" and "--id" in argv[:-1] and argv[argv.index("--id") + 1] == "2":
                 victim = pid
         time.sleep(0.2)
     if victim is None:

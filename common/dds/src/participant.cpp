@@ -19,6 +19,8 @@ namespace kairos::dds {
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
+void register_type_objects();  // type_objects.cpp
+
 void Signal::on_data_available(fdds::DataReader*) { p_.notify(); }
 void Signal::on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus&) { p_.notify(); }
 void Signal::on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus&) { p_.notify(); }
@@ -39,8 +41,11 @@ std::string profiles_file_for(const std::string& transport) {
 Participant::Participant(const ParticipantOptions& o) : options_(o) {
   // Fast DDS's own warnings and errors (e.g. why a security peer was refused)
   // go to stderr, never into a tool's JSON on stdout.
-  static std::once_flag log_once;
-  std::call_once(log_once, [] {
+  static std::once_flag process_once;
+  std::call_once(process_once, [] {
+    // The TypeObjects of kairos.idl into Fast DDS's type factory: from now on
+    // every writer and reader announces its type's TypeObject in discovery.
+    register_type_objects();
     auto consumer = std::make_unique<fdds::StdoutErrConsumer>();
     consumer->stderr_threshold(fdds::Log::Kind::Warning);
     fdds::Log::ClearConsumers();
@@ -101,9 +106,34 @@ Participant::~Participant() {
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
 
+namespace {
+// What an endpoint announces of its type in discovery (docs/interop.md):
+// KAIROS_TYPE_ANNOUNCE=object (default: the XTypes 1.2 TypeObject and
+// TypeIdentifier, PIDs 0x72 and 0x69), information (XTypes 1.3
+// TypeInformation, PID 0x75, which Cyclone DDS 0.10 rejects as invalid, and
+// then it discovers none of Kairos's endpoints), both, or none.
+struct TypeAnnouncement {
+  bool object, information;
+};
+TypeAnnouncement type_announcement() {
+  const char* env = std::getenv("KAIROS_TYPE_ANNOUNCE");
+  const std::string v = env && *env ? env : "object";
+  if (v == "object") return {true, false};
+  if (v == "information") return {false, true};
+  if (v == "both") return {true, true};
+  if (v == "none") return {false, false};
+  throw TransportError("KAIROS_TYPE_ANNOUNCE='" + v + "': expected object (the default), information, both or none");
+}
+}  // namespace
+
 fdds::Topic* Participant::topic(const std::string& name, const std::string& type) {
   auto it = topics_.find(name);
   if (it != topics_.end()) return it->second;
+  if (fdds::TypeSupport ts = participant_->find_type(type); !ts.empty()) {
+    const TypeAnnouncement a = type_announcement();
+    ts->auto_fill_type_object(a.object);
+    ts->auto_fill_type_information(a.information);
+  }
   auto* t = participant_->create_topic(name, type, fdds::TOPIC_QOS_DEFAULT);
   if (!t) throw TransportError("cannot create topic " + name + " of type " + type);
   topics_[name] = t;

@@ -1,0 +1,158 @@
+"""A second DDS implementation on the bus (it.interop). kairos-cyclone-peer, a
+C program against Cyclone DDS with its own types from idl/kairos.idl, replaces
+kairos-leader in a lockstep run of the paper's baseline, started by hand:
+
+  (b) it follows the plant's clock and publishes x0(k) on kairos/leader/state,
+      and the run must equal kairos-sim's value for value (the plant records
+      the leader state it received, so the x0 columns are Cyclone's samples);
+  (a) it records every sample of kairos/plant/state/<i>, kairos/agent/<i>/cmd
+      and kairos/clock, and every one must equal the run's telemetry.csv, with
+      none missing.
+
+Then a recorder-only peer joins a run of kairos-launch (with kairos-leader)
+before it starts, and everything it recorded, leader states included, must
+equal that run's telemetry."""
+import csv
+import json
+import math
+import os
+import subprocess
+import time
+
+import yaml
+
+from kairos_it import Launch, args, assert_no_leftovers, compare_telemetry, fail, new_run_id, run_sim
+
+HORIZON = 15
+
+
+def numbers(values):
+    return ",".join(repr(float(v)) for v in values)
+
+
+def leader_options(scenario):
+    ld = scenario["leader"]
+    if ld.get("model") != "forced_oscillator":
+        fail(f"the Cyclone leader implements forced_oscillator only, not {ld.get('model')}")
+    return ["--leader-x0", numbers(ld["x0"]), *[x for key in ("stiffness", "damping", "amplitude", "frequency", "phase")
+                                                for x in (f"--leader-{key}", numbers(ld[key]))],
+            "--dt", repr(float(scenario["time"]["dt"]))]
+
+
+def read_telemetry(path):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    header = rows[0]
+    return [dict(zip(header, (float(v) for v in r))) for r in rows[1:]]
+
+
+def same(a, b):
+    return (math.isnan(a) and math.isnan(b)) or a == b
+
+
+def check_recording(path, telemetry, followers, with_leader):
+    """Every recorded sample equals its telemetry row; every row has its samples."""
+    seen = set()
+    with open(path) as f:
+        for line_no, line in enumerate(f, 1):
+            s = json.loads(line)
+            k, topic, i = s["step"], s["topic"], s["follower"]
+            if topic == "clock":
+                if s["action"] == "step":
+                    seen.add(("clock", 0, k))
+                if s["steps"] != len(telemetry) - 1:
+                    fail(f"{path}:{line_no}: clock says {s['steps']} steps, telemetry has {len(telemetry) - 1}")
+                continue
+            if not 0 <= k < len(telemetry):
+                fail(f"{path}:{line_no}: step {k} outside the telemetry")
+            row = telemetry[k]
+            if not same(s["t"], row["t"]):
+                fail(f"{path}:{line_no}: t = {s['t']}, telemetry {row['t']}")
+            fields = {"state": [(f"x{i}_", s.get("x"))],
+                      "leader": [("x0_", s.get("x"))],
+                      "cmd": [(f"uc{i}_", s.get("u")), (f"chi{i}_", s.get("chi")), (f"W{i}_", s.get("weights"))]}[topic]
+            for prefix, values in fields:
+                expected = [row[f"{prefix}{j}"] for j in range(len(values))]
+                if f"{prefix}{len(values)}" in row or not all(same(u, v) for u, v in zip(values, expected)):
+                    fail(f"{path}:{line_no}: {topic} {i} step {k}: {prefix}* = {values}, telemetry {expected}")
+            if topic == "cmd" and not (same(s["residual"], row[f"residual{i}"]) and same(s["sigma_min"], row[f"sigma{i}"])):
+                fail(f"{path}:{line_no}: cmd {i} step {k}: residual/sigma differ from the telemetry")
+            seen.add((topic, i, k))
+    wanted = [("state", i, k) for i in range(1, followers + 1) for k in range(len(telemetry))]
+    wanted += [("cmd", i, k) for i in range(1, followers + 1) for k in range(len(telemetry) - 1)]
+    wanted += [("clock", 0, k) for k in range(len(telemetry) - 1)]
+    if with_leader:
+        wanted += [("leader", 0, k) for k in range(len(telemetry) - 1)]
+    missing = [w for w in wanted if w not in seen]
+    if missing:
+        fail(f"{path}: {len(missing)} of {len(wanted)} samples never recorded, e.g. {missing[:5]}")
+    return len(seen)
+
+
+a = args()
+peer = os.path.join(a.bin, "kairos-cyclone-peer")
+scenario_file = os.path.join(a.scenarios, "paper-baseline.yaml")
+overrides = ["--set", f"time.horizon={HORIZON}"]
+sim_dir = os.path.join(a.work, "interop-sim")
+run_sim(a, "paper-baseline.yaml", sim_dir, overrides)
+with open(os.path.join(sim_dir, "scenario.resolved.yaml")) as f:
+    scenario = yaml.safe_load(f)
+N = len(scenario["followers"])
+
+# (b) + (a): the Cyclone peer is the leader and the recorder.
+run_id = new_run_id()
+run_dir = os.path.join(a.work, "interop")
+os.makedirs(run_dir, exist_ok=True)
+recording = os.path.join(run_dir, "cyclone.jsonl")
+common = ["--scenario", scenario_file, *overrides, "--run-dir", run_dir, "--run-id", str(run_id),
+          "--domain", str(a.domain), "--step-timeout", "10"]
+procs, logs = [], []
+try:
+    peer_log = open(os.path.join(run_dir, "kairos-cyclone-peer.log"), "w")
+    procs.append(subprocess.Popen([peer, "--domain", str(a.domain), "--run-id", str(run_id), "--followers", str(N),
+                                   "--record", recording, *leader_options(scenario)], stdout=peer_log, stderr=peer_log))
+    kairos = [("kairos-plant", [])] + ([("kairos-attacker", [])] if scenario.get("attacks") else [])
+    kairos += [("kairos-agent", ["--id", str(i)]) for i in range(1, N + 1)]
+    for name, extra in kairos:
+        log = open(os.path.join(run_dir, f"{name}{'-' + extra[1] if extra else ''}.log"), "w")
+        procs.append(subprocess.Popen([os.path.join(a.bin, name), *common, *extra], stdout=log, stderr=log))
+    deadline = time.time() + 120
+    codes = [p.wait(timeout=max(1, deadline - time.time())) for p in procs]
+except subprocess.TimeoutExpired:
+    fail("the run with the Cyclone leader did not finish within 120 s")
+finally:
+    for p in procs:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+assert_no_leftovers(run_id)
+if any(codes):
+    with open(os.path.join(run_dir, "kairos-cyclone-peer.log")) as f:
+        fail(f"exit codes {codes} (kairos-cyclone-peer first); its log: {f.read()}")
+diff = compare_telemetry(os.path.join(sim_dir, "telemetry.csv"), os.path.join(run_dir, "telemetry.csv"))
+if diff:
+    fail("the run led by the Cyclone leader differs from kairos-sim: " + diff)
+telemetry = read_telemetry(os.path.join(run_dir, "telemetry.csv"))
+led = check_recording(recording, telemetry, N, with_leader=False)
+
+# (a) again, beside kairos-leader: a recorder that only listens.
+run_id = new_run_id()
+out = os.path.join(a.work, "interop-launch")
+recording = os.path.join(a.work, "interop-launch.jsonl")
+with open(os.path.join(a.work, "interop-listener.log"), "w") as log:
+    listener = subprocess.Popen([peer, "--domain", str(a.domain), "--run-id", str(run_id), "--followers", str(N),
+                                 "--record", recording], stdout=log, stderr=log)
+    try:
+        with Launch(a, "paper-baseline.yaml", out, run_id, overrides) as launch:
+            code, launch_log = launch.wait(timeout=120)
+        listened = listener.wait(timeout=30)
+    finally:
+        if listener.poll() is None:
+            listener.kill()
+            listener.wait()
+assert_no_leftovers(run_id)
+if code != 0 or listened != 0:
+    fail(f"kairos-launch exit {code}, listener exit {listened}: {launch_log[-2000:]}")
+heard = check_recording(recording, read_telemetry(os.path.join(out, "telemetry.csv")), N, with_leader=True)
+print(f"OK: the Cyclone leader's run equals kairos-sim ({len(telemetry)} rows); its {led} recorded samples and a "
+      f"listener's {heard} beside kairos-leader equal the telemetry, none missing")
