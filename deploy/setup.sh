@@ -10,7 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy python3-yaml
   libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless fastdds-tools
-  iproute2 procps openssl libssl-dev stress-ng
+  iproute2 procps openssl libssl-dev stress-ng libsqlite3-dev
   clang-14 libclang-rt-14-dev
   cyclonedds-dev cyclonedds-tools
 )

@@ -11,10 +11,22 @@
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 set(KAIROS_IDL_OUT ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(KAIROS_IDL_TYPEOBJECT_RUN ${CMAKE_CURRENT_BINARY_DIR}/generated-typeobject)
+# The generated TypeObject code does not compile with clang 14 (Fast DDS
+# 2.9's dynamic-types headers make fastcdr's own comparisons ambiguous), so
+# the clang builds (the fuzzers) go without: their processes announce type
+# names only.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set(KAIROS_TYPE_OBJECTS_DEFAULT ON)
+else()
+  set(KAIROS_TYPE_OBJECTS_DEFAULT OFF)
+endif()
+option(KAIROS_TYPE_OBJECTS "Generate the types' TypeObjects and announce them in discovery" ${KAIROS_TYPE_OBJECTS_DEFAULT})
 set(KAIROS_IDL_SOURCES
   ${KAIROS_IDL_OUT}/kairos.cxx
-  ${KAIROS_IDL_OUT}/kairosPubSubTypes.cxx
-  ${KAIROS_IDL_OUT}/kairosTypeObject.cxx)
+  ${KAIROS_IDL_OUT}/kairosPubSubTypes.cxx)
+if(KAIROS_TYPE_OBJECTS)
+  list(APPEND KAIROS_IDL_SOURCES ${KAIROS_IDL_OUT}/kairosTypeObject.cxx)
+endif()
 add_custom_command(
   OUTPUT ${KAIROS_IDL_OUT}/kairos.cxx ${KAIROS_IDL_OUT}/kairosPubSubTypes.cxx
          ${KAIROS_IDL_OUT}/kairos.h ${KAIROS_IDL_OUT}/kairosPubSubTypes.h
@@ -34,4 +46,7 @@ add_custom_command(
 add_library(kairos_idl STATIC ${KAIROS_IDL_SOURCES})
 target_include_directories(kairos_idl SYSTEM PUBLIC ${KAIROS_IDL_OUT})
 target_link_libraries(kairos_idl PUBLIC fastrtps fastcdr)
+if(KAIROS_TYPE_OBJECTS)
+  target_compile_definitions(kairos_idl PUBLIC KAIROS_TYPE_OBJECTS=1)
+endif()
 set_target_properties(kairos_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)

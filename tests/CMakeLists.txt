@@ -19,8 +19,9 @@ add_executable(kairos_unit_tests
   test_batch.cpp
   test_transient_plan.cpp
   test_ring_buffer.cpp
+  test_recording.cpp
 )
-target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core kairos_security kairos_launch GTest::gtest_main kairos_warnings)
+target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core kairos_security kairos_launch kairos_recording GTest::gtest_main kairos_warnings)
 target_compile_definitions(kairos_unit_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
 gtest_discover_tests(kairos_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
@@ -111,6 +112,9 @@ add_test(NAME it.crash_realtime COMMAND ${PYTHON3} ${IT}/test_crash_realtime.py 
 # Namespace mode needs root (CI runs as root): namespaces, a bridge, UDP across them.
 add_test(NAME it.netns COMMAND ${PYTHON3} ${IT}/test_netns.py ${IT_ARGS} --domain 25)
 add_test(NAME cli.emit_deployments COMMAND ${PYTHON3} ${IT}/test_emit.py ${IT_ARGS})
+# kairos-record / kairos-echo --from / kairos-replay on a lockstep run.
+add_test(NAME it.record COMMAND ${PYTHON3} ${IT}/test_record.py ${IT_ARGS} --domain 56)
+set_tests_properties(it.record PROPERTIES TIMEOUT 300 LABELS integration)
 # A foreign DDS peer (Cyclone DDS) as the run's leader and recorder; skipped where Cyclone is absent.
 add_subdirectory(interop)
 if(TARGET kairos-cyclone-peer)

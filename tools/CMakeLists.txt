@@ -24,3 +24,15 @@ target_link_libraries(kairos-echo PRIVATE kairos_dds kairos_warnings)
 # kairos-intruder: security experiments, an outsider trying to read and forge.
 add_executable(kairos-intruder kairos_intruder_main.cpp intruder.cpp)
 target_link_libraries(kairos-intruder PRIVATE kairos_dds kairos_warnings)
+
+# Bus recordings: kairos-record writes one SQLite file (recording.hpp, no DDS
+# in it), kairos-echo --from reads it, kairos-replay republishes it.
+find_package(SQLite3 REQUIRED)
+add_library(kairos_recording recording.cpp sample_json.cpp)
+target_include_directories(kairos_recording PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(kairos_recording PUBLIC SQLite::SQLite3 kairos_idl nlohmann_json::nlohmann_json PRIVATE kairos_warnings)
+target_link_libraries(kairos-echo PRIVATE kairos_recording)
+add_executable(kairos-record kairos_record_main.cpp recorder.cpp)
+target_link_libraries(kairos-record PRIVATE kairos_dds kairos_recording kairos_warnings)
+add_executable(kairos-replay kairos_replay_main.cpp)
+target_link_libraries(kairos-replay PRIVATE kairos_dds kairos_recording kairos_warnings)

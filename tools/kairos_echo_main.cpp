@@ -14,60 +14,16 @@
 #include "kairos/dds/process.hpp"
 #include "kairos/dds/topic_types.hpp"
 #include "kairos/dds/topics.hpp"
+#include "cdr.hpp"
+#include "recording.hpp"
+#include "sample_json.hpp"
 
 namespace msg = kairos::msg;
 using namespace kairos::dds;
 using nlohmann::json;
+using kairos::tools::to_json;
 
 namespace {
-
-json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-json vec(const std::vector<double>& v) {
-  json a = json::array();
-  for (double x : v) a.push_back(num(x));
-  return a;
-}
-json head(const msg::StepStamp& s, const std::string& topic) {
-  return {{"topic", topic}, {"run_id", s.run_id()}, {"step", s.step()}, {"t", s.t()}};
-}
-
-json to_json(const msg::State& m, const std::string& t) { auto j = head(m.stamp(), t); j["follower"] = m.follower(); j["x"] = vec(m.x()); return j; }
-json to_json(const msg::LeaderState& m, const std::string& t) { auto j = head(m.stamp(), t); j["x"] = vec(m.x()); return j; }
-json to_json(const msg::Status& m, const std::string& t) {
-  auto j = head(m.stamp(), t);
-  j["follower"] = m.follower();
-  j["shifted_state"] = vec(m.shifted_state());
-  j["input_diagonal"] = vec(m.input_diagonal());
-  j["disturbance_diagonal"] = vec(m.disturbance_diagonal());
-  j["last_command"] = vec(m.last_command());
-  return j;
-}
-json to_json(const msg::Command& m, const std::string& t) {
-  auto j = head(m.stamp(), t);
-  j["follower"] = m.follower();
-  j["u"] = vec(m.u());
-  j["saturated"] = m.saturated();
-  j["chi"] = vec(m.chi());
-  j["weights"] = vec(m.weights());
-  j["residual"] = num(m.residual());
-  j["sigma_min"] = num(m.sigma_min());
-  j["handovers_accepted"] = m.handovers_accepted();
-  j["handovers_rejected"] = m.handovers_rejected();
-  return j;
-}
-json to_json(const msg::Attack& m, const std::string& t) { auto j = head(m.stamp(), t); j["follower"] = m.follower(); j["u"] = vec(m.u()); return j; }
-json to_json(const msg::Clock& m, const std::string& t) {
-  auto j = head(m.stamp(), t);
-  j["action"] = m.action() == msg::CLOCK_STOP ? "stop" : "step";
-  j["steps"] = m.steps();
-  return j;
-}
-json to_json(const msg::Report& m, const std::string& t) {
-  auto j = head(m.stamp(), t);
-  j["follower"] = m.follower();
-  j["report"] = json::parse(m.json().to_string(), nullptr, false);
-  return j;
-}
 
 template <class T, class P>
 int echo(Participant& p, const std::string& topic, long count, double duration) {
@@ -91,6 +47,29 @@ int echo(Participant& p, const std::string& topic, long count, double duration) 
   return 0;
 }
 
+// --from FILE: a recording's samples (of `topic` only, when given), each with its receive time.
+int echo_recording(const std::string& path, const std::string& topic, long count) {
+  kairos::tools::RecordingReader file(path);
+  long printed = 0, bad = 0;
+  file.for_each(topic, [&](const kairos::tools::RecordedSample& s) {
+    const auto line = visit_topic_type(s.topic, [&]<class T, class P>() -> std::optional<json> {
+      T m;
+      if (!kairos::tools::from_cdr<T, P>(s.cdr, m)) return std::nullopt;
+      return to_json(m, s.topic);
+    });
+    if (!line || !*line) {
+      ++bad;
+      return true;
+    }
+    json j = **line;
+    j["received_unix_ns"] = s.received_unix_ns;
+    std::printf("%s\n", j.dump().c_str());
+    return count <= 0 || ++printed < count;
+  });
+  if (bad) std::fprintf(stderr, "kairos-echo: %ld sample(s) of %s could not be decoded\n", bad, path.c_str());
+  return bad ? kExitFailure : 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -98,10 +77,11 @@ int main(int argc, char** argv) {
       "kairos-echo: watch a running Kairos system.\n"
       "  kairos-echo [--run-id ID] TOPIC     print every sample of TOPIC as a JSON line\n"
       "  kairos-echo --graph [--run-id ID]   print the discovered participants with their readers and writers\n"
+      "  kairos-echo --from FILE [TOPIC]     print a kairos-record recording (every topic, or TOPIC)\n"
       "Topics: kairos/plant/state/<i>, kairos/leader/state, kairos/agent/<i>/status, kairos/agent/<i>/cmd,\n"
       "kairos/agent/<i>/report, kairos/attack/<i>, kairos/clock. Readers are best-effort, so watching never\n"
       "slows a run. The run id is printed by kairos-launch and stored in summary.json (run_id)."};
-  std::string topic, transport = "default", security_dir, identity = "observer";
+  std::string topic, transport = "default", security_dir, identity = "observer", from;
   int domain = 0;
   unsigned long long run_id = 0;
   long count = 0;
@@ -115,15 +95,17 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration, "stop after this many seconds");
   app.add_option("--security", security_dir, "DDS-Security artifacts of the run (a secure run shows nothing to an unsecured reader)");
   app.add_option("--identity", identity, "identity to use from --security (a read-only one)")->capture_default_str();
+  app.add_option("--from", from, "print this recording (kairos-record) instead of a running system");
   app.add_flag("--graph", graph, "print the discovery graph (after --duration, default 2 s) instead of samples");
   try {
     app.parse(argc, argv);
-    if (!graph && topic.empty()) throw CLI::ValidationError("topic", "name a topic, or use --graph");
+    if (!graph && from.empty() && topic.empty()) throw CLI::ValidationError("topic", "name a topic, or use --graph");
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   install_stop_handlers();
   try {
+    if (!from.empty()) return echo_recording(from, topic, count);
     const std::string partition = run_id ? topics::run_partition(run_id) : "kairos.*";
     ParticipantOptions po = tool_participant_options(domain, "kairos-echo", transport, partition, security_dir, identity);
     DiscoveryObserver observer(partition);
@@ -143,6 +125,9 @@ int main(int argc, char** argv) {
   } catch (const kairos::security::SecurityError& e) {
     std::fprintf(stderr, "kairos-echo: security: %s\n", e.what());
     return kairos::dds::kExitSecurity;
+  } catch (const kairos::tools::RecordingError& e) {
+    std::fprintf(stderr, "kairos-echo: %s\n", e.what());
+    return kairos::dds::kExitFailure;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kairos-echo: %s\n", e.what());
     return kairos::dds::kExitTransport;

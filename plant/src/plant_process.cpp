@@ -104,6 +104,7 @@ class PlantProcess {
       if (const long n = a.reader().liveliness_losses(); n > 0) lost[a.reader().topic()] = n;
     publish_clock(steps_done_, msg::CLOCK_STOP);
     auto reports = collect_reports();
+    flush_outputs();
     auto summary = build_summary(s_, o_.scale, design_deadline(s_), stats, reports, loop_s);
     summary["mode"] = o_.mode;
     summary["run_id"] = o_.run_id;
@@ -170,6 +171,15 @@ class PlantProcess {
       return m;
     };
     await_peers(waiter_, o_.startup_timeout_s, "", missing);
+  }
+
+  // A reliable writer deleted early takes unacknowledged samples with it: every
+  // reader of the last states and of the stop (a late one, like kairos-record,
+  // too) gets 1 s to acknowledge them before the plant leaves.
+  void flush_outputs() {
+    const auto ack = std::chrono::milliseconds(1000);
+    clock_->wait_acknowledged(ack);
+    for (auto& w : states_) w->wait_acknowledged(ack);
   }
 
   void publish_clock(long k, msg::ClockAction action) {

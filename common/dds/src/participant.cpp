@@ -64,6 +64,9 @@ Participant::Participant(const ParticipantOptions& o) : options_(o) {
   if (factory->get_participant_qos_from_profile(o.profile, qos) != ReturnCode_t::RETCODE_OK)
     throw TransportError("no participant profile '" + o.profile + "' in " + o.profiles_file);
   qos.name(o.name);
+  if (auto& d = qos.wire_protocol().builtin.discovery_config;
+      o.announcement_period_s && d.discoveryProtocol == eprosima::fastrtps::rtps::DiscoveryProtocol_t::SIMPLE)
+    d.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(*o.announcement_period_s);
   if (o.security) {
     security::check_identity(*o.security);  // a bad file is named here, not as "initialization error"
     auto& props = qos.properties().properties();
@@ -177,6 +180,18 @@ void apply(Q& q, TopicKind kind) {
       q.history().depth = 64;
       q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
       break;
+    case TopicKind::Record:
+      q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+      q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+      break;
+    case TopicKind::Replay:
+      q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+      q.resource_limits().max_samples = 256;
+      q.resource_limits().allocated_samples = 64;
+      q.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(5, 0);
+      q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+      live(q);  // Kairos's own readers ask for a 2 s lease
+      break;
   }
 }
 }  // namespace
@@ -185,6 +200,10 @@ fdds::DataWriter* Participant::create_writer(const std::string& name, const std:
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
   apply(q, kind);
   q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
+  // A replay's writer blocks while its history is full of unacknowledged
+  // samples, and a reader acknowledges on a heartbeat: Fast DDS's default
+  // period (3 s) stalled a replay for seconds; 20 ms keeps it moving.
+  if (kind == TopicKind::Replay) q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 20000000);
   auto* w = publisher_->create_datawriter(topic(name, type), q, &signal_);
   if (!w) throw TransportError("cannot create a writer on " + name + " (not permitted, or bad QoS)");
   return w;

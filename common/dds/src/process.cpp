@@ -92,6 +92,7 @@ ParticipantOptions tool_participant_options(int domain, const std::string& name,
   p.profiles_file = profiles_file_for(transport);
   p.profile = "kairos";
   p.partition = partition;
+  p.announcement_period_s = 0.1;  // a tool waits for processes that start after it
   if (!security_dir.empty()) p.security = security::identity_files(security_dir, identity);
   return p;
 }

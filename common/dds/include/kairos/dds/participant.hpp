@@ -42,7 +42,15 @@
 
 namespace kairos::dds {
 
-enum class TopicKind { Stream, Latest, Report, Observe };
+// Stream: lockstep samples (reliable, transient-local, keep last 64).
+// Latest: real-time samples (reliable, volatile, keep last 1).
+// Report: end-of-run records (reliable, transient-local, keep last 1).
+// Observe: a watcher's reader (best effort, volatile, keep last 64).
+// Record: a recorder's reader that loses nothing it is sent (reliable,
+//   transient-local, keep all).
+// Replay: a writer that blocks (up to 5 s) instead of overwriting what its
+//   readers have not acknowledged (reliable, transient-local, keep all, 256).
+enum class TopicKind { Stream, Latest, Report, Observe, Record, Replay };
 
 struct ParticipantOptions {
   int domain = 0;
@@ -57,6 +65,13 @@ struct ParticipantOptions {
   /// Only with `security`: authentication and encryption but no access
   /// control plugin (kairos-intruder uses it to show that peers still refuse it).
   bool security_without_access_control = false;
+  /// With multicast discovery: announce this participant every this many
+  /// seconds instead of the profile's period (1 s). For tools that join a
+  /// run and wait (kairos-record, kairos-echo): Fast DDS 2.9 can miss the one
+  /// directed announcement a waiting participant sends a process that has
+  /// just started, which then learns of it only at its next periodic
+  /// announcement, up to 1 s (500 lockstep steps) later (docs/interop.md).
+  std::optional<double> announcement_period_s;
   /// Optional: told about every participant, reader and writer discovered.
   eprosima::fastdds::dds::DomainParticipantListener* discovery_listener = nullptr;
 };

@@ -1,0 +1,31 @@
+#pragma once
+// kairos-record's work: one reader per recorded topic, every sample taken as
+// it arrives and committed every 20 ms into a RecordingWriter, until the run
+// stops (the plant's clock said stop and its writers are gone), a duration
+// ends, or SIGINT/SIGTERM.
+#include <string>
+#include <vector>
+
+#include "kairos/dds/participant.hpp"
+#include "recording.hpp"
+
+namespace kairos::tools {
+
+struct RecorderOptions {
+  unsigned long long run_id = 0;
+  std::string mode = "lockstep";  ///< lockstep: reliable keep-all readers; realtime: best effort (like kairos-echo)
+  double duration = 0;            ///< seconds; 0: until the run stops
+  double max_mb = 1024;           ///< for the message when the file is full
+  bool quiet = false;
+};
+
+/// The topics of a run with `followers` followers that match one of the
+/// shell `patterns` (every topic when there are none).
+std::vector<std::string> recorded_topics(int followers, const std::vector<std::string>& patterns);
+
+long long unix_ns();
+
+/// Records `topics` into `file`; returns the process exit code.
+int record(dds::Participant& p, RecordingWriter& file, const std::vector<std::string>& topics, const RecorderOptions& o);
+
+}  // namespace kairos::tools
