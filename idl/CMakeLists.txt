@@ -37,7 +37,7 @@ add_custom_command(
   VERBATIM)
 add_custom_command(
   OUTPUT ${KAIROS_IDL_OUT}/kairosTypeObject.cxx ${KAIROS_IDL_OUT}/kairosTypeObject.h
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${KAIROS_IDL_TYPEOBJECT_RUN}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${KAIROS_IDL_TYPEOBJECT_RUN} ${KAIROS_IDL_OUT}
   COMMAND ${FASTDDSGEN} -replace -typeobject -d ${KAIROS_IDL_TYPEOBJECT_RUN} ${CMAKE_CURRENT_SOURCE_DIR}/kairos.idl
   COMMAND ${CMAKE_COMMAND} -E copy ${KAIROS_IDL_TYPEOBJECT_RUN}/kairosTypeObject.cxx ${KAIROS_IDL_TYPEOBJECT_RUN}/kairosTypeObject.h ${KAIROS_IDL_OUT}
   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kairos.idl
