@@ -99,9 +99,9 @@ int main(int argc, char** argv) {
       return true;
     });
     for (auto& [t, o] : outlets) o.flush(5.0);
-    // Writers stay 1 s after the last acknowledgment: seen here, a reader
-    // that had not yet taken a writer's last samples lost them when that
-    // writer left at once.
+    // Writers stay 1 s after the last acknowledgment, so that readers can take
+    // the last samples before the writers leave (a precaution: its own effect
+    // was not measured; the 20 ms heartbeat is what made replays complete).
     p.wait_until([] { return false; }, after(1.0), &stop_requested());
     std::fprintf(stderr, "kairos-replay: %lld samples republished from %s%s\n", written, file.c_str(),
                  bad ? (", " + std::to_string(bad) + " could not be decoded").c_str() : "");
