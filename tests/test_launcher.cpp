@@ -16,6 +16,7 @@
 #include "launch/report.hpp"
 #include "launch/schedule.hpp"
 #include "launch/supervisor.hpp"
+#include "recording.hpp"
 
 namespace kairos::tools {
 namespace {
@@ -157,6 +158,44 @@ TEST(Plan, TheDiscoveryServerComesFirstAndEveryProcessUsesItsProfile) {
   fs::remove_all(dir);
 }
 
+TEST(Plan, TheRecorderStartsFirstWithTheRunsArgumentsAndEndsAfterIt) {
+  const auto dir = fs::temp_directory_path() / ("kairos-record-plan-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  LaunchOptions o;
+  o.domain = 7;
+  o.mode = "realtime";
+  o.record = true;
+  auto children = plan_processes(o, paper(), "/opt/k", "s.yaml", dir.string(), 1.0, 20005, "");
+  const auto planned = children.size();
+  add_recorder(children, o, paper(), "/opt/k", dir.string(), 20005, "");
+  ASSERT_EQ(children.size(), planned + 1);
+  const Child& rec = children.front();
+  EXPECT_EQ(rec.name, "kairos-record");
+  EXPECT_EQ(rec.argv[0], "/opt/k/kairos-record");
+  EXPECT_TRUE(rec.service && rec.ends_after_run);  // its end is no failure of the run; it is let finish
+  EXPECT_FALSE(rec.ready_marker.empty());
+  EXPECT_EQ(arg_after(rec, "--out"), recording_path(dir.string()));
+  EXPECT_EQ(arg_after(rec, "--run-id"), "20005");
+  EXPECT_EQ(arg_after(rec, "--domain"), "7");
+  EXPECT_EQ(arg_after(rec, "--mode"), "realtime");
+  EXPECT_EQ(arg_after(rec, "--followers"), std::to_string(paper().followers_count()));
+  EXPECT_EQ(arg_after(rec, "--topics"), "(none)");
+  EXPECT_EQ(arg_after(rec, "--security"), "(none)");
+  // With the Discovery Server, the recorder is its client too.
+  const std::string profile = add_discovery_server(children, dir.string(), 20005, false);
+  EXPECT_EQ(arg_after(children[1], "--transport"), profile);
+  // Secure: the read-only observer identity; chosen topics passed on; a pattern matching nothing refused.
+  o.record_topics = {"kairos/agent/*/cmd", "kairos/clock"};
+  std::vector<Child> secure;
+  add_recorder(secure, o, paper(), "/opt/k", dir.string(), 1, "/run/security");
+  EXPECT_EQ(arg_after(secure[0], "--security"), "/run/security");
+  EXPECT_EQ(arg_after(secure[0], "--identity"), "observer");
+  EXPECT_EQ(arg_after(secure[0], "--topics"), "kairos/agent/*/cmd,kairos/clock");
+  o.record_topics = {"kairos/agent/*/command"};
+  EXPECT_THROW(add_recorder(secure, o, paper(), "/opt/k", dir.string(), 1, ""), std::invalid_argument);
+  fs::remove_all(dir);
+}
+
 TEST(Options, CombinationsThatCannotWorkAreRefusedSayingWhy) {
   LaunchOptions o;
   EXPECT_EQ(invalid_combination(o, true), "--out is required");
@@ -169,6 +208,11 @@ TEST(Options, CombinationsThatCannotWorkAreRefusedSayingWhy) {
   EXPECT_EQ(invalid_combination(o, true), "");
   o.transport = "shm";
   EXPECT_NE(invalid_combination(o, true).find("shared memory does not cross network namespaces"), std::string::npos);
+  LaunchOptions e;
+  e.out = "deploy/out";
+  e.emit = "compose";
+  e.record = true;
+  EXPECT_NE(invalid_combination(e, true).find("--record with --emit"), std::string::npos);
 }
 
 TEST(Preflight, SecurityWithTheDiscoveryServerIsRefusedBeforeAnythingStarts) {
@@ -210,6 +254,69 @@ TEST(Report, TheLauncherAddsItsFieldsToWhatThePlantWrote) {
   EXPECT_FALSE(s.contains("process_faults"));
   std::ifstream in(dir / "summary.json");
   EXPECT_EQ(nlohmann::json::parse(in)["verdict"], s["verdict"]);  // written back
+  fs::remove_all(dir);
+}
+
+// A recording of steps `steps` of topic A and 0..2 of B; topics A and B asked for.
+void write_recording(const fs::path& file, const std::vector<long long>& steps) {
+  fs::remove(file);
+  RecordingWriter w(file.string(), {{"topics", "kairos/a,kairos/b"}}, 1LL << 30);
+  for (long long k : steps) w.add("kairos/a", k, k, 1, {1, 2});
+  for (long long k : {0, 1, 2, 2}) w.add("kairos/b", k, k, 0, {3});  // a repeated step counts once
+  w.commit();
+}
+
+TEST(Report, TheRecordingIsCompleteOnlyWhenItHoldsEveryStepALinkAccepted) {
+  const auto dir = fs::temp_directory_path() / ("kairos-recording-report-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const auto file = dir / "bus.sqlite";
+  const auto summary = nlohmann::json::parse(R"({
+    "plant_links": [{"topic": "kairos/a", "accepted": 3}],
+    "agents": [{"bus": {"links": [{"topic": "kairos/b", "accepted": 2}, {"topic": "kairos/a", "accepted": 4}]}}]})");
+  Child rec;
+  rec.name = "kairos-record";
+  rec.status = 0;  // exit 0
+  write_recording(file, {0, 1, 2, 3});
+  auto r = recording_report(file.string(), summary, rec);
+  EXPECT_TRUE(r["complete"].get<bool>()) << r.dump();
+  EXPECT_EQ(r["samples"], 8);
+  EXPECT_EQ(r["topics"]["kairos/a"]["accepted_by_a_link"], 4);  // the most of any link
+  EXPECT_EQ(r["topics"]["kairos/b"]["steps"], 3);
+  EXPECT_EQ(r["topics"]["kairos/b"]["missed_at_least"], 0);
+  write_recording(file, {0, 2});  // a link accepted 4 steps of kairos/a; 2 are held
+  r = recording_report(file.string(), summary, rec);
+  EXPECT_FALSE(r["complete"].get<bool>());
+  EXPECT_EQ(r["topics"]["kairos/a"]["missed_at_least"], 2);
+  EXPECT_EQ(r["missed_at_least"], 2);
+  write_recording(file, {0, 1, 2, 3});
+  rec.status = 6 << 8;  // exit 6: the recorder stopped (its file full)
+  EXPECT_FALSE(recording_report(file.string(), summary, rec)["complete"].get<bool>());
+  rec.status = 0;
+  EXPECT_TRUE(recording_report((dir / "none.sqlite").string(), summary, rec).contains("error"));
+  std::ofstream(dir / "junk.sqlite") << "not a recording";
+  const auto junk = recording_report((dir / "junk.sqlite").string(), summary, rec);
+  EXPECT_TRUE(junk.contains("error"));
+  EXPECT_FALSE(junk["complete"].get<bool>());
+  fs::remove_all(dir);
+}
+
+TEST(Supervisor, AServiceThatEndsAfterTheRunIsWaitedForThenStoppedGently) {
+  const auto dir = fs::temp_directory_path() / ("kairos-services-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  std::vector<Child> c(2);
+  c[0].name = "ends";  // ends by itself within the grace: exit 0, not signalled
+  c[0].argv = {"/bin/sh", "-c", "echo ready now; sleep 0.3"};
+  c[0].ready_marker = "ready ";
+  c[1].name = "lingers";  // never ends by itself: SIGTERM after the grace
+  c[1].argv = {"/bin/sh", "-c", "exec sleep 30"};
+  for (auto& x : c) x.service = x.ends_after_run = true;
+  Supervisor sup(c, dir.string(), nullptr);
+  sup.spawn_all(std::chrono::milliseconds(0));
+  EXPECT_EQ(last_marked(sup.log_path(sup.children()[0]), "ready "), "now");  // the next one started after the marker
+  sup.let_services_end(std::chrono::milliseconds(1500));
+  EXPECT_FALSE(sup.any_alive());
+  EXPECT_EQ(sup.children()[0].describe(), "exit 0");
+  EXPECT_EQ(sup.children()[1].describe(), "killed by signal 15 (Terminated)");
   fs::remove_all(dir);
 }
 

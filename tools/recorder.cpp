@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <fnmatch.h>
 #include <functional>
 #include <memory>
 
@@ -53,26 +52,6 @@ Channel channel(Participant& p, const std::string& topic, TopicKind kind, unsign
 }
 
 }  // namespace
-
-static std::vector<std::string> run_topics(int followers) {
-  std::vector<std::string> t{topics::clock(), topics::leader_state()};
-  for (int i = 1; i <= followers; ++i)
-    for (const auto& s : {topics::plant_state(i), topics::agent_status(i), topics::agent_command(i), topics::agent_report(i),
-                          topics::attack(i)})
-      t.push_back(s);
-  return t;
-}
-
-std::vector<std::string> recorded_topics(int followers, const std::vector<std::string>& patterns) {
-  std::vector<std::string> out;
-  for (const auto& t : run_topics(followers)) {
-    bool match = patterns.empty();
-    for (const auto& p : patterns) match = match || fnmatch(p.c_str(), t.c_str(), 0) == 0;
-    if (match) out.push_back(t);
-  }
-  return out;
-}
-
 
 int record(Participant& p, RecordingWriter& file, const std::vector<std::string>& topics, const RecorderOptions& o) {
   const TopicKind kind = o.mode == "lockstep" ? TopicKind::Record : TopicKind::Observe;

@@ -8,6 +8,7 @@
 
 #include "kairos/dds/participant.hpp"
 #include "recording.hpp"
+#include "topic_selection.hpp"
 
 namespace kairos::tools {
 
@@ -18,10 +19,6 @@ struct RecorderOptions {
   double max_mb = 1024;           ///< for the message when the file is full
   bool quiet = false;
 };
-
-/// The topics of a run with `followers` followers that match one of the
-/// shell `patterns` (every topic when there are none).
-std::vector<std::string> recorded_topics(int followers, const std::vector<std::string>& patterns);
 
 long long unix_ns();
 

@@ -1,8 +1,8 @@
 """kairos-record, kairos-echo --from and kairos-replay on a lockstep run of the
 paper's baseline (it.record):
 
-  1. a recorder started before kairos-launch holds every sample of every
-     topic: per topic, the distinct steps it holds are the counts the plant's
+  1. kairos-launch --record's recording holds every sample of every topic,
+     and its summary says so: per topic, the distinct steps it holds are the counts the plant's
      and the agents' links accepted (summary.json), and the recorded states
      and commands equal telemetry.csv value for value;
   2. kairos-replay --rate max republishes it into another run id, a second
@@ -53,24 +53,15 @@ def same(u, v):
     return (u is None and (v is None or math.isnan(v))) or u == v
 
 
-# 1. Everything, checked against the run's own counters and telemetry.
+# 1. kairos-launch --record: everything, checked against the run's own counters and telemetry.
 run_id = new_run_id()
-bus = os.path.join(work, "bus.sqlite")
-with open(os.path.join(work, "record.log"), "w") as log:
-    rec = recorder(bus, run_id, log)
-    try:
-        time.sleep(0.5)
-        # (inside: leaving Launch kills whatever still runs with this run id)
-        with Launch(a, "paper-baseline.yaml", os.path.join(work, "run"), run_id, ["--set", f"time.horizon={HORIZON}"]) as launch:
-            code, out = launch.wait(timeout=120)
-            recorded = rec.wait(timeout=30)
-    finally:
-        if rec.poll() is None:
-            rec.kill()
-            rec.wait()
+with Launch(a, "paper-baseline.yaml", os.path.join(work, "run"), run_id,
+            ["--set", f"time.horizon={HORIZON}", "--record"]) as launch:
+    code, out = launch.wait(timeout=120)
 assert_no_leftovers(run_id)
-if code != 0 or recorded != 0:
-    fail(f"kairos-launch exit {code}, kairos-record exit {recorded}: {out[-1500:]}")
+if code != 0:
+    fail(f"kairos-launch --record exit {code}: {out[-1500:]}")
+bus = os.path.join(work, "run", "bus.sqlite")
 with open(os.path.join(work, "run", "summary.json")) as f:
     summary = json.load(f)
 topics = by_topic(echo(bus))
@@ -79,6 +70,11 @@ for link in links:
     steps = {s["step"] for s in topics.get(link["topic"], [])}
     if len(steps) != link["accepted"]:
         fail(f"{link['topic']}: {len(steps)} distinct steps recorded, the run's link accepted {link['accepted']}")
+# The launcher's own account of the recording, against the file read here.
+account = summary.get("recording", {})
+if not account.get("complete") or account.get("samples") != sum(len(s) for s in topics.values()):
+    fail(f"summary.json recording {dict((k, v) for k, v in account.items() if k != 'topics')} disagrees with the file "
+         f"({sum(len(s) for s in topics.values())} samples)")
 expected = {f"kairos/plant/state/{i}" for i in range(1, N + 1)} | {f"kairos/agent/{i}/{x}" for i in range(1, N + 1) for x in
                                                                       ("cmd", "status", "report")}
 expected |= {"kairos/clock", "kairos/leader/state"} | {f"kairos/attack/{i}" for i in range(1, N + 1)}

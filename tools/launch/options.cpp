@@ -72,6 +72,14 @@ void add_launch_options(CLI::App& app, LaunchOptions& o) {
                  "so that other load on the host cannot delay a real-time step; needs root (or CAP_SYS_NICE,\n"
                  "CAP_IPC_LOCK); 0: normal")
       ->check(CLI::Range(0, 99))->capture_default_str();
+  auto* rec = app.add_flag("--record", o.record,
+               "record every sample on the bus beside the telemetry, into <run-dir>/bus.sqlite: kairos-record starts\n"
+               "before the other processes and ends after them; summary.json's \"recording\" says what it holds and\n"
+               "whether a link accepted a step it lacks. Read it with kairos-echo --from FILE (docs/interop.md)")
+      ->group("Recording");
+  app.add_option("--record-topics", o.record_topics,
+                 "with --record: only these topics (shell patterns, comma-separated, e.g. 'kairos/agent/*/cmd')")
+      ->delimiter(',')->needs(rec)->group("Recording");
   app.add_flag("--quiet,-q", o.quiet, "print only the results");
 }
 
@@ -81,6 +89,8 @@ std::string invalid_combination(const LaunchOptions& o, bool is_root) {
     return "--isolation netns needs UDP: shared memory does not cross network namespaces";
   if (!o.partitions.empty() && o.isolation != "netns") return "--partition needs --isolation netns";
   if (o.isolation == "netns" && !is_root) return "--isolation netns needs root (it creates network namespaces)";
+  if (o.record && !o.emit.empty())
+    return "--record with --emit: deployment files hold no recorder; start kairos-record beside the deployment";
   return "";
 }
 

@@ -26,6 +26,8 @@ struct LaunchOptions {
   int valid_days = 30;
   int startup_attempts = 5;  ///< secure runs: startups that never matched are retried
   int realtime_priority = 0;  ///< every process under SCHED_FIFO at this priority (0: normal)
+  bool record = false;                     ///< --record: kairos-record beside the run, into <run-dir>/bus.sqlite
+  std::vector<std::string> record_topics;  ///< --record-topics: shell patterns (default: every topic)
 };
 
 /// Declares every option on `app` (with its help text).

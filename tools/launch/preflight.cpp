@@ -11,6 +11,7 @@
 #include "kairos/dds/participant.hpp"
 #include "kairos/files.hpp"
 #include "kairos/security/artifacts.hpp"
+#include "topic_selection.hpp"
 
 namespace fs = std::filesystem;
 
@@ -71,6 +72,29 @@ std::vector<Child> plan_processes(const LaunchOptions& o, const Scenario& s, con
   for (int i = 1; i <= s.followers_count(); ++i)
     children.push_back({"kairos-agent-" + std::to_string(i), priority(args({bin + "/kairos-agent", "--id", std::to_string(i)}), 0)});
   return children;
+}
+
+std::string recording_path(const std::string& dir) { return (fs::path(dir) / "bus.sqlite").string(); }
+
+void add_recorder(std::vector<Child>& children, const LaunchOptions& o, const Scenario& s, const std::string& bin,
+                  const std::string& dir, unsigned long long run_id, const std::string& security_dir) {
+  if (recorded_topics(s.followers_count(), o.record_topics).empty())
+    throw std::invalid_argument("--record-topics matches no topic of a run with " + std::to_string(s.followers_count()) +
+                                " followers (topics are kairos/clock, kairos/leader/state, kairos/plant/state/<i>, "
+                                "kairos/agent/<i>/{status,cmd,report}, kairos/attack/<i>)");
+  Child rec{"kairos-record",
+            {bin + "/kairos-record", "--out", recording_path(dir), "--run-id", std::to_string(run_id), "--followers",
+             std::to_string(s.followers_count()), "--domain", std::to_string(o.domain), "--mode", o.mode, "--transport", o.transport}};
+  if (!o.record_topics.empty()) {
+    std::string list;
+    for (const auto& t : o.record_topics) list += (list.empty() ? "" : ",") + t;
+    rec.argv.insert(rec.argv.end(), {"--topics", list});
+  }
+  if (!security_dir.empty()) rec.argv.insert(rec.argv.end(), {"--security", security_dir, "--identity", "observer"});
+  rec.service = true;
+  rec.ends_after_run = true;
+  rec.ready_marker = "kairos-record: recording ";
+  children.insert(children.begin(), rec);
 }
 
 std::string add_discovery_server(std::vector<Child>& children, const std::string& dir, unsigned long long run_id, bool in_netns) {

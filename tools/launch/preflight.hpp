@@ -33,6 +33,17 @@ std::vector<std::string> identities_needed(const Scenario& s);
 std::vector<Child> plan_processes(const LaunchOptions& o, const Scenario& s, const std::string& bin, const std::string& scenario_file,
                                   const std::string& dir, double scale, unsigned long long run_id, const std::string& security_dir);
 
+/// Where --record puts a run's bus recording: <dir>/bus.sqlite.
+std::string recording_path(const std::string& dir);
+
+/// --record: puts kairos-record first (before the run's processes, which
+/// start once its readers exist), recording `o.record_topics` (default:
+/// every topic) of the run into recording_path(dir) with the run's domain,
+/// mode, transport and, when secure, the read-only observer identity. It is
+/// a service that ends by itself after the run.
+void add_recorder(std::vector<Child>& children, const LaunchOptions& o, const Scenario& s, const std::string& bin,
+                  const std::string& dir, unsigned long long run_id, const std::string& security_dir);
+
 /// --discovery server: writes the client profile (the server's address and
 /// a port of this run) into the run directory, points every process at it
 /// and puts fast-discovery-server first. `in_netns`: the server lives in the

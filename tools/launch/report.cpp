@@ -2,8 +2,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 #include "kairos/files.hpp"
+#include "preflight.hpp"
+#include "recording.hpp"
 
 namespace fs = std::filesystem;
 
@@ -16,7 +19,71 @@ nlohmann::json read_json(const fs::path& path) {
   auto j = nlohmann::json::parse(in, nullptr, false);
   return j.is_discarded() ? nlohmann::json(nullptr) : j;
 }
+
+// Per topic, the most steps one of the run's links accepted.
+std::map<std::string, long long> accepted_per_topic(const nlohmann::json& summary) {
+  std::map<std::string, long long> most;
+  auto add = [&most](const nlohmann::json& links) {
+    if (!links.is_array()) return;
+    for (const auto& l : links)
+      if (l.contains("topic") && l.contains("accepted") && l["accepted"].is_number_integer()) {
+        auto& m = most[l["topic"].get<std::string>()];
+        m = std::max(m, l["accepted"].get<long long>());
+      }
+  };
+  if (summary.contains("plant_links")) add(summary["plant_links"]);
+  if (summary.contains("agents") && summary["agents"].is_array())
+    for (const auto& a : summary["agents"])
+      if (a.contains("bus") && a["bus"].contains("links")) add(a["bus"]["links"]);
+  return most;
+}
+
 }  // namespace
+
+nlohmann::json recording_report(const std::string& file, const nlohmann::json& summary, const Child& recorder) {
+  nlohmann::json r{{"file", file}, {"recorder", recorder.describe()}, {"complete", false}};
+  if (!fs::exists(file)) return r["error"] = "no recording was written (see logs/kairos-record.log)", r;
+  try {
+    const RecordingReader rec(file);
+    std::map<std::string, std::set<long long>> steps;
+    std::map<std::string, long long> samples;
+    rec.for_each("", [&](const RecordedSample& s) {
+      steps[s.topic].insert(s.step);
+      ++samples[s.topic];
+      return true;
+    });
+    // The topics it was asked for (meta "topics"), recorded or not.
+    std::set<std::string> asked;
+    const auto& meta = rec.meta();
+    if (const auto t = meta.find("topics"); t != meta.end())
+      for (std::size_t at = 0; at <= t->second.size();) {
+        const auto comma = std::min(t->second.find(',', at), t->second.size());
+        if (comma > at) asked.insert(t->second.substr(at, comma - at));
+        at = comma + 1;
+      }
+    const auto accepted = accepted_per_topic(summary);
+    long long total = 0, missed = 0;
+    nlohmann::json topics = nlohmann::json::object();
+    for (const auto& topic : asked) {
+      const long long distinct = static_cast<long long>(steps[topic].size());
+      nlohmann::json t{{"samples", samples[topic]}, {"steps", distinct}};
+      if (const auto a = accepted.find(topic); a != accepted.end()) {
+        t["accepted_by_a_link"] = a->second;
+        t["missed_at_least"] = std::max(0LL, a->second - distinct);
+        missed += t["missed_at_least"].get<long long>();
+      }
+      total += samples[topic];
+      topics[topic] = t;
+    }
+    r["samples"] = total;
+    r["topics"] = topics;
+    r["missed_at_least"] = missed;
+    r["complete"] = recorder.succeeded() && missed == 0 && !asked.empty();
+  } catch (const std::exception& e) {
+    r["error"] = e.what();
+  }
+  return r;
+}
 
 nlohmann::json finish_summary(const LaunchOptions& o, const std::string& dir, const std::vector<Child>& children,
                               const ProcessSchedule& schedule, const RunOutcome& r) {
@@ -39,6 +106,9 @@ nlohmann::json finish_summary(const LaunchOptions& o, const std::string& dir, co
   nlohmann::json events = r.events;
   for (const auto& e : schedule.events()) events.push_back(e);
   if (!events.empty()) s["process_faults"] = events;
+  if (o.record)
+    for (const auto& c : children)
+      if (c.name == "kairos-record") s["recording"] = recording_report(recording_path(dir), s, c);
   if (!r.failure.empty()) {
     s["failure"] = r.failure;
     s["verdict"] = "FAILED: " + r.failure;

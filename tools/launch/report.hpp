@@ -22,6 +22,16 @@ struct RunOutcome {
   nlohmann::json events = nlohmann::json::array();  ///< crashes, restarts, startup retries
 };
 
+/// What a --record run's recording holds, for summary.json's "recording":
+/// the file, the recorder's exit status, samples and distinct steps per
+/// recorded topic, and per topic the most steps any of the run's links
+/// accepted (`summary`'s plant_links and agents[].bus.links). Every step a
+/// link accepted was on the bus, so a topic with fewer distinct steps than
+/// that missed at least the difference ("missed_at_least"); "complete" when
+/// the recorder ended well and no topic missed any. Never throws: a file that
+/// cannot be read is reported as such.
+nlohmann::json recording_report(const std::string& file, const nlohmann::json& summary, const Child& recorder);
+
 /// Reads <dir>/summary.json (or starts from {}), adds the launcher's fields
 /// (docs/outputs.md) and writes it back atomically. Returns it.
 nlohmann::json finish_summary(const LaunchOptions& o, const std::string& dir, const std::vector<Child>& children,

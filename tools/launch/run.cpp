@@ -164,6 +164,7 @@ class RunWatch {
     }
     for (auto& c : sup_.children())
       if (c.running && !c.service) out_.failure = c.name + " did not exit after the run and was killed";
+    sup_.let_services_end(milliseconds(5000));  // the recorder: once the run's writers are gone
     sup_.stop_all(SIGKILL, milliseconds(0));
     for (auto& c : sup_.children())
       if (c.failed() && out_.failure.empty()) out_.failure = c.name + " " + c.describe();
@@ -184,12 +185,18 @@ class RunWatch {
   std::string last_line_;
 };
 
+// A recording of an earlier run or startup attempt (kairos-record never overwrites one).
+void remove_recording(const std::string& dir) {
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(recording_path(dir) + suffix);
+}
+
 // The run directory before a run: the resolved scenario in, old results out.
 std::string prepare_run_dir(const std::string& dir, const std::string& resolved) {
   fs::create_directories(fs::path(dir) / "logs");
   const std::string scenario_file = (fs::path(dir) / "scenario.resolved.yaml").string();
   write_atomically(scenario_file, resolved);
   for (const char* f : {"summary.json", "attacker.json", "telemetry.csv"}) fs::remove(fs::path(dir) / f);
+  remove_recording(dir);
   return scenario_file;
 }
 
@@ -205,6 +212,22 @@ std::vector<Partition> partitions_of(const LaunchOptions& o, const std::vector<C
   return out;
 }
 
+// One line on the recording; a warning when it is not complete.
+void say_what_was_recorded(const nlohmann::json& rec, bool quiet) {
+  const std::string file = rec.value("file", std::string("?"));
+  if (rec.value("complete", false)) {
+    if (!quiet)
+      std::fprintf(stderr, "kairos-launch: recorded %lld samples on %zu topics in %s\n", rec.value("samples", 0LL),
+                   rec.contains("topics") ? rec["topics"].size() : std::size_t{0}, file.c_str());
+    return;
+  }
+  std::string why = rec.contains("error") ? rec["error"].get<std::string>() : "";
+  if (why.empty() && rec.value("recorder", std::string()) != "exit 0") why = "kairos-record " + rec.value("recorder", std::string("?"));
+  if (why.empty()) why = "at least " + std::to_string(rec.value("missed_at_least", 0LL)) + " samples the run's links accepted are missing";
+  std::fprintf(stderr, "kairos-launch: warning: the recording %s is not complete: %s (summary.json \"recording\")\n", file.c_str(),
+               why.c_str());
+}
+
 }  // namespace
 
 RunResult launch_one(const LaunchOptions& o, const Scenario& scenario, const std::string& resolved, double scale,
@@ -214,6 +237,7 @@ RunResult launch_one(const LaunchOptions& o, const Scenario& scenario, const std
   out.security_dir = prepare_security(o, scenario, dir);
   auto children = plan_processes(o, scenario, o.bin_dir.empty() ? self_dir() : o.bin_dir, scenario_file, dir, scale, run_id,
                                  out.security_dir);
+  if (o.record) add_recorder(children, o, scenario, o.bin_dir.empty() ? self_dir() : o.bin_dir, dir, run_id, out.security_dir);
   std::unique_ptr<NetnsFabric> fabric;  // namespace mode: one namespace per process, a bridge between them
   if (o.isolation == "netns") {
     char tag[16];
@@ -253,6 +277,7 @@ RunResult launch_one(const LaunchOptions& o, const Scenario& scenario, const std
                  out.failure.c_str());
     out.events.push_back({{"process", "all"}, {"event", "startup retried"}, {"attempt", attempt}, {"failure", out.failure}});
     sup.reset_for_attempt(attempt);
+    remove_recording(dir);
     out.failure.clear();
     out.code = 0;
     sup.spawn_all(spacing);
@@ -262,6 +287,7 @@ RunResult launch_one(const LaunchOptions& o, const Scenario& scenario, const std
   out.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
   RunResult r{out.code, finish_summary(o, dir, sup.children(), schedule, out)};
+  if (r.summary.contains("recording")) say_what_was_recorded(r.summary["recording"], o.quiet);
   if (out.code == 0 && !o.no_plots) {
     const auto p = sim::draw_plots("run", dir);
     if (!p.ok) std::fprintf(stderr, "kairos-launch: %s\n", p.message.c_str());

@@ -82,8 +82,32 @@ void Supervisor::spawn(Child& c, const std::string& log) {
 void Supervisor::spawn_all(std::chrono::milliseconds spacing) {
   for (auto& c : children_) {
     spawn(c, log_path(c));
-    if (c.service) std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the server listens before its clients start
+    if (c.service && c.ready_marker.empty())
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the server listens before its clients start
+    if (!c.ready_marker.empty()) {
+      const auto end = Clock::now() + std::chrono::seconds(5);
+      while (Clock::now() < end && last_marked(log_path(c), c.ready_marker).empty()) {
+        reap();
+        if (!c.running) break;  // it failed to start; the run goes on without it
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    }
     std::this_thread::sleep_for(spacing);
+  }
+}
+
+void Supervisor::let_services_end(std::chrono::milliseconds grace) {
+  auto lingering = [this] {
+    for (const auto& c : children_)
+      if (c.running && c.ends_after_run) return true;
+    return false;
+  };
+  for (int round = 0; round < 2 && lingering(); ++round) {
+    if (round == 1)
+      for (auto& c : children_)
+        if (c.running && c.ends_after_run) kill(c.pid, SIGTERM);
+    const auto end = Clock::now() + (round == 0 ? grace : std::chrono::milliseconds(3000));
+    while (lingering() && Clock::now() < end) reap(), std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
 }
 

@@ -19,7 +19,9 @@ struct Child {
   bool running = false;
   int status = 0;               ///< waitpid status
   bool expected_death = false;  ///< killed by a scheduled fault; not a failure
-  bool service = false;         ///< runs until the launcher stops it (the Discovery Server)
+  bool service = false;         ///< not part of the run: its end is no failure (the Discovery Server, the recorder)
+  bool ends_after_run = false;  ///< a service that ends by itself once the run's processes are gone (the recorder)
+  std::string ready_marker{};   ///< a service: the next process starts once its log shows this (up to 5 s)
   int host = -2;                ///< namespace mode: the host namespace (-1: the switch), -2: none
   int restarts = 0;
 
@@ -40,7 +42,8 @@ class Supervisor {
   Supervisor(const Supervisor&) = delete;
   Supervisor& operator=(const Supervisor&) = delete;
 
-  /// Starts every child, `spacing` apart (a service gets 300 ms to listen).
+  /// Starts every child, `spacing` apart (a service gets 300 ms to listen,
+  /// or until its log shows its `ready_marker`, up to 5 s).
   void spawn_all(std::chrono::milliseconds spacing);
   /// Starts a dead child again (an agent with --resume), logging to a new file.
   void restart(Child& c);
@@ -48,6 +51,9 @@ class Supervisor {
   void reap();
   /// Signals every child, waits up to `grace`, then SIGKILLs the rest.
   void stop_all(int sig, std::chrono::milliseconds grace);
+  /// Waits up to `grace` for the services that end by themselves after the
+  /// run (ends_after_run), then SIGTERMs them and gives them 3 s more.
+  void let_services_end(std::chrono::milliseconds grace);
   /// SIGKILLs one child and waits until it is gone.
   void kill_now(Child& c);
   /// A startup that failed: every child forgotten (logs kept as <name>.attempt-<n>.log).
