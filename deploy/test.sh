@@ -7,8 +7,20 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${1:-$here/build}"
 bash "$here/deploy/setup.sh"
+# it.containers needs podman and the Debian base images (debootstrap, ~3 min on
+# a fresh machine, mostly download): made beside the compile, not after it.
+mkdir -p "$build"
+base_pid=""
+if [ "$(id -u)" -eq 0 ] && [ "${KAIROS_CONTAINERS:-1}" != "0" ]; then
+  bash "$here/deploy/containers.sh" base >"$build/containers-base.log" 2>&1 &
+  base_pid=$!
+fi
 cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=Release -DKAIROS_WERROR=ON
 cmake --build "$build" -j"$(nproc)"
+if [ -n "$base_pid" ] && ! wait "$base_pid"; then
+  echo "test: deploy/containers.sh base failed (it.containers will fail too):" >&2
+  tail -20 "$build/containers-base.log" >&2
+fi
 ctest --test-dir "$build" --output-on-failure -j"$(nproc)" --timeout 600
 if [ "${KAIROS_FUZZ_SECONDS:-20}" != "0" ]; then
   bash "$here/deploy/fuzz.sh" "$build-fuzz" "${KAIROS_FUZZ_SECONDS:-20}"

@@ -115,6 +115,10 @@ add_test(NAME cli.emit_deployments COMMAND ${PYTHON3} ${IT}/test_emit.py ${IT_AR
 # kairos-record / kairos-echo --from / kairos-replay on a lockstep run.
 add_test(NAME it.record COMMAND ${PYTHON3} ${IT}/test_record.py ${IT_ARGS} --domain 56)
 set_tests_properties(it.record PROPERTIES TIMEOUT 300 LABELS integration)
+# Containers with podman: compose (multicast, server, secure) and kube play equal kairos-sim, a crashed agent
+# container resumes; the fast image from this build's binaries (deploy/containers.sh). Needs root.
+add_test(NAME it.containers COMMAND ${PYTHON3} ${IT}/test_containers.py ${IT_ARGS})
+set_tests_properties(it.containers PROPERTIES TIMEOUT 1500 LABELS integration)
 # A foreign DDS peer (Cyclone DDS) as the run's leader and recorder; skipped where Cyclone is absent.
 add_subdirectory(interop)
 if(TARGET kairos-cyclone-peer)

@@ -63,10 +63,16 @@ for scenario, followers in [("paper.yaml", 4), ("directed-ring5.yaml", 5)]:
             check_command(svc["command"], name, 77)
             if "./scenario:/kairos/scenario:ro" not in svc["volumes"] or "./runs:/runs" not in svc["volumes"]:
                 fail(f"{name}: volumes {svc['volumes']}")
+            if any("security" in v for v in svc["volumes"]):
+                fail(f"{name}: a security volume in a run without security")
             if svc.get("restart") != ("on-failure" if name.startswith("agent-") else "no"):
                 fail(f"{name}: restart policy {svc.get('restart')!r}")
             if discovery == "server" and svc.get("depends_on") != ["kairos-discovery"]:
                 fail(f"{name} does not wait for the Discovery Server")
+        if os.stat(os.path.join(out, "runs")).st_mode & 0o777 != 0o777:
+            fail("compose: runs/ is not writable by the image's user (uid 10001)")
+        if discovery == "server" and c["services"]["kairos-discovery"]["command"][0] != "/bin/sh":
+            fail("compose: the Discovery Server is not behind the shell that stops it on SIGTERM")
         loads(os.path.join(out, "scenario", "scenario.yaml"))
         xml = open(os.path.join(out, "dds", "kairos.xml")).read()
         if (discovery == "server") != ("<address>kairos-discovery</address>" in xml) or "useBuiltinTransports>false" not in xml:
@@ -76,13 +82,18 @@ for scenario, followers in [("paper.yaml", 4), ("directed-ring5.yaml", 5)]:
     with open(os.path.join(out, "kairos.yaml")) as f:
         docs = [d for d in yaml.safe_load_all(f) if d]
     kinds = [(d["kind"], d["metadata"]["name"]) for d in docs]
-    for need in [("ConfigMap", "kairos-scenario"), ("Secret", "kairos-security"), ("Deployment", "kairos-discovery"),
+    for need in [("ConfigMap", "kairos-scenario-78"), ("PersistentVolumeClaim", "kairos-runs-78"), ("Pod", "kairos-discovery"),
                  ("Service", "kairos-discovery")]:
         if need not in kinds:
             fail(f"k8s: no {need} in {kinds}")
+    if any(k == "Secret" for k, _ in kinds):
+        fail("k8s: a Secret in a run without security (podman kube play cannot mount an empty one)")
     pods = {d["metadata"]["name"]: d for d in docs if d["kind"] == "Pod"}
-    if set(pods) != {"kairos-" + p for p in expected(followers)}:
+    if set(pods) != {"kairos-" + p for p in expected(followers)} | {"kairos-discovery"}:
         fail(f"k8s pods {sorted(pods)}")
+    server = pods.pop("kairos-discovery")
+    if server["metadata"]["labels"]["kairos/process"] != "discovery" or server["spec"]["containers"][0]["command"][0] != "/bin/sh":
+        fail("k8s: the Discovery Server pod (selected by its Service, run behind a shell that stops it on SIGTERM)")
     for name, pod in pods.items():
         if not DNS1123.match(name):
             fail(f"pod name {name} is not DNS-1123")
@@ -92,8 +103,13 @@ for scenario, followers in [("paper.yaml", 4), ("directed-ring5.yaml", 5)]:
             fail(f"{name}: run label")
         mounts = {m["name"] for m in ctr["volumeMounts"]}
         vols = {v["name"] for v in pod["spec"]["volumes"]}
-        if mounts != vols or not {"scenario", "dds", "security", "runs"} <= vols:
+        if mounts != vols or vols != {"scenario", "dds", "runs"}:
             fail(f"{name}: mounts {mounts} vs volumes {vols}")
+        runs = next(v for v in pod["spec"]["volumes"] if v["name"] == "runs")
+        if runs.get("persistentVolumeClaim", {}).get("claimName") != "kairos-runs-78":
+            fail(f"{name}: the run directory is not the claim kairos-runs-78: {runs}")
+        if pod["spec"]["securityContext"].get("runAsUser") != 10001:
+            fail(f"{name}: not run as the image's user")
     svc = next(d for d in docs if d["kind"] == "Service")
     if svc["spec"]["ports"][0]["protocol"] != "UDP" or svc["spec"]["selector"]["kairos/process"] != "discovery":
         fail("k8s: the Discovery Server Service")
@@ -118,6 +134,13 @@ for name, svc in c["services"].items():
         fail(f"secure compose: {name} does not use the artifacts: {cmd}")
     if not os.path.isfile(os.path.join(out, "security", name, "cert.pem")):
         fail(f"secure compose: no identity for {name}")
+    if "./security:/kairos/security:ro" not in svc["volumes"]:
+        fail(f"secure compose: {name} does not mount the artifacts")
+if os.geteuid() == 0:
+    for root, _, files in os.walk(os.path.join(out, "security")):
+        for f in files:
+            if os.stat(os.path.join(root, f)).st_uid != 10001:
+                fail(f"secure compose: {os.path.join(root, f)} is not the image user's (uid 10001) to read")
 for extra in (["--emit", "k8s"], ["--emit", "compose", "--discovery", "server"]):
     r = subprocess.run([os.path.join(a.bin, "kairos-launch"), "--scenario", os.path.join(a.scenarios, "paper.yaml"),
                         "--out", os.path.join(a.work, "emit-refused"), "--secure", *extra], capture_output=True, text=True, timeout=60)

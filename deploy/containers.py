@@ -1,0 +1,230 @@
+#!/usr/bin/python3
+"""Runs one Kairos deployment in containers with podman, as emitted by
+`kairos-launch --emit`, and collects its results (`deploy/containers.sh run`);
+`test` also says whether its telemetry equals kairos-sim's.
+
+  compose   podman-compose -p NAME up -d of compose.yaml (multicast, or
+            --discovery server, or --secure with multicast)
+  --k8s     podman kube play --network NAME of kairos.yaml (the Discovery
+            Server; the run directory in the claim's named volume)
+
+The results go to OUT: deployment/ (the emitted files), run/ (telemetry.csv,
+summary.json, checkpoints), logs/<container>.log, sim/ (test: kairos-sim in
+the same image on the same resolved scenario) and result.json (launch to
+first step, steps/s, wall time, telemetry equal or not). Whatever happens,
+no container, pod, volume or network of the run is left (`cleanup`).
+"""
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+
+def log(msg):
+    print(f"containers: {msg}", file=sys.stderr, flush=True)
+
+
+def sh(*cmd, timeout=120, check=True, quiet=False):
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    if check and r.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)}: exit {r.returncode}: {(r.stderr or r.stdout).strip()[-2000:]}")
+    return r
+
+
+def parse(argv):
+    p = argparse.ArgumentParser(prog="deploy/containers.sh run|test", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("command", choices=["run", "test"])
+    p.add_argument("--scenario", default=os.path.join(ROOT, "deploy", "scenarios", "paper-baseline.yaml"))
+    p.add_argument("--scale", type=float, default=1.0)
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override (repeatable)")
+    p.add_argument("--discovery", choices=["multicast", "server"], default="multicast")
+    p.add_argument("--secure", action="store_true", help="DDS-Security (compose with multicast only)")
+    p.add_argument("--k8s", action="store_true", help="podman kube play of the Kubernetes manifest instead of compose")
+    p.add_argument("--out", default=os.path.join(ROOT, "runs", "containers"))
+    p.add_argument("--image", default="kairos:latest")
+    p.add_argument("--bin", default=os.path.join(ROOT, "build", "bin"), help="where kairos-launch is (to emit the files)")
+    p.add_argument("--run-id", type=int, default=0, help="default: random")
+    p.add_argument("--timeout", type=float, default=600, help="seconds for the whole run")
+    p.add_argument("--kill-agent", type=int, default=0, metavar="I",
+                   help="fault: SIGKILL agent I's process once it has written a checkpoint (a crash); its container "
+                        "restarts on failure and the agent resumes from its checkpoint")
+    a = p.parse_args(argv)
+    if a.secure and (a.k8s or a.discovery == "server"):
+        p.error("--secure needs compose with multicast discovery (the Discovery Server has no identity; docs/security.md)")
+    if not os.path.isfile(a.scenario):
+        p.error(f"no scenario file {a.scenario}")
+    if sh("podman", "image", "exists", a.image, check=False).returncode != 0:
+        p.error(f"no image {a.image}: run bash deploy/containers.sh build [--fast] first")
+    if not a.run_id:
+        a.run_id = int.from_bytes(os.urandom(4), "little") | 1
+    return a
+
+
+class Deployment:
+    """One emitted deployment under podman; `cleanup` removes all of it."""
+
+    def __init__(self, a):
+        self.a = a
+        self.tag = str(a.run_id % 100000)
+        self.project = f"kairos-{self.tag}"  # the compose project (podman-compose 1.0.3 ignores the file's name:)
+        self.network = f"kairos-{self.tag}-net"
+        self.dir = os.path.join(a.out, "deployment")
+        self.containers = []
+
+    def emit(self):
+        kind = "k8s" if self.a.k8s else "compose"
+        cmd = [os.path.join(self.a.bin, "kairos-launch"), "--scenario", self.a.scenario, "--out", self.dir, "--emit", kind,
+               "--run-id", str(self.a.run_id), "--scale", repr(self.a.scale), "--image", self.a.image]
+        for s in self.a.set:
+            cmd += ["--set", s]
+        if not self.a.k8s:
+            cmd += ["--discovery", self.a.discovery]
+        if self.a.secure:
+            cmd.append("--secure")
+        sh(*cmd)
+
+    def up(self):
+        if self.a.k8s:
+            sh("podman", "network", "create", self.network)
+            sh("podman", "kube", "play", "--network", self.network, os.path.join(self.dir, "kairos.yaml"), timeout=600)
+            names = sh("podman", "ps", "-a", "--filter", f"label=kairos/run={self.a.run_id}", "--format",
+                       "{{.Names}}").stdout.split()
+            self.containers = [n for n in names if not n.endswith("-infra")]
+            self.plant = "kairos-plant-plant"
+        else:
+            sh("podman-compose", "-p", self.project, "-f", os.path.join(self.dir, "compose.yaml"), "up", "-d", timeout=900)
+            self.containers = sh("podman", "ps", "-a", "--filter", f"label=io.podman.compose.project={self.project}",
+                                 "--format", "{{.Names}}").stdout.split()
+            self.plant = f"{self.project}_plant_1"
+        if self.plant not in self.containers:
+            raise RuntimeError(f"no plant container among {self.containers}")
+
+    def agent(self, i):
+        return f"kairos-agent-{i}-agent-{i}" if self.a.k8s else f"{self.project}_agent-{i}_1"
+
+    def run_dir(self):
+        if not self.a.k8s:
+            return os.path.join(self.dir, "runs", "run")
+        volume = f"kairos-runs-{self.tag}"
+        return os.path.join(sh("podman", "volume", "inspect", volume, "--format", "{{.Mountpoint}}").stdout.strip(), "run")
+
+    def wait_plant(self, deadline):
+        r = sh("podman", "wait", self.plant, timeout=max(1.0, deadline - time.time()), check=False)
+        return int(r.stdout.strip() or -1)
+
+    def save_logs(self, to):
+        os.makedirs(to, exist_ok=True)
+        for c in self.containers:
+            r = sh("podman", "logs", c, check=False)
+            with open(os.path.join(to, c + ".log"), "w") as f:
+                f.write(r.stdout + r.stderr)
+
+    def cleanup(self):
+        """Every container, pod, volume and network of this run, whether it passed or not."""
+        if self.a.k8s:
+            sh("podman", "kube", "down", os.path.join(self.dir, "kairos.yaml"), check=False, timeout=120)
+            for volume in (f"kairos-runs-{self.tag}", f"kairos-scenario-{self.tag}"):  # the claim's and the ConfigMap's
+                sh("podman", "volume", "rm", "-f", volume, check=False)
+        else:
+            sh("podman-compose", "-p", self.project, "-f", os.path.join(self.dir, "compose.yaml"), "down", check=False,
+               timeout=300)
+        for label in (f"kairos/run={self.a.run_id}", f"io.podman.compose.project={self.project}"):
+            left = sh("podman", "ps", "-aq", "--filter", f"label={label}", check=False).stdout.split()
+            if left:
+                sh("podman", "rm", "-f", *left, check=False)
+        for net in (self.network, f"{self.project}_kairos"):
+            sh("podman", "network", "rm", "-f", net, check=False)
+
+
+def crash_agent_after_checkpoint(d, i, run_dir, deadline):
+    """SIGKILL of agent i's process (a crash, as the engine sees it) once its
+    checkpoint exists. Not `podman kill`: the engine takes that for a stop by
+    the user, and neither podman nor Docker restarts such a container."""
+    ck = os.path.join(run_dir, "checkpoints", f"agent-{i}.json")
+    while not os.path.exists(ck):
+        if time.time() > deadline:
+            raise RuntimeError(f"agent {i} wrote no checkpoint ({ck})")
+        time.sleep(0.05)
+    pid = int(sh("podman", "inspect", "--format", "{{.State.Pid}}", d.agent(i)).stdout.strip())
+    os.kill(pid, 9)
+    log(f"fault: SIGKILL of {d.agent(i)}'s process (pid {pid} on this host)")
+
+
+def sim_in_image(a, deployment_dir, out):
+    """kairos-sim on the deployment's own resolved scenario, in the same image."""
+    if a.k8s:
+        import yaml  # the ConfigMap holds the scenario
+        with open(os.path.join(deployment_dir, "kairos.yaml")) as f:
+            cm = next(d for d in yaml.safe_load_all(f) if d and d["kind"] == "ConfigMap")
+        os.makedirs(os.path.join(deployment_dir, "scenario"), exist_ok=True)
+        with open(os.path.join(deployment_dir, "scenario", "scenario.yaml"), "w") as f:
+            f.write(cm["data"]["scenario.yaml"])
+    os.makedirs(out, exist_ok=True)
+    os.chmod(out, 0o777)
+    sh("podman", "run", "--rm", "-v", f"{os.path.join(deployment_dir, 'scenario')}:/kairos/scenario:ro", "-v", f"{out}:/out",
+       a.image, "kairos-sim", "--scenario", "/kairos/scenario/scenario.yaml", "--scale", repr(a.scale), "--out", "/out/sim",
+       "--no-plots", "-q", timeout=600)
+    return os.path.join(out, "sim")
+
+
+def main(argv):
+    a = parse(argv)
+    if os.path.exists(a.out):
+        shutil.rmtree(a.out)
+    os.makedirs(a.out)
+    d = Deployment(a)
+    path = "kube play" if a.k8s else f"compose ({a.discovery}{', secure' if a.secure else ''})"
+    result = {"path": path, "run_id": a.run_id, "scenario": a.scenario, "scale": a.scale, "image": a.image}
+    code = 1
+    try:
+        d.emit()
+        started = time.time()
+        deadline = started + a.timeout
+        log(f"{path}: run {a.run_id}, starting the containers")
+        d.up()
+        result["containers"] = len(d.containers)
+        result["up_s"] = round(time.time() - started, 2)
+        if a.kill_agent:
+            crash_agent_after_checkpoint(d, a.kill_agent, d.run_dir(), deadline)
+        result["plant_exit"] = d.wait_plant(deadline)
+        shutil.copytree(d.run_dir(), os.path.join(a.out, "run"))
+        d.save_logs(os.path.join(a.out, "logs"))
+        with open(os.path.join(a.out, "run", "summary.json")) as f:
+            s = json.load(f)
+        result.update(wall_s=round(time.time() - started, 2), verdict=s.get("verdict"), deadline_met=s.get("deadline_met"),
+                      steps_per_second=s.get("steps_per_second"),
+                      launch_to_first_step_s=round(s["first_step_unix_s"] - started, 2) if s.get("first_step_unix_s") else None)
+        if a.kill_agent:
+            resumed = s["agents"][a.kill_agent - 1]["bus"].get("resumed")
+            result["killed_agent_resumed"] = resumed
+        code = 0 if result["plant_exit"] == 0 else 1
+        if a.command == "test":
+            sim = sim_in_image(a, d.dir, os.path.join(a.out, "sim-out"))
+            with open(os.path.join(sim, "telemetry.csv"), "rb") as f1, open(os.path.join(a.out, "run", "telemetry.csv"), "rb") as f2:
+                result["telemetry_equals_kairos_sim"] = f1.read() == f2.read()
+            if not result["telemetry_equals_kairos_sim"]:
+                code = 1
+    except (RuntimeError, subprocess.TimeoutExpired, OSError, KeyError, ValueError) as e:
+        result["error"] = str(e)
+        log(f"error: {e}")
+        try:
+            d.save_logs(os.path.join(a.out, "logs"))
+        except (RuntimeError, subprocess.TimeoutExpired, OSError):
+            pass
+    finally:
+        d.cleanup()
+    with open(os.path.join(a.out, "result.json"), "w") as f:
+        json.dump(result, f, indent=2)
+    print(json.dumps(result))
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
