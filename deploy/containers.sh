@@ -2,8 +2,8 @@
 # Kairos in containers, with podman (no Docker engine or image registry is
 # needed): one command to prepare, build, run and test deployments.
 #
-#   bash deploy/containers.sh setup             podman, podman-compose, runc, debootstrap, catatonit
-#                                               (idempotent) and the project's containers.conf
+#   bash deploy/containers.sh setup             podman, podman-compose, runc, debootstrap, catatonit, netavark,
+#                                               aardvark-dns (idempotent); the project's containers.conf
 #   bash deploy/containers.sh base              the Debian 12 base images, made by debootstrap once
 #                                               (reused while podman has them)
 #   bash deploy/containers.sh build [--fast [--bin DIR]] [--tag T]
@@ -54,7 +54,7 @@ base() {
   fi
   local rootfs
   rootfs="$(mktemp -d /var/tmp/kairos-rootfs.XXXXXX)"
-  trap 'rm -rf "$rootfs"' RETURN
+  trap 'rm -rf "$rootfs"; trap - RETURN' RETURN
   say "making debian:12 by debootstrap (minbase bookworm, ~3 min)"
   debootstrap --variant=minbase bookworm "$rootfs" "$MIRROR" >"$rootfs.log" 2>&1 ||
     { tail -20 "$rootfs.log" >&2; die "debootstrap failed (log above)"; }
@@ -92,7 +92,7 @@ build() {
     [ -x "$bin/kairos-plant" ] || die "no kairos-plant in $bin: build the project first (cmake --build build) or pass --bin DIR"
     local ctx
     ctx="$(mktemp -d /var/tmp/kairos-context.XXXXXX)"
-    trap 'rm -rf "$ctx"' RETURN
+    trap 'rm -rf "$ctx"; trap - RETURN' RETURN
     mkdir -p "$ctx/bin" "$ctx/deploy"
     for f in "$bin"/kairos-*; do [ -x "$f" ] && [ -f "$f" ] && cp "$f" "$ctx/bin/"; done
     cp -r "$here/deploy/scenarios" "$here/deploy/dds" "$ctx/deploy/"
