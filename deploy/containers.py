@@ -1,11 +1,12 @@
 #!/usr/bin/python3
 """Runs one Kairos deployment in containers with podman, as emitted by
 `kairos-launch --emit`, and collects its results (`deploy/containers.sh run`);
-`test` also says whether its telemetry equals kairos-sim's.
+`test` also says whether its telemetry equals kairos-sim's, and by default
+runs both paths, one after the other (OUT/compose, OUT/kube-play):
 
   compose   podman-compose -p NAME up -d of compose.yaml (multicast, or
             --discovery server, or --secure with multicast)
-  --k8s     podman kube play --network NAME of kairos.yaml (the Discovery
+  k8s       podman kube play --network NAME of kairos.yaml (the Discovery
             Server; the run directory in the claim's named volume)
 
 The results go to OUT: deployment/ (the emitted files), run/ (telemetry.csv,
@@ -46,7 +47,11 @@ def parse(argv):
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override (repeatable)")
     p.add_argument("--discovery", choices=["multicast", "server"], default="multicast")
     p.add_argument("--secure", action="store_true", help="DDS-Security (compose with multicast only)")
-    p.add_argument("--k8s", action="store_true", help="podman kube play of the Kubernetes manifest instead of compose")
+    p.add_argument("--path", choices=["compose", "k8s", "both"],
+                   help="compose (podman-compose), k8s (podman kube play of the Kubernetes manifest), or both, one after "
+                        "the other, in OUT/compose and OUT/kube-play (default: compose for run, both for test; both "
+                        "means compose alone with --secure or --discovery server, which kube play does not take)")
+    p.add_argument("--k8s", action="store_const", const="k8s", dest="path", help="the same as --path k8s")
     p.add_argument("--out", default=os.path.join(ROOT, "runs", "containers"))
     p.add_argument("--image", default="kairos:latest")
     p.add_argument("--bin", default=os.path.join(ROOT, "build", "bin"), help="where kairos-launch is (to emit the files)")
@@ -56,6 +61,8 @@ def parse(argv):
                    help="fault: SIGKILL agent I's process once it has written a checkpoint (a crash); its container "
                         "restarts on failure and the agent resumes from its checkpoint")
     a = p.parse_args(argv)
+    a.path = a.path or ("both" if a.command == "test" else "compose")
+    a.k8s = a.path == "k8s"
     if a.secure and (a.k8s or a.discovery == "server"):
         p.error("--secure needs compose with multicast discovery (the Discovery Server has no identity; docs/security.md)")
     if not os.path.isfile(a.scenario):
@@ -174,11 +181,11 @@ def sim_in_image(a, deployment_dir, out):
     return os.path.join(out, "sim")
 
 
-def main(argv):
-    a = parse(argv)
-    if os.path.exists(a.out):
-        shutil.rmtree(a.out)
-    os.makedirs(a.out)
+def deploy_once(a, out):
+    """One deployment of `a` (compose, or kube play with a.k8s) with its
+    results in `out`; (exit code, result)."""
+    os.makedirs(out)
+    a.out = out
     d = Deployment(a)
     path = "kube play" if a.k8s else f"compose ({a.discovery}{', secure' if a.secure else ''})"
     result = {"path": path, "run_id": a.run_id, "scenario": a.scenario, "scale": a.scale, "image": a.image}
@@ -194,20 +201,19 @@ def main(argv):
         if a.kill_agent:
             crash_agent_after_checkpoint(d, a.kill_agent, d.run_dir(), deadline)
         result["plant_exit"] = d.wait_plant(deadline)
-        shutil.copytree(d.run_dir(), os.path.join(a.out, "run"))
-        d.save_logs(os.path.join(a.out, "logs"))
-        with open(os.path.join(a.out, "run", "summary.json")) as f:
+        shutil.copytree(d.run_dir(), os.path.join(out, "run"))
+        d.save_logs(os.path.join(out, "logs"))
+        with open(os.path.join(out, "run", "summary.json")) as f:
             s = json.load(f)
         result.update(wall_s=round(time.time() - started, 2), verdict=s.get("verdict"), deadline_met=s.get("deadline_met"),
                       steps_per_second=s.get("steps_per_second"),
                       launch_to_first_step_s=round(s["first_step_unix_s"] - started, 2) if s.get("first_step_unix_s") else None)
         if a.kill_agent:
-            resumed = s["agents"][a.kill_agent - 1]["bus"].get("resumed")
-            result["killed_agent_resumed"] = resumed
+            result["killed_agent_resumed"] = s["agents"][a.kill_agent - 1]["bus"].get("resumed")
         code = 0 if result["plant_exit"] == 0 else 1
         if a.command == "test":
-            sim = sim_in_image(a, d.dir, os.path.join(a.out, "sim-out"))
-            with open(os.path.join(sim, "telemetry.csv"), "rb") as f1, open(os.path.join(a.out, "run", "telemetry.csv"), "rb") as f2:
+            sim = sim_in_image(a, d.dir, os.path.join(out, "sim-out"))
+            with open(os.path.join(sim, "telemetry.csv"), "rb") as f1, open(os.path.join(out, "run", "telemetry.csv"), "rb") as f2:
                 result["telemetry_equals_kairos_sim"] = f1.read() == f2.read()
             if not result["telemetry_equals_kairos_sim"]:
                 code = 1
@@ -215,15 +221,42 @@ def main(argv):
         result["error"] = str(e)
         log(f"error: {e}")
         try:
-            d.save_logs(os.path.join(a.out, "logs"))
+            d.save_logs(os.path.join(out, "logs"))
         except (RuntimeError, subprocess.TimeoutExpired, OSError):
             pass
     finally:
         d.cleanup()
-    with open(os.path.join(a.out, "result.json"), "w") as f:
+    with open(os.path.join(out, "result.json"), "w") as f:
         json.dump(result, f, indent=2)
-    print(json.dumps(result))
-    return code
+    print(json.dumps(result), flush=True)
+    return code, result
+
+
+def main(argv):
+    a = parse(argv)
+    top = a.out
+    if os.path.exists(top):
+        shutil.rmtree(top)
+    if a.path != "both":
+        return deploy_once(a, top)[0]
+    os.makedirs(top)
+    codes, results = [], []
+    for k8s, sub in ((False, "compose"), (True, "kube-play")):
+        if k8s and (a.secure or a.discovery == "server"):
+            log("kube play skipped: it takes neither --secure nor --discovery (the manifest always uses the server)")
+            continue
+        a.k8s = k8s
+        code, result = deploy_once(a, os.path.join(top, sub))
+        codes.append(code)
+        results.append(result)
+    with open(os.path.join(top, "result.json"), "w") as f:
+        json.dump({"paths": results}, f, indent=2)
+    for r in results:
+        equal = r.get("telemetry_equals_kairos_sim")
+        log(f"{r['path']}: " + (f"error: {r['error']}" if "error" in r else
+                                f"plant exit {r.get('plant_exit')}, {r.get('verdict')}" +
+                                ("" if equal is None else f"; telemetry {'equals' if equal else 'DIFFERS from'} kairos-sim's")))
+    return max(codes)
 
 
 if __name__ == "__main__":

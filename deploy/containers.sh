@@ -11,13 +11,14 @@
 #                                               the full build from source (~20 min), or --fast: the
 #                                               binaries already built on this host (DIR, default build/bin)
 #                                               in the same runtime stage (~1 min once the stage is cached)
-#   bash deploy/containers.sh run  [RUN OPTIONS]   one deployment, its results in --out
-#   bash deploy/containers.sh test [RUN OPTIONS]   the same, and whether its telemetry equals kairos-sim's
+#   bash deploy/containers.sh run  [RUN OPTIONS]   one deployment (compose unless --path k8s), results in --out
+#   bash deploy/containers.sh test [RUN OPTIONS]   compose, then kube play (--path to choose one), each
+#                                               saying whether its telemetry equals kairos-sim's
 #
 # RUN OPTIONS: --scenario FILE (default deploy/scenarios/paper-baseline.yaml), --scale S, --set KEY=VALUE
-# (repeatable), --discovery multicast|server, --secure, --k8s (podman kube play of the emitted
-# Kubernetes manifest instead of compose), --out DIR (default runs/containers), --image T,
-# --timeout SECONDS. See docs/deploy.md.
+# (repeatable), --discovery multicast|server, --secure, --path compose|k8s|both (k8s: podman kube play
+# of the emitted Kubernetes manifest; --k8s is the same), --out DIR (default runs/containers),
+# --image T, --kill-agent I, --timeout SECONDS; run ... --help for all. See docs/deploy.md.
 #
 # Environment: CONTAINERS_CONF is set to deploy/docker/containers.conf unless already set (these VMs
 # refuse crun's rlimits and the hybrid cgroup layout; runc with bounded ulimits works).
@@ -102,7 +103,8 @@ build() {
   say "built $tag in $((SECONDS - start)) s ($(podman image inspect -f '{{.Size}}' "$tag" | awk '{printf "%.0f MB", $1/1e6}'))"
 }
 
-[ $# -ge 1 ] || { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; }
+[ $# -ge 1 ] || { usage; exit 2; }
 command="$1"
 shift
 case "$command" in
@@ -110,6 +112,6 @@ case "$command" in
   base) base ;;
   build) build "$@" ;;
   run | test) setup; exec /usr/bin/python3 "$here/deploy/containers.py" "$command" "$@" ;;
-  -h | --help | help) sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//' ;;
+  -h | --help | help) usage ;;
   *) die "unknown command '$command' (expected setup, base, build, run, test; --help)" ;;
 esac

@@ -64,8 +64,8 @@ def deployment(name, *extra, timeout=300):
 
 failures = []
 short = ["--set", "time.horizon=10"]
-for name, extra in [("compose-multicast", []), ("compose-server", ["--discovery", "server"]),
-                    ("compose-secure", ["--secure"]), ("kube-play", ["--k8s"])]:
+for name, extra in [("compose-multicast", ["--path", "compose"]), ("compose-server", ["--discovery", "server"]),
+                    ("compose-secure", ["--secure"]), ("kube-play", ["--path", "k8s"])]:
     code, res = deployment(name, *short, *extra)
     line = (f"{res['path']}: {res.get('containers')} containers, launch to first step {res.get('launch_to_first_step_s')} s, "
             f"{res.get('steps_per_second') or 0:.0f} steps/s, telemetry equal to kairos-sim: "
@@ -74,7 +74,7 @@ for name, extra in [("compose-multicast", []), ("compose-server", ["--discovery"
     if code != 0 or res.get("plant_exit") != 0 or res.get("telemetry_equals_kairos_sim") is not True:
         failures.append(f"{name}: exit {code}: {res.get('error') or line}")
 
-code, res = deployment("compose-crash", "--kill-agent", "2")
+code, res = deployment("compose-crash", "--path", "compose", "--kill-agent", "2")
 resumed = res.get("killed_agent_resumed") or {}
 print(f"{res['path']} with agent 2 SIGKILLed: resumed {resumed}, verdict: {res.get('verdict')}")
 if code != 0 or not res.get("deadline_met") or not resumed.get("checkpoint_step") or resumed.get("at_step", 0) <= 0:
