@@ -118,7 +118,8 @@ set_tests_properties(it.record PROPERTIES TIMEOUT 300 LABELS integration)
 # Containers with podman: compose (multicast, server, secure) and kube play equal kairos-sim, a crashed agent
 # container resumes; the fast image from this build's binaries (deploy/containers.sh). Needs root.
 add_test(NAME it.containers COMMAND ${PYTHON3} ${IT}/test_containers.py ${IT_ARGS})
-set_tests_properties(it.containers PROPERTIES TIMEOUT 1500 LABELS integration)
+# COST: started first, so that its ~2 min do not trail the suite.
+set_tests_properties(it.containers PROPERTIES TIMEOUT 1500 COST 10000 LABELS integration)
 # A foreign DDS peer (Cyclone DDS) as the run's leader and recorder; skipped where Cyclone is absent.
 add_subdirectory(interop)
 if(TARGET kairos-cyclone-peer)
