@@ -64,10 +64,13 @@ def deployment(name, *extra, timeout=300):
 
 failures = []
 short = ["--set", "time.horizon=10"]
-for name, extra in [("compose-multicast", ["--path", "compose"]), ("compose-server", ["--discovery", "server"]),
-                    ("compose-secure", ["--secure"]), ("kube-play", ["--path", "k8s"])]:
+PATHS = [("compose-multicast", ["--path", "compose"]),
+         ("compose-server", ["--path", "compose", "--discovery", "server"]),
+         ("compose-secure", ["--path", "compose", "--secure"]),
+         ("kube-play", ["--path", "k8s"])]
+for name, extra in PATHS:
     code, res = deployment(name, *short, *extra)
-    line = (f"{res['path']}: {res.get('containers')} containers, launch to first step {res.get('launch_to_first_step_s')} s, "
+    line = (f"{res.get('path', name)}: {res.get('containers')} containers, launch to first step {res.get('launch_to_first_step_s')} s, "
             f"{res.get('steps_per_second') or 0:.0f} steps/s, telemetry equal to kairos-sim: "
             f"{res.get('telemetry_equals_kairos_sim')}")
     print(line)
@@ -76,7 +79,7 @@ for name, extra in [("compose-multicast", ["--path", "compose"]), ("compose-serv
 
 code, res = deployment("compose-crash", "--path", "compose", "--kill-agent", "2")
 resumed = res.get("killed_agent_resumed") or {}
-print(f"{res['path']} with agent 2 SIGKILLed: resumed {resumed}, verdict: {res.get('verdict')}")
+print(f"{res.get('path', 'compose')} with agent 2 SIGKILLed: resumed {resumed}, verdict: {res.get('verdict')}")
 if code != 0 or not res.get("deadline_met") or not resumed.get("checkpoint_step") or resumed.get("at_step", 0) <= 0:
     failures.append(f"compose-crash: exit {code}: resumed {resumed}, deadline met {res.get('deadline_met')}, "
                     f"{res.get('error') or res.get('verdict')}")
