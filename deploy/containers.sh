@@ -73,6 +73,9 @@ EOF
   say "made debian:12 and debian:12-slim ($(podman image inspect -f '{{.Size}}' debian:12 | awk '{printf "%.0f MB", $1/1e6}'))"
 }
 
+# The build's RUN steps (apt) use the host's network: a container's bridge
+# did not reach this VM's resolver after a fresh podman setup (measured:
+# "Temporary failure resolving deb.debian.org").
 build() {
   local fast=0 bin="$here/build/bin" tag="kairos:latest"
   while [ $# -gt 0 ]; do
@@ -88,7 +91,7 @@ build() {
   local start=$SECONDS
   if [ $fast -eq 0 ]; then
     say "building $tag from source (the full multi-stage build)"
-    podman build -f "$here/deploy/docker/Dockerfile" --target image -t "$tag" "$here"
+    podman build --network host -f "$here/deploy/docker/Dockerfile" --target image -t "$tag" "$here"
   else
     [ -x "$bin/kairos-plant" ] || die "no kairos-plant in $bin: build the project first (cmake --build build) or pass --bin DIR"
     local ctx
@@ -98,7 +101,7 @@ build() {
     for f in "$bin"/kairos-*; do [ -x "$f" ] && [ -f "$f" ] && cp "$f" "$ctx/bin/"; done
     cp -r "$here/deploy/scenarios" "$here/deploy/dds" "$ctx/deploy/"
     say "building $tag from the binaries in $bin (--fast)"
-    podman build -q -f "$here/deploy/docker/Dockerfile" --target prebuilt -t "$tag" "$ctx" >/dev/null
+    podman build -q --network host -f "$here/deploy/docker/Dockerfile" --target prebuilt -t "$tag" "$ctx" >/dev/null
   fi
   say "built $tag in $((SECONDS - start)) s ($(podman image inspect -f '{{.Size}}' "$tag" | awk '{printf "%.0f MB", $1/1e6}'))"
 }
