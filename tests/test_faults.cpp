@@ -120,6 +120,26 @@ TEST(LinkReceiver, HoldsTheLastValueAndCountsEveryRefusal) {
   EXPECT_EQ(rx.counters().held, 5);
 }
 
+TEST(LinkReceiver, CountersSurviveACheckpointAndAddUpInTheNextIncarnation) {
+  const Scenario s = load_scenario(kBaseline);
+  auto before = receiver(s, one(fault(BusFault::Kind::Corrupt, 0.05, 0.05)));  // steps 5..9 refused
+  for (long k = 0; k < 20; ++k) before.offer(status_at(s, k)), before.resolve(k);
+  const auto saved = link_json("status/2", before.counters()).dump();  // what the checkpoint holds
+
+  auto after = receiver(s, one(fault(BusFault::Kind::Corrupt, 0.25, 0.03)));  // steps 25..27 refused
+  after.carry_counters(link_counters(nlohmann::json::parse(saved)));
+  for (long k = 20; k < 30; ++k) after.offer(status_at(s, k)), after.resolve(k);
+  EXPECT_EQ(after.counters().rejected.at("not finite"), 5 + 3);
+  EXPECT_EQ(after.counters().held, 5 + 3);
+  EXPECT_EQ(after.counters().accepted, 15 + 7);
+
+  auto bad = nlohmann::json::parse(saved);
+  bad["rejected"]["not finite"] = -1;
+  EXPECT_THROW(link_counters(bad), std::invalid_argument);
+  bad.erase("held");
+  EXPECT_THROW(link_counters(bad), std::invalid_argument);
+}
+
 TEST(LinkReceiver, EveryCorruptionIsRefusedWithItsReason) {
   const Scenario s = load_scenario(kBaseline);
   using C = BusFault::Corruption;

@@ -157,6 +157,7 @@ class AgentProcess {
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error("--resume: " + checkpoint_path_ + ": " + e.what());
     }
+    const long carried = carry_bus_counters(j);
     last_events_ = controller_.learned_events();
     last_checkpoint_step_ = from;
     resumed_["checkpoint"] = checkpoint_path_;
@@ -164,16 +165,23 @@ class AgentProcess {
     resumed_["replay_samples"] = controller_.replay_stack().size();
     resumed_["off_policy_windows"] = j.at("off_policy_windows").size();
     resumed_["contiguous"] = k == from + 1;
+    auto restored = controller_.checkpoint(from);
+    if (j.contains("bus")) restored["bus"] = j["bus"];
     write_atomically((fs::path(checkpoint_path_).parent_path() / ("agent-" + std::to_string(id_) + ".restored.json")).string(),
-                          controller_.checkpoint(from).dump() + "\n");
-    spdlog::info("resumed from the checkpoint of step {} at step {}: {} replay samples, {} off-policy windows", from, k,
-                 controller_.replay_stack().size(), j.at("off_policy_windows").size());
+                     restored.dump() + "\n");
+    spdlog::info("resumed from the checkpoint of step {} at step {}: {} replay samples, {} off-policy windows, {} refusal(s) carried", from,
+                 k, controller_.replay_stack().size(), j.at("off_policy_windows").size(), carried);
     return k;
   }
 
+  // The learned state and this incarnation's link counters: a restarted
+  // agent carries them on, so refusals before a crash stay in the run's account
+  // (up to the last checkpoint; what came between it and the kill is lost).
   void write_checkpoint(long k) {
     fs::create_directories(fs::path(checkpoint_path_).parent_path());
-    write_atomically(checkpoint_path_, controller_.checkpoint(k).dump() + "\n");
+    auto j = controller_.checkpoint(k);
+    j["bus"] = {{"links", links_json()}, {"steps_without_input", steps_without_input_}};
+    write_atomically(checkpoint_path_, j.dump() + "\n");
     last_checkpoint_step_ = k;
     ++checkpoints_written_;
   }
@@ -256,13 +264,49 @@ class AgentProcess {
     maybe_checkpoint(k);
   }
 
-  nlohmann::json bus_report() {
+  nlohmann::json links_json() const {
     nlohmann::json links = nlohmann::json::array();
     auto add = [&](const std::string& topic, const LinkCounters& c) { links.push_back(link_json(topic, c)); };
     add(state_->reader().topic(), state_->counters());
-    for (auto& n : neighbours_) add(n.reader().topic(), n.counters());
+    for (const auto& n : neighbours_) add(n.reader().topic(), n.counters());
     if (leader_) add(leader_->reader().topic(), leader_->counters());
-    return {{"links", links}, {"steps_without_input", steps_without_input_}, {"steps_skipped", protocol_->steps_skipped()},
+    return links;
+  }
+
+  // A checkpoint's "bus": its links' counters are added to this incarnation's,
+  // matched by topic. A checkpoint without it (older) carries nothing; a link
+  // of another topic or a malformed count is refused like any bad checkpoint.
+  long carry_bus_counters(const nlohmann::json& j) {
+    if (!j.contains("bus")) return 0;
+    long refusals = 0;
+    try {
+      const auto& bus = j.at("bus");
+      for (const auto& l : bus.at("links")) {
+        const auto topic = l.at("topic").get<std::string>();
+        const LinkCounters c = link_counters(l);
+        bool found = false;
+        auto carry = [&](auto& inbox) {
+          if (inbox.reader().topic() != topic) return;
+          inbox.carry_counters(c);
+          found = true;
+        };
+        carry(*state_);
+        for (auto& n : neighbours_) carry(n);
+        if (leader_) carry(*leader_);
+        if (!found) throw std::invalid_argument("a link on " + topic + ", which this agent does not read");
+        refusals += c.total_rejected();
+      }
+      steps_without_input_ += bus.at("steps_without_input").get<long>();
+    } catch (const nlohmann::json::exception& e) {
+      throw std::runtime_error("--resume: " + checkpoint_path_ + ": bus: " + e.what());
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error("--resume: " + checkpoint_path_ + ": bus: " + e.what());
+    }
+    return refusals;
+  }
+
+  nlohmann::json bus_report() {
+    return {{"links", links_json()}, {"steps_without_input", steps_without_input_}, {"steps_skipped", protocol_->steps_skipped()},
             {"checkpoints_written", checkpoints_written_},
             {"checkpoint_last_step", last_checkpoint_step_}, {"resumed", resumed_.empty() ? nlohmann::json(nullptr) : resumed_}};
   }

@@ -9,7 +9,8 @@
 3. A kill and restart of agent 2 (scheduled, SIGKILL by kairos-launch): the
    plant reports the silent span with liveliness lost, the agent resumes with
    exactly the learned state it had on disk when it died, and the formation
-   still meets its deadline. No process is left behind, and no data-sharing
+   still meets its deadline; the refusals it counted before the crash are
+   still in the run's account. No process is left behind, and no data-sharing
    segment (whose mutex a killed process could hold) was created."""
 import json
 import os
@@ -80,7 +81,10 @@ print(f"OK: NaN status of follower 2 refused {got} times ({readers_of_2} readers
 # 3. Kill and restart an agent: it resumes with what it had learned.
 run_id = new_run_id()
 out = os.path.join(a.work, "kill-restart")
-kill = "faults.events=[{kind: kill, process: agent, agent: 2, at: 4, restart_after: 1}]"
+# NaN in agent 2's state for 0.3 s, long before the kill: 30 refusals that
+# only its checkpoint can carry into the run's account.
+kill = ("faults.events=[{kind: kill, process: agent, agent: 2, at: 4, restart_after: 1},"
+        "{kind: corrupt, topic: state, source: 2, start: 1, duration: 0.3, value: nan}]")
 segments_before = datasharing_segments()
 with Launch(a, "paper-learned.yaml", out, run_id, ["--scale", "0.5", "--set", kill]) as l:
     code, log = l.wait(timeout=180)
@@ -109,6 +113,9 @@ for key in at_kill:
 if len(restored["off_policy_windows"]) == 0:
     fail("the checkpoint at the kill holds no learned windows: the test proves nothing")
 resumed = s["agents"][1]["bus"]["resumed"]
+state_link = [l for l in s["agents"][1]["bus"]["links"] if l["topic"] == "kairos/plant/state/2"]
+if len(state_link) != 1 or state_link[0]["rejected"].get("not finite", 0) != 30:
+    fail(f"agent 2's state link should count the 30 NaN states refused before its crash: {state_link}")
 if not s["deadline_met"]:
     fail(f"the formation missed its deadline after one kill and restart: {s['verdict']}")
 print(f"OK: agent 2 killed at step {events[0]['killed_at_step']}, silent {silent[0]['silent_steps']} steps, resumed at "

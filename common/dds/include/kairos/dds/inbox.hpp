@@ -56,6 +56,7 @@ class Inbox final : public StepInput {
   bool take_repeat() override { return link_.take_repeat(); }
   bool writer_alive() const override { return reader_->alive(); }
   const LinkCounters& counters() const { return link_.counters(); }
+  void carry_counters(const LinkCounters& before) { link_.carry_counters(before); }
   Reader<M>& reader() { return *reader_; }
   const Reader<M>& reader() const { return *reader_; }
 

@@ -31,6 +31,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -56,6 +57,22 @@ struct LinkCounters {
 /// {topic, accepted, held, rejected: {reason: count}} of one link (agent reports).
 inline nlohmann::json link_json(const std::string& topic, const LinkCounters& c) {
   return {{"topic", topic}, {"accepted", c.accepted}, {"held", c.held}, {"rejected", c.rejected}};
+}
+
+/// The counters of link_json's form back (a checkpoint's); throws
+/// std::invalid_argument naming what is wrong when a count is missing or negative.
+inline LinkCounters link_counters(const nlohmann::json& j) {
+  auto count = [](const nlohmann::json& v, const std::string& what) {
+    if (!v.is_number_integer() || v.get<long>() < 0) throw std::invalid_argument("link counters: " + what + " is not a count");
+    return v.get<long>();
+  };
+  if (!j.is_object() || !j.contains("accepted") || !j.contains("held") || !j.contains("rejected") || !j["rejected"].is_object())
+    throw std::invalid_argument("link counters: need accepted, held and rejected {reason: count}");
+  LinkCounters c;
+  c.accepted = count(j["accepted"], "accepted");
+  c.held = count(j["held"], "held");
+  for (const auto& [reason, v] : j["rejected"].items()) c.rejected[reason] = count(v, "rejected[" + reason + "]");
+  return c;
 }
 
 template <class M>
@@ -189,6 +206,13 @@ class LinkReceiver {
     return r;
   }
   const LinkCounters& counters() const { return counters_; }
+  /// Adds the counts of an earlier incarnation of this link (a restarted
+  /// agent's checkpoint), so that a run's account survives a crash.
+  void carry_counters(const LinkCounters& before) {
+    counters_.accepted += before.accepted;
+    counters_.held += before.held;
+    for (const auto& [k, v] : before.rejected) counters_.rejected[k] += v;
+  }
   const std::string& name() const { return name_; }
 
  private:
