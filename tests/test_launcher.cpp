@@ -167,8 +167,9 @@ TEST(Plan, TheRecorderStartsFirstWithTheRunsArgumentsAndEndsAfterIt) {
   o.record = true;
   auto children = plan_processes(o, paper(), "/opt/k", "s.yaml", dir.string(), 1.0, 20005, "");
   const auto planned = children.size();
-  add_recorder(children, o, paper(), "/opt/k", dir.string(), 20005, "");
+  EXPECT_FALSE(add_recorder(children, o, paper(), "/opt/k", dir.string(), 20005, ""));  // real time: no gate
   ASSERT_EQ(children.size(), planned + 1);
+  EXPECT_EQ(arg_after(children.front(), "--gate"), "(none)");
   const Child& rec = children.front();
   EXPECT_EQ(rec.name, "kairos-record");
   EXPECT_EQ(rec.argv[0], "/opt/k/kairos-record");
@@ -193,6 +194,39 @@ TEST(Plan, TheRecorderStartsFirstWithTheRunsArgumentsAndEndsAfterIt) {
   EXPECT_EQ(arg_after(secure[0], "--topics"), "kairos/agent/*/cmd,kairos/clock");
   o.record_topics = {"kairos/agent/*/command"};
   EXPECT_THROW(add_recorder(secure, o, paper(), "/opt/k", dir.string(), 1, ""), std::invalid_argument);
+  fs::remove_all(dir);
+}
+
+TEST(Plan, ALockstepRecorderGatesTheStartOnEveryWriterItRecords) {
+  const auto dir = fs::temp_directory_path() / ("kairos-record-gate-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  LaunchOptions o;
+  o.record = true;
+  const int n = paper().followers_count();
+  auto children = plan_processes(o, paper(), "/opt/k", "s.yaml", dir.string(), 1.0, 3, "");
+  ASSERT_TRUE(add_recorder(children, o, paper(), "/opt/k", dir.string(), 3, ""));
+  const std::string gate = arg_after(children.front(), "--gate");
+  auto has = [&](const std::string& t) { return ("," + gate + ",").find("," + t + ",") != std::string::npos; };
+  EXPECT_TRUE(has("kairos/leader/state"));
+  for (int i = 1; i <= n; ++i) {
+    for (const auto& t : {"kairos/plant/state/", "kairos/attack/"}) EXPECT_TRUE(has(t + std::to_string(i))) << t << i;
+    for (const auto& t : {"/status", "/cmd"}) EXPECT_TRUE(has("kairos/agent/" + std::to_string(i) + t)) << i << t;
+    EXPECT_FALSE(has("kairos/agent/" + std::to_string(i) + "/report"));  // written at the end, kept for late readers
+  }
+  EXPECT_FALSE(has("kairos/clock"));  // the clock is what the gate holds back
+  EXPECT_EQ(std::count(gate.begin(), gate.end(), ',') + 1, 1 + 4 * n);
+  wait_for_clock_readers(children, 2);
+  EXPECT_EQ(arg_after(children[1], "--clock-readers"), "2");
+  EXPECT_EQ(children[1].name, "kairos-plant");
+  // Only recorded topics are gated; without the clock there is nothing to gate on.
+  o.record_topics = {"kairos/agent/*/cmd", "kairos/clock"};
+  std::vector<Child> some;
+  ASSERT_TRUE(add_recorder(some, o, paper(), "/opt/k", dir.string(), 3, ""));
+  const std::string some_gate = arg_after(some[0], "--gate");
+  EXPECT_EQ(std::count(some_gate.begin(), some_gate.end(), ',') + 1, n);
+  o.record_topics = {"kairos/agent/*/cmd"};
+  std::vector<Child> no_clock;
+  EXPECT_FALSE(add_recorder(no_clock, o, paper(), "/opt/k", dir.string(), 3, ""));
   fs::remove_all(dir);
 }
 

@@ -4,6 +4,7 @@
 // it with `kairos-replay FILE`.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cstdio>
 
 #include "kairos/dds/participant.hpp"
@@ -41,6 +42,14 @@ int main(int argc, char** argv) {
   app.add_option("--transport", transport, "Fast DDS profile: default (UDP), udp, shm, discovery-client, or an XML file")->capture_default_str();
   app.add_option("--security", security_dir, "DDS-Security artifacts of a secure run");
   app.add_option("--identity", identity, "identity to use from --security (a read-only one)")->capture_default_str();
+  std::vector<std::string> gate;
+  double gate_timeout = 60;
+  app.add_option("--gate", gate,
+                 "lockstep start gate (kairos-launch --record sets it): subscribe the clock only once each of these topics\n"
+                 "has a writer; a plant run with --clock-readers then waits for it, so nothing is written before every\n"
+                 "writer is heard")->delimiter(',');
+  app.add_option("--gate-timeout", gate_timeout, "seconds to wait for the gate's writers before reading the clock anyway")
+      ->check(CLI::PositiveNumber)->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "no progress lines");
   try {
     app.parse(argc, argv);
@@ -58,7 +67,10 @@ int main(int argc, char** argv) {
                                {"started_unix_ns", std::to_string(unix_ns())}},
                          static_cast<long long>(max_mb * 1e6));
     Participant p(tool_participant_options(domain, "kairos-record", transport, topics::run_partition(run_id), security_dir, identity));
-    return record(p, file, names, {run_id, mode, duration, max_mb, quiet});
+    for (const auto& g : gate)
+      if (std::find(names.begin(), names.end(), g) == names.end())
+        throw std::invalid_argument("--gate " + g + " is not a recorded topic of this run");
+    return record(p, file, names, {run_id, mode, duration, max_mb, quiet, gate, gate_timeout});
   } catch (const kairos::security::SecurityError& e) {
     std::fprintf(stderr, "kairos-record: security: %s\n", e.what());
     return kExitSecurity;

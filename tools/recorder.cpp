@@ -1,5 +1,6 @@
 #include "recorder.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <functional>
@@ -56,14 +57,40 @@ Channel channel(Participant& p, const std::string& topic, TopicKind kind, unsign
 int record(Participant& p, RecordingWriter& file, const std::vector<std::string>& topics, const RecorderOptions& o) {
   const TopicKind kind = o.mode == "lockstep" ? TopicKind::Record : TopicKind::Observe;
   std::vector<Channel> channels;
-  for (const auto& t : topics)
+  auto subscribe = [&](const std::string& t) {
     channels.push_back(*visit_topic_type(t, [&]<class T, class P>() {
       return channel<T, P>(p, t, std::is_same_v<T, msg::Report> ? TopicKind::Report : kind, o.run_id);
     }));
-  if (!o.quiet) std::fprintf(stderr, "kairos-record: recording %zu topics of run %llu\n", channels.size(), o.run_id);
+  };
+  const bool gated = !o.gate.empty() && std::find(topics.begin(), topics.end(), topics::clock()) != topics.end();
+  for (const auto& t : topics)
+    if (!gated || t != topics::clock()) subscribe(t);
+  if (!o.quiet) std::fprintf(stderr, "kairos-record: recording %zu topics of run %llu\n", topics.size(), o.run_id);
+  bool stop_seen = false;
+  if (gated) {
+    const auto missing = [&] {
+      std::vector<std::string> m;
+      for (const auto& g : o.gate) {
+        auto c = std::find_if(channels.begin(), channels.end(), [&](const Channel& ch) { return ch.topic == g; });
+        if (c != channels.end() && c->matched() < 1) m.push_back(g);
+      }
+      return m;
+    };
+    const bool all = p.wait_until([&] {
+      for (auto& c : channels) c.drain(file, stop_seen);
+      return missing().empty();
+    }, after(o.gate_timeout), &stop_requested());
+    if (!all && !stop_requested()) {
+      std::string list;
+      for (const auto& t : missing()) list += (list.empty() ? "" : ", ") + t;
+      std::fprintf(stderr, "kairos-record: warning: after %.0f s still no writer on %s; reading the clock anyway (samples "
+                   "written before those writers match may be missing)\n", o.gate_timeout, list.c_str());
+    }
+    subscribe(topics::clock());
+    if (!o.quiet && all) std::fprintf(stderr, "kairos-record: every writer of the gate matched; reading the clock\n");
+  }
   const auto start = Clock::now(), end = after(o.duration > 0 ? o.duration : 1e12);
   auto progress = start;
-  bool stop_seen = false;
   auto last_sample = Clock::now(), last_writer = Clock::now();
   bool had_writers = false;
   for (;;) {

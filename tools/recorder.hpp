@@ -2,7 +2,7 @@
 // kairos-record's work: one reader per recorded topic, every sample taken as
 // it arrives and committed every 20 ms into a RecordingWriter, until the run
 // stops (the plant's clock said stop and its writers are gone), a duration
-// ends, or SIGINT/SIGTERM.
+// ends, or SIGINT/SIGTERM. With a gate, the clock is subscribed last.
 #include <string>
 #include <vector>
 
@@ -18,6 +18,13 @@ struct RecorderOptions {
   double duration = 0;            ///< seconds; 0: until the run stops
   double max_mb = 1024;           ///< for the message when the file is full
   bool quiet = false;
+  /// Lockstep start gate: the clock reader is made only once each of these
+  /// topics has a matched writer (or after gate_timeout s, with a warning).
+  /// With the plant waiting for this reader (kairos-plant --clock-readers),
+  /// no step is written before the recorder hears every writer, so a late
+  /// match cannot lose samples beyond a writer's history.
+  std::vector<std::string> gate;
+  double gate_timeout = 60;
 };
 
 long long unix_ns();

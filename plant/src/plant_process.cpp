@@ -46,8 +46,8 @@ namespace {
 
 class PlantProcess {
  public:
-  PlantProcess(const ProcessOptions& o, const Scenario& s)
-      : o_(o), s_(s), N_(s.followers_count()), realtime_(o.mode == "realtime"),
+  PlantProcess(const ProcessOptions& o, const Scenario& s, int clock_readers)
+      : o_(o), s_(s), N_(s.followers_count()), clock_readers_(clock_readers), realtime_(o.mode == "realtime"),
         participant_(participant_options(o, "kairos-plant", "plant")), lockstep_(waiter_, step_timeouts(o)),
         world_(s, o.scale) {
     const auto kind = realtime_ ? TopicKind::Latest : TopicKind::Stream;
@@ -167,7 +167,11 @@ class PlantProcess {
         if (reads_attacks() && attacks_[static_cast<std::size_t>(i)].reader().matched() < 1) m.push_back("kairos-attacker (writer of " + attacks_[static_cast<std::size_t>(i)].reader().topic() + ")");
       }
       if (leader_->reader().matched() < 1) m.push_back("kairos-leader (writer of " + topics::leader_state() + ")");
-      if (clock_->matched() < 1 + (has_attacker() ? 1 : 0)) m.push_back("kairos-leader/kairos-attacker (readers of " + topics::clock() + ")");
+      const int clock_readers = 1 + (has_attacker() ? 1 : 0) + clock_readers_;
+      if (clock_->matched() < clock_readers)
+        m.push_back(std::to_string(clock_readers - clock_->matched()) + " of kairos-leader" + (has_attacker() ? ", kairos-attacker" : "") +
+                    (clock_readers_ > 0 ? " and the " + std::to_string(clock_readers_) + " observer(s) of --clock-readers" : "") +
+                    " (readers of " + topics::clock() + ")");
       return m;
     };
     await_peers(waiter_, o_.startup_timeout_s, "", missing);
@@ -389,6 +393,7 @@ class PlantProcess {
   const ProcessOptions& o_;
   const Scenario& s_;
   int N_;
+  int clock_readers_;
   bool realtime_;
   Participant participant_;
   ParticipantWaiter waiter_{participant_};
@@ -415,8 +420,8 @@ class PlantProcess {
 
 }  // namespace
 
-int run_plant(const ProcessOptions& o, const Scenario& s) {
-  PlantProcess p(o, s);
+int run_plant(const ProcessOptions& o, const Scenario& s, int clock_readers) {
+  PlantProcess p(o, s, clock_readers);
   return p.run();
 }
 

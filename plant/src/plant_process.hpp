@@ -7,7 +7,10 @@
 namespace kairos::dds {
 
 /// Runs the plant to the end of the run and writes telemetry.csv and
-/// summary.json to o.run_dir; returns the exit code.
-int run_plant(const ProcessOptions& o, const Scenario& s);
+/// summary.json to o.run_dir; returns the exit code. `clock_readers`: readers
+/// of kairos/clock besides the leader and the attacker that the start waits
+/// for (kairos-launch's recorder and clock observer; the recorder subscribes
+/// the clock only once it hears every writer of the run).
+int run_plant(const ProcessOptions& o, const Scenario& s, int clock_readers = 0);
 
 }  // namespace kairos::dds

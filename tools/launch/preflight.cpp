@@ -9,6 +9,7 @@
 
 #include "../netns.hpp"
 #include "kairos/dds/participant.hpp"
+#include "kairos/dds/topics.hpp"
 #include "kairos/files.hpp"
 #include "kairos/security/artifacts.hpp"
 #include "topic_selection.hpp"
@@ -76,9 +77,10 @@ std::vector<Child> plan_processes(const LaunchOptions& o, const Scenario& s, con
 
 std::string recording_path(const std::string& dir) { return (fs::path(dir) / "bus.sqlite").string(); }
 
-void add_recorder(std::vector<Child>& children, const LaunchOptions& o, const Scenario& s, const std::string& bin,
+bool add_recorder(std::vector<Child>& children, const LaunchOptions& o, const Scenario& s, const std::string& bin,
                   const std::string& dir, unsigned long long run_id, const std::string& security_dir) {
-  if (recorded_topics(s.followers_count(), o.record_topics).empty())
+  const auto recorded = recorded_topics(s.followers_count(), o.record_topics);
+  if (recorded.empty())
     throw std::invalid_argument("--record-topics matches no topic of a run with " + std::to_string(s.followers_count()) +
                                 " followers (topics are kairos/clock, kairos/leader/state, kairos/plant/state/<i>, "
                                 "kairos/agent/<i>/{status,cmd,report}, kairos/attack/<i>)");
@@ -91,10 +93,30 @@ void add_recorder(std::vector<Child>& children, const LaunchOptions& o, const Sc
     rec.argv.insert(rec.argv.end(), {"--topics", list});
   }
   if (!security_dir.empty()) rec.argv.insert(rec.argv.end(), {"--security", security_dir, "--identity", "observer"});
+  // The gate: the stream topics that will have a writer before step 0 (not
+  // the reports, which are written at the end and kept for late readers).
+  const bool gated = o.mode == "lockstep" && std::find(recorded.begin(), recorded.end(), dds::topics::clock()) != recorded.end();
+  if (gated) {
+    std::vector<std::string> writers = {dds::topics::leader_state()};
+    for (int i = 1; i <= s.followers_count(); ++i) {
+      writers.insert(writers.end(), {dds::topics::plant_state(i), dds::topics::agent_status(i), dds::topics::agent_command(i)});
+      if (!s.attacks.empty()) writers.push_back(dds::topics::attack(i));  // the attacker writes them all
+    }
+    std::string gate;
+    for (const auto& t : writers)
+      if (std::find(recorded.begin(), recorded.end(), t) != recorded.end()) gate += (gate.empty() ? "" : ",") + t;
+    rec.argv.insert(rec.argv.end(), {"--gate", gate, "--gate-timeout", std::to_string(o.startup_timeout)});
+  }
   rec.service = true;
   rec.ends_after_run = true;
   rec.ready_marker = "kairos-record: recording ";
   children.insert(children.begin(), rec);
+  return gated;
+}
+
+void wait_for_clock_readers(std::vector<Child>& children, int n) {
+  for (auto& c : children)
+    if (c.name == "kairos-plant") c.argv.insert(c.argv.end(), {"--clock-readers", std::to_string(n)});
 }
 
 std::string add_discovery_server(std::vector<Child>& children, const std::string& dir, unsigned long long run_id, bool in_netns) {

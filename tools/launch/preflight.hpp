@@ -40,9 +40,17 @@ std::string recording_path(const std::string& dir);
 /// start once its readers exist), recording `o.record_topics` (default:
 /// every topic) of the run into recording_path(dir) with the run's domain,
 /// mode, transport and, when secure, the read-only observer identity. It is
-/// a service that ends by itself after the run.
-void add_recorder(std::vector<Child>& children, const LaunchOptions& o, const Scenario& s, const std::string& bin,
+/// a service that ends by itself after the run. In lockstep, when the clock
+/// is recorded, the recorder is gated (kairos-record --gate: every recorded
+/// topic that will have a writer) and true is returned: the plant must then
+/// wait for it with wait_for_clock_readers, so that no step is written
+/// before the recorder hears every writer.
+bool add_recorder(std::vector<Child>& children, const LaunchOptions& o, const Scenario& s, const std::string& bin,
                   const std::string& dir, unsigned long long run_id, const std::string& security_dir);
+
+/// kairos-plant --clock-readers n: the start also waits for n more readers
+/// of kairos/clock (the gated recorder, the launcher's clock observer).
+void wait_for_clock_readers(std::vector<Child>& children, int n);
 
 /// --discovery server: writes the client profile (the server's address and
 /// a port of this run) into the run directory, points every process at it

@@ -237,7 +237,8 @@ RunResult launch_one(const LaunchOptions& o, const Scenario& scenario, const std
   out.security_dir = prepare_security(o, scenario, dir);
   auto children = plan_processes(o, scenario, o.bin_dir.empty() ? self_dir() : o.bin_dir, scenario_file, dir, scale, run_id,
                                  out.security_dir);
-  if (o.record) add_recorder(children, o, scenario, o.bin_dir.empty() ? self_dir() : o.bin_dir, dir, run_id, out.security_dir);
+  const bool gated_recorder =
+      o.record && add_recorder(children, o, scenario, o.bin_dir.empty() ? self_dir() : o.bin_dir, dir, run_id, out.security_dir);
   std::unique_ptr<NetnsFabric> fabric;  // namespace mode: one namespace per process, a bridge between them
   if (o.isolation == "netns") {
     char tag[16];
@@ -247,6 +248,10 @@ RunResult launch_one(const LaunchOptions& o, const Scenario& scenario, const std
   }
   const std::string transport = o.discovery == "server" ? add_discovery_server(children, dir, run_id, fabric != nullptr) : o.transport;
   ProcessSchedule schedule(scenario.faults.process, partitions_of(o, children), scenario.time.dt);
+  const bool clock_observer = !schedule.empty() || o.restart_crashed;  // made below, once the processes run
+  // The gated recorder's clock reader is the plant's signal that every writer
+  // is heard; the observer's counts too, so both are waited for.
+  if (gated_recorder) wait_for_clock_readers(children, 1 + (clock_observer ? 1 : 0));
   Supervisor sup(std::move(children), (fs::path(dir) / "logs").string(), fabric.get());
 
   const auto t0 = Clock::now();
@@ -261,7 +266,7 @@ RunResult launch_one(const LaunchOptions& o, const Scenario& scenario, const std
     std::fprintf(stderr, "kairos-launch: run %llu, %zu processes (%s, %s), logs in %s/logs\n", run_id, sup.children().size(),
                  o.mode.c_str(), o.transport.c_str(), dir.c_str());
   std::unique_ptr<ClockObserver> clock;  // process faults and crash restarts follow the run's clock
-  if (!schedule.empty() || o.restart_crashed)
+  if (clock_observer)
     clock = std::make_unique<ClockObserver>(
         dds::tool_participant_options(o.domain, "kairos-launch", transport, dds::topics::run_partition(run_id), out.security_dir),
         fabric.get(), run_id);
