@@ -176,6 +176,23 @@ TEST(Policy, AdversaryEstimateIsTheStationaryPoint) {
   }
 }
 
+TEST(Policy, AdversaryCostEqualsTheMatrixFormWithoutTheMatrix) {
+  // gamma^2 varpi^T T varpi with varpi from the matrix form, B = s [D G] on the velocity rows.
+  const double gamma = 1.7;
+  const Vec t{{1.0, 2.0, 0.5, 3.0}};
+  const Vec d{{0.9, 1.1}}, g{{2.0, 1.3}};
+  const Vec grad{{0.4, -1.0, 2.0, -0.7}};
+  for (const double scale : {1.0, -0.6}) {
+    SmallMat b(4, 4);
+    b << velocity_channel_matrix(scale * SmallVec(d)), velocity_channel_matrix(scale * SmallVec(g));
+    const Vec w = adversary_estimate(gamma, t, b, grad);
+    EXPECT_NEAR(adversary_cost(gamma, t, scale, d, g, grad), gamma * gamma * w.cwiseAbs2().dot(t), 1e-12) << scale;
+    // Each channel counts: a changed D entry or gradient entry moves it.
+    EXPECT_NE(adversary_cost(gamma, t, scale, Vec{{0.9, 1.2}}, g, grad), adversary_cost(gamma, t, scale, d, g, grad));
+    EXPECT_NE(adversary_cost(gamma, t, scale, d, g, Vec{{0.4, -1.0, 2.0, -0.8}}), adversary_cost(gamma, t, scale, d, g, grad));
+  }
+}
+
 TEST(StatePenalty, TwoPowerTerms) {
   StatePenalty q{Vec{{1, 2, 3, 4}}, 11.3, 0.7, 1.9, 0.65, 1.35};
   const Vec chi{{1, -2, 0.5, 3}};

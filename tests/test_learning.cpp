@@ -5,6 +5,8 @@
 #include <cmath>
 #include <random>
 
+#include <Eigen/SVD>
+
 #include "kairos/agent/bellman.hpp"
 #include "kairos/agent/critic.hpp"
 #include "kairos/agent/critic_update.hpp"
@@ -42,6 +44,31 @@ TEST(ReplayStack, InformativityIsTheSmallestSingularValueOfPsi) {
   st.offer({Vec{{0, 0, 2}}, 0, 0});
   // psi = dphi / (1 + |dphi|^2): (0.5, 0.5, 0.4) on the diagonal
   EXPECT_NEAR(st.informativity(), 0.4, 1e-12);
+}
+
+TEST(ReplayStack, InformativityEqualsTheSvdOfPsi) {
+  // The oracle: the smallest singular value of Psi = [psi_1 ... psi_M] by
+  // Jacobi SVD, on well and badly conditioned stacks, under every selection rule.
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal;
+  for (const auto selection : {ReplaySpec::Selection::Fifo, ReplaySpec::Selection::Informative, ReplaySpec::Selection::First}) {
+    for (const double spread : {1.0, 1e-3}) {
+      ReplayStack st(12, 4, selection);
+      for (int k = 0; k < 30; ++k) {
+        Vec d(4);
+        for (int c = 0; c < 4; ++c) d(c) = normal(rng) * (c == 3 ? spread : 1.0);
+        st.offer({d, 0, double(k)});
+        if (st.size() < 4) continue;
+        Mat psi(4, st.size());
+        for (int j = 0; j < st.size(); ++j) {
+          const Vec& dp = st.samples()[static_cast<std::size_t>(j)].delta_phi;
+          psi.col(j) = dp / regressor_norm(dp);
+        }
+        const double svd = Eigen::JacobiSVD<Mat>(psi).singularValues()(3);
+        EXPECT_NEAR(st.informativity(), svd, 1e-9 * std::max(1.0, svd)) << "sample " << k << " spread " << spread;
+      }
+    }
+  }
 }
 
 TEST(ReplayStack, SelectionRules) {

@@ -3,6 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <unistd.h>
 #include <limits>
 #include <random>
 
@@ -21,6 +24,83 @@ TEST(Telemetry, NumbersReadBackToTheSameDouble) {
     append_number(s, v);
     EXPECT_EQ(std::stod(s), v) << s;
   }
+}
+
+namespace {
+StepRecord record_of(long k, int followers) {
+  StepRecord r;
+  r.k = k;
+  r.t = 0.01 * static_cast<double>(k);
+  r.leader = Vec::Constant(2, std::sin(r.t));
+  for (int i = 0; i < followers; ++i) {
+    FollowerRecord f;
+    f.x = Vec::Constant(2, r.t * (i + 1));
+    f.command = f.attack = f.disturbance = Vec::Zero(1);
+    f.chi = Vec::Constant(2, k % 3 == 0 ? std::numeric_limits<double>::quiet_NaN() : 1.0 / (k + 1));
+    f.weights = Vec::Constant(3, 0.25);  // repeats row after row: the kept text must stay right
+    f.residual = k % 2 ? -0.0 : 1e300;
+    f.sigma_min = 1e-5;
+    f.handovers = k / 1000;
+    f.cost = static_cast<double>(k) * 1e6;  // whole numbers printed as doubles, not counts (1e+06)
+    r.followers.push_back(f);
+  }
+  return r;
+}
+// The row as the synchronous writer printed it: every number by append_number, counts by to_string.
+std::string row_text(const StepRecord& r) {
+  std::string line;
+  append_number(line, r.t);
+  auto vec = [&](const Vec& v) {
+    for (Eigen::Index c = 0; c < v.size(); ++c) line += ',', append_number(line, v(c));
+  };
+  vec(r.leader);
+  for (const auto& f : r.followers) {
+    vec(f.x), vec(f.command), vec(f.attack), vec(f.disturbance), vec(f.chi), vec(f.weights);
+    line += ',', append_number(line, f.residual);
+    line += ',', append_number(line, f.sigma_min);
+    line += ',' + std::to_string(f.handovers) + ',';
+    append_number(line, f.cost);
+  }
+  return line;
+}
+std::vector<std::string> lines_of(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> out;
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+}  // namespace
+
+TEST(TelemetryWriter, EveryRowInOrderAsTheSynchronousFormatWroteIt) {
+  const std::string path = ::testing::TempDir() + "/kairos-telemetry-" + std::to_string(::getpid()) + ".csv";
+  const long rows = 9000;  // more than the queue holds, so write() must wait for the thread
+  {
+    TelemetryWriter w(path, 2, 2, 1, 3);
+    for (long k = 0; k < 100; ++k) w.write(record_of(k, 2));
+    w.flush();  // flushed rows are in the file while the writer is open
+    EXPECT_EQ(lines_of(path).size(), 101u);
+    for (long k = 100; k < rows; ++k) w.write(record_of(k, 2));
+    w.close();
+    EXPECT_THROW(w.write(record_of(0, 2)), std::runtime_error);  // closed
+  }
+  const auto lines = lines_of(path);
+  ASSERT_EQ(lines.size(), static_cast<std::size_t>(rows + 1));
+  for (long k = 0; k < rows; ++k) ASSERT_EQ(lines[static_cast<std::size_t>(k + 1)], row_text(record_of(k, 2))) << "row " << k;
+  std::remove(path.c_str());
+}
+
+TEST(TelemetryWriter, AFailedWriteIsThrownNotLost) {
+  if (!std::ifstream("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  TelemetryWriter w("/dev/full", 1, 2, 1, 3);
+  bool thrown = false;
+  try {
+    for (long k = 0; k < 20000 && !thrown; ++k) w.write(record_of(k, 1));
+    w.flush();
+  } catch (const std::runtime_error& e) {
+    thrown = std::string(e.what()).find("/dev/full") != std::string::npos;
+  }
+  EXPECT_TRUE(thrown);
+  EXPECT_THROW(w.close(), std::runtime_error);  // the error stays until the writer is closed
 }
 
 TEST(StreamingHistogram, QuantilesMatchTheSortedSampleWithinOneBin) {

@@ -67,18 +67,13 @@ double FollowerController::running_cost(const SmallVec& chi, const SmallVec& com
   const auto& g = scenario_.graph;
   const auto& nb_ids = g.neighbours(index_);
   const double gamma = scenario_.cost.attenuation;
-  SmallMat Bi(scenario_.n, 2 * scenario_.m);
-  Bi << velocity_channel_matrix(disturbance_gain), velocity_channel_matrix(input_gain);
-  const SmallVec varpi_i = adversary_estimate(gamma, scenario_.cost.t_self, Bi, grad);
+  // B_i = [D_i G_i] and B_ij = -a_ij [D_j G_j] on the velocity channels (adversary_cost).
   double r_hat = penalty_(chi) + saturated_utility(command, scenario_.control.u_bar, scenario_.control.r) -
-                 gamma * gamma * varpi_i.cwiseAbs2().dot(scenario_.cost.t_self);
+                 adversary_cost(gamma, scenario_.cost.t_self, 1.0, disturbance_gain, input_gain, grad);
   for (std::size_t q = 0; q < nbs.size(); ++q) {
     const double a = g.a(index_, nb_ids[q]);
-    SmallMat Bij(scenario_.n, 2 * scenario_.m);
-    Bij << velocity_channel_matrix(-a * nbs[q].disturbance_diagonal), velocity_channel_matrix(-a * nbs[q].input_diagonal);
-    const SmallVec varpi_j = adversary_estimate(gamma, scenario_.cost.t_neighbour, Bij, grad);
     r_hat += saturated_utility(nbs[q].last_command, scenario_.control.u_bar, scenario_.control.r_neighbour) -
-             gamma * gamma * varpi_j.cwiseAbs2().dot(scenario_.cost.t_neighbour);
+             adversary_cost(gamma, scenario_.cost.t_neighbour, -a, nbs[q].disturbance_diagonal, nbs[q].input_diagonal, grad);
   }
   return r_hat;
 }

@@ -30,4 +30,19 @@ SmallVec adversary_estimate(double gamma, const SmallVec& t_diag, const SmallMat
   return bt_grad.cwiseQuotient(t_diag) / (2.0 * gamma * gamma);
 }
 
+double adversary_cost(double gamma, const SmallVec& t_diag, double scale, const SmallVec& disturbance_gain,
+                      const SmallVec& input_gain, const SmallVec& grad_v) {
+  // (B^T grad V)_l: the l-th velocity entry of grad V times the l-th gain
+  // (D's for l < m, G's after), as in velocity_channel_matrix.
+  const Eigen::Index m = input_gain.size(), velocity = grad_v.size() - m;
+  const double inv = 1.0 / (2.0 * gamma * gamma);
+  double total = 0.0;
+  for (Eigen::Index l = 0; l < 2 * m; ++l) {
+    const double gain = scale * (l < m ? disturbance_gain(l) : input_gain(l - m));
+    const double varpi = gain * grad_v(velocity + l % m) / t_diag(l) * inv;
+    total += varpi * varpi * t_diag(l);
+  }
+  return gamma * gamma * total;
+}
+
 }  // namespace kairos::agent

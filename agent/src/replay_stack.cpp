@@ -78,12 +78,11 @@ void ReplayStack::rebuild_gram() {
   }
 }
 
-double ReplayStack::informativity() const {
-  if (size() < basis_size_) return 0.0;
-  Mat psi(basis_size_, size());
-  for (int k = 0; k < size(); ++k) psi.col(k) = psi_of(samples_[static_cast<std::size_t>(k)].delta_phi);
-  Eigen::JacobiSVD<Mat> svd(psi);
-  return svd.singularValues()(basis_size_ - 1);
-}
+// sigma_min(Psi) = sqrt(lambda_min(Psi Psi^T)): a K x K eigenproblem on the
+// Gram matrix the stack keeps, instead of an SVD of the K x M matrix Psi
+// (a tenth of the work for M = 80, K = 6). Its absolute error is about
+// eps lambda_max / sigma_min, far below any informativity threshold
+// (ReplayStack.InformativityEqualsTheSvdOfPsi checks it against the SVD).
+double ReplayStack::informativity() const { return sigma_min_of_gram(gram_); }
 
 }  // namespace kairos::agent

@@ -5,7 +5,14 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <condition_variable>
+#include <cstdint>
+#include <cstring>
+#include <deque>
+#include <exception>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 
 namespace kairos {
 
@@ -60,27 +67,134 @@ void append_number(std::string& out, double v) {
   out.append(buf, res.ptr);
 }
 
-TelemetryWriter::TelemetryWriter(const std::string& path, int followers, int n, int m, int basis) : path_(path) {
+namespace {
+
+// One row's numbers as written: values, and which of them are counts
+// (printed as integers, like std::to_string).
+struct Row {
+  std::vector<double> values;
+  std::vector<unsigned char> count;
+  void clear() { values.clear(), count.clear(); }
+  void add(double v, bool is_count = false) { values.push_back(v), count.push_back(is_count ? 1 : 0); }
+};
+
+// The text of a column's number, kept from the row before: in most runs many
+// columns (a fixed critic's weights, counts, a zero attack) repeat row after
+// row, and the shortest-form conversion is the writer's whole cost.
+struct Cell {
+  std::uint64_t bits = 0;
+  bool is_count = false, valid = false;
+  unsigned char length = 0;
+  char text[32];
+};
+
+void format_cell(Cell& c, double v, bool is_count) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  if (c.valid && c.bits == bits && c.is_count == is_count) return;
+  char* end;
+  if (is_count) end = std::to_chars(c.text, c.text + sizeof c.text, static_cast<long>(v)).ptr;
+  else if (std::isnan(v)) end = std::copy_n("nan", 3, c.text);
+  else end = std::to_chars(c.text, c.text + sizeof c.text, v).ptr;
+  c.length = static_cast<unsigned char>(end - c.text);
+  c.bits = bits, c.is_count = is_count, c.valid = true;
+}
+
+}  // namespace
+
+struct TelemetryWriter::Queue {
+  static constexpr std::size_t kMaxQueued = 4096, kBatch = 64;
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::deque<Row> rows;      ///< waiting to be written
+  std::vector<Row> free;     ///< written, their storage kept for the next
+  bool stop = false;
+  long flush_requests = 0, flushes_done = 0;
+  std::exception_ptr error;
+  std::thread worker;
+};
+
+TelemetryWriter::TelemetryWriter(const std::string& path, int followers, int n, int m, int basis)
+    : path_(path), queue_(std::make_unique<Queue>()) {
   file_ = std::fopen(path.c_str(), "w");
   if (!file_) throw std::runtime_error("cannot write telemetry to " + path);
   std::string header;
   for (const auto& c : telemetry_header(followers, n, m, basis)) header += (header.empty() ? "" : ",") + c;
   header += '\n';
   std::fputs(header.c_str(), file_);
+  queue_->worker = std::thread([this] { write_rows(); });
+}
+
+// The writer's thread: woken for a batch of rows, a flush or the end, it
+// writes every queued row, then flushes when asked.
+void TelemetryWriter::write_rows() {
+  Queue& q = *queue_;
+  std::vector<Cell> cells;
+  std::string line;
+  long rows = 0;
+  Row row;
+  std::unique_lock lock(q.mutex);
+  for (;;) {
+    q.changed.wait(lock, [&] { return q.stop || q.rows.size() >= Queue::kBatch || q.flush_requests > q.flushes_done; });
+    while (!q.rows.empty()) {
+      std::swap(row, q.rows.front());
+      q.rows.pop_front();
+      if (q.rows.size() + 1 == Queue::kMaxQueued) q.changed.notify_all();  // room in a full queue
+      const bool failed = q.error != nullptr;
+      lock.unlock();
+      bool ok = true;
+      if (!failed) {
+        if (cells.size() < row.values.size()) cells.resize(row.values.size());
+        line.clear();
+        for (std::size_t c = 0; c < row.values.size(); ++c) {
+          format_cell(cells[c], row.values[c], row.count[c] != 0);
+          if (c > 0) line += ',';
+          line.append(cells[c].text, cells[c].length);
+        }
+        line += '\n';
+        ok = std::fputs(line.c_str(), file_) >= 0;
+        if (ok && ++rows % 500 == 0) ok = std::fflush(file_) == 0;
+      }
+      lock.lock();
+      if (!ok && !q.error) q.error = std::make_exception_ptr(std::runtime_error("write failed: " + path_));
+      if (q.free.size() < Queue::kBatch) q.free.push_back(std::move(row));
+    }
+    if (q.flush_requests > q.flushes_done) {
+      const long asked = q.flush_requests;
+      const bool failed = q.error != nullptr;
+      lock.unlock();
+      const bool ok = failed || std::fflush(file_) == 0;
+      lock.lock();
+      if (!ok && !q.error) q.error = std::make_exception_ptr(std::runtime_error("flush failed: " + path_));
+      q.flushes_done = asked;
+      q.changed.notify_all();
+    }
+    if (q.stop) return;
+  }
 }
 
 TelemetryWriter::~TelemetryWriter() {
-  if (file_) std::fclose(file_);
+  try {
+    close();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "telemetry: %s\n", e.what());
+  }
 }
 
 void TelemetryWriter::write(const StepRecord& r) {
-  line_.clear();
-  append_number(line_, r.t);
-  auto vec = [this](const Vec& v) {
-    for (Eigen::Index c = 0; c < v.size(); ++c) {
-      line_ += ',';
-      append_number(line_, v(c));
-    }
+  Queue& q = *queue_;
+  std::unique_lock lock(q.mutex);
+  if (q.error) std::rethrow_exception(q.error);
+  if (!file_) throw std::runtime_error("telemetry " + path_ + " is closed");
+  q.changed.wait(lock, [&] { return q.rows.size() < Queue::kMaxQueued || q.error; });
+  if (q.error) std::rethrow_exception(q.error);
+  Row row;
+  if (!q.free.empty()) row = std::move(q.free.back()), q.free.pop_back();
+  lock.unlock();
+  row.clear();
+  row.add(r.t);
+  auto vec = [&row](const Vec& v) {
+    for (Eigen::Index c = 0; c < v.size(); ++c) row.add(v(c));
   };
   vec(r.leader);
   for (const auto& f : r.followers) {
@@ -90,22 +204,46 @@ void TelemetryWriter::write(const StepRecord& r) {
     vec(f.disturbance);
     vec(f.chi);
     vec(f.weights);
-    line_ += ',';
-    append_number(line_, f.residual);
-    line_ += ',';
-    append_number(line_, f.sigma_min);
-    line_ += ',';
-    line_ += std::to_string(f.handovers);
-    line_ += ',';
-    append_number(line_, f.cost);
+    row.add(f.residual);
+    row.add(f.sigma_min);
+    row.add(static_cast<double>(f.handovers), true);
+    row.add(f.cost);
   }
-  line_ += '\n';
-  if (std::fputs(line_.c_str(), file_) < 0) throw std::runtime_error("write failed: " + path_);
-  if (++rows_ % 500 == 0) flush();
+  lock.lock();
+  q.rows.push_back(std::move(row));
+  // The thread is woken for batches: a wake-up per row would cost more than the row.
+  if (q.rows.size() == Queue::kBatch || q.rows.size() >= Queue::kMaxQueued) q.changed.notify_all();
 }
 
 void TelemetryWriter::flush() {
-  if (std::fflush(file_) != 0) throw std::runtime_error("flush failed: " + path_);
+  Queue& q = *queue_;
+  std::unique_lock lock(q.mutex);
+  if (file_ && q.worker.joinable()) {
+    const long ticket = ++q.flush_requests;
+    q.changed.notify_all();
+    q.changed.wait(lock, [&] { return q.flushes_done >= ticket; });
+  }
+  if (q.error) std::rethrow_exception(q.error);
+}
+
+void TelemetryWriter::close() {
+  if (!file_) return;
+  std::exception_ptr error;
+  try {
+    flush();
+  } catch (...) {
+    error = std::current_exception();
+  }
+  {
+    std::lock_guard lock(queue_->mutex);
+    queue_->stop = true;
+  }
+  queue_->changed.notify_all();
+  if (queue_->worker.joinable()) queue_->worker.join();
+  const bool ok = std::fclose(file_) == 0;
+  file_ = nullptr;
+  if (error) std::rethrow_exception(error);
+  if (!ok) throw std::runtime_error("close failed: " + path_);
 }
 
 RunStatistics::RunStatistics(const Scenario& s, double lambda_x)

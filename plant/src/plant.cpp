@@ -1,6 +1,7 @@
 #include "kairos/plant/plant.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "kairos/input_model.hpp"
 #include "kairos/rk4.hpp"
@@ -79,11 +80,14 @@ void Plant::step(const std::vector<Vec>& applied) {
   const double dt = scenario_.time.dt;
   for (int i = 0; i < followers(); ++i) {
     const SmallVec u = applied[static_cast<std::size_t>(i)];
+    // omega_i(t) depends on t alone: RK4's two midpoint stages share one evaluation.
+    double w_at = std::numeric_limits<double>::quiet_NaN();
+    SmallVec w;
     auto rhs = [&](double t, const SmallVec& x) -> SmallVec {
       SmallVec dx = drift(scenario_.drift, i, t, x);
       const SmallVec g = input_diagonal(scenario_.input_matrix, i, x);
       const SmallVec d = input_diagonal(scenario_.disturbance_matrix, i, x);
-      const SmallVec w = disturbance(i, t);
+      if (!(t == w_at)) w = disturbance(i, t), w_at = t;
       const auto m = u.size();
       dx.tail(m) += g.cwiseProduct(u) + d.cwiseProduct(w);
       return dx;

@@ -92,7 +92,7 @@ class PlantProcess {
     loop_start_ = last_progress_ = loop_start;
     const long steps = s_.time.steps();
     const bool ok = realtime_ ? run_realtime(telemetry, stats) : run_lockstep(telemetry, stats);
-    telemetry.flush();
+    telemetry.close();
     const double loop_s = std::chrono::duration<double>(Clock::now() - loop_start).count();
     // Writers lost per topic during the run, as DDS reported them (liveliness
     // or unmatch), silent or not; counted before the stop lets everyone leave.

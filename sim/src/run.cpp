@@ -24,7 +24,7 @@ nlohmann::json run_to_directory(const Scenario& s, double scale, const RunOption
     telemetry.write(r);
     if (o.progress && r.k % every == 0) o.progress(static_cast<double>(r.k) / static_cast<double>(steps));
   });
-  telemetry.flush();
+  telemetry.close();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   auto summary = build_summary(s, scale, sim.design(), stats, sim.agent_reports(), wall);
   summary["mode"] = "in-process";

@@ -4,6 +4,7 @@
 // with a header; numbers in the shortest form that reads back to the same
 // double, so two runs can be compared value for value.
 #include <cstdio>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -60,24 +61,35 @@ std::vector<std::string> telemetry_header(int followers, int n, int m, int basis
 /// Appends `value` in shortest round-trip form.
 void append_number(std::string& out, double value);
 
+/// telemetry.csv: a header, then one row per write(). Rows are formatted and
+/// written by a thread of the writer's own, off the caller's step path (a
+/// plant's period, a simulation's loop); write() only copies the row's
+/// numbers into a reused buffer, and waits only when 4096 rows are queued. A
+/// write error is thrown by the next write(), flush() or close().
 class TelemetryWriter {
  public:
   /// Creates (truncates) the file and writes the header; throws std::runtime_error
   /// naming the path when it cannot.
   TelemetryWriter(const std::string& path, int followers, int n, int m, int basis);
+  /// Writes what is queued; an error then is logged to stderr, not thrown
+  /// (call close() to see it).
   ~TelemetryWriter();
   TelemetryWriter(const TelemetryWriter&) = delete;
   TelemetryWriter& operator=(const TelemetryWriter&) = delete;
 
   void write(const StepRecord& record);
-  /// Flushes to the OS (done every few hundred rows, so a crash loses little).
+  /// Waits until every row written so far is in the file and flushed to the
+  /// OS (the thread also flushes every 500 rows, so a crash loses little).
   void flush();
+  /// flush(), then closes the file; throws what went wrong.
+  void close();
 
  private:
+  struct Queue;
+  void write_rows();
   std::string path_;
   std::FILE* file_ = nullptr;
-  std::string line_;
-  long rows_ = 0;
+  std::unique_ptr<Queue> queue_;
 };
 
 /// The agents' cost J_i of a run so far, and where hand-overs began.

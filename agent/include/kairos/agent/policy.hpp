@@ -26,4 +26,11 @@ SmallVec saturated_policy(const SmallVec& u_bar, const SmallVec& r, const SmallM
 /// 1/(2 gamma^2) T^-1 B^T grad V with T = diag(t_diag).
 SmallVec adversary_estimate(double gamma, const SmallVec& t_diag, const SmallMat& b, const SmallVec& grad_v);
 
+/// gamma^2 varpi^T T varpi for varpi = adversary_estimate(gamma, t_diag, B, grad_v)
+/// with B = [D G] acting on the velocity channels (velocity_channel_matrix of
+/// `disturbance_gain` and `input_gain`, each scaled by `scale`): the
+/// adversaries' term of r_hat, element by element, with no matrix formed.
+double adversary_cost(double gamma, const SmallVec& t_diag, double scale, const SmallVec& disturbance_gain,
+                      const SmallVec& input_gain, const SmallVec& grad_v);
+
 }  // namespace kairos::agent

@@ -39,7 +39,7 @@ class ReplayStack {
   void restore(std::vector<ReplaySample> samples);
   /// Grows by one every time a sample is stored (checkpoint trigger).
   long stored() const { return stored_; }
-  /// varsigma = sigma_min(Psi), by SVD.
+  /// varsigma = sigma_min(Psi), from the eigenvalues of the kept Psi Psi^T.
   double informativity() const;
 
  private:
