@@ -47,12 +47,13 @@ TEST(ReplayStack, InformativityIsTheSmallestSingularValueOfPsi) {
 }
 
 TEST(ReplayStack, InformativityEqualsTheSvdOfPsi) {
-  // The oracle: the smallest singular value of Psi = [psi_1 ... psi_M] by
-  // Jacobi SVD, on well and badly conditioned stacks, under every selection rule.
+  // The oracle: the smallest singular value of the wide Psi = [psi_1 ... psi_M]
+  // by Jacobi SVD, on well and badly conditioned stacks (sigma_min down to
+  // ~1e-12, where a Gram-matrix eigenvalue would be off by ~1e-9), under every selection rule.
   std::mt19937 rng(5);
   std::normal_distribution<double> normal;
   for (const auto selection : {ReplaySpec::Selection::Fifo, ReplaySpec::Selection::Informative, ReplaySpec::Selection::First}) {
-    for (const double spread : {1.0, 1e-3}) {
+    for (const double spread : {1.0, 1e-3, 1e-11}) {
       ReplayStack st(12, 4, selection);
       for (int k = 0; k < 30; ++k) {
         Vec d(4);
@@ -65,7 +66,7 @@ TEST(ReplayStack, InformativityEqualsTheSvdOfPsi) {
           psi.col(j) = dp / regressor_norm(dp);
         }
         const double svd = Eigen::JacobiSVD<Mat>(psi).singularValues()(3);
-        EXPECT_NEAR(st.informativity(), svd, 1e-9 * std::max(1.0, svd)) << "sample " << k << " spread " << spread;
+        EXPECT_NEAR(st.informativity(), svd, 1e-14) << "sample " << k << " spread " << spread;
       }
     }
   }

@@ -78,11 +78,24 @@ void ReplayStack::rebuild_gram() {
   }
 }
 
-// sigma_min(Psi) = sqrt(lambda_min(Psi Psi^T)): a K x K eigenproblem on the
-// Gram matrix the stack keeps, instead of an SVD of the K x M matrix Psi
-// (a tenth of the work for M = 80, K = 6). Its absolute error is about
-// eps lambda_max / sigma_min, far below any informativity threshold
-// (ReplayStack.InformativityEqualsTheSvdOfPsi checks it against the SVD).
-double ReplayStack::informativity() const { return sigma_min_of_gram(gram_); }
+// sigma_min(Psi) as the smallest singular value of R in Psi^T = Q R (M x K,
+// Householder): the same singular values, with one small K x K SVD instead of
+// Jacobi sweeps preconditioned by a pivoting QR of the wide matrix. Both are
+// backward stable (absolute error ~ eps sigma_max): a Gram-matrix eigenvalue
+// would not be, and the threshold it is compared with can be 1e-9.
+double ReplayStack::informativity() const {
+  if (size() < basis_size_) return 0.0;
+  // The workspace keeps its storage: once the stack is full nothing is allocated.
+  auto& w = workspace_;
+  w.psi_t.resize(size(), basis_size_);
+  for (int k = 0; k < size(); ++k) {
+    const Vec& d = samples_[static_cast<std::size_t>(k)].delta_phi;
+    w.psi_t.row(k) = d.transpose() / regressor_norm(d);
+  }
+  w.qr.compute(w.psi_t);
+  w.r = w.qr.matrixQR().topRows(basis_size_).triangularView<Eigen::Upper>();
+  w.svd.compute(w.r);
+  return w.svd.singularValues()(basis_size_ - 1);
+}
 
 }  // namespace kairos::agent

@@ -1178,8 +1178,30 @@ Scenario load_scenario(const std::string& path, const std::vector<Override>& ove
   return load_scenario_text(read_file(path), path, overrides);
 }
 
+namespace {
+std::string emit_resolved(YAML::Node tree, const std::string& path, std::size_t overrides);
+}  // namespace
+
 std::string resolved_scenario_yaml(const std::string& path, const std::vector<Override>& overrides) {
-  YAML::Node tree = load_tree(read_file(path), path, overrides, false);
+  return emit_resolved(load_tree(read_file(path), path, overrides, false), path, overrides.size());
+}
+
+std::vector<std::string> resolved_scenario_yaml_per_seed(const std::string& path, const std::vector<Override>& overrides,
+                                                         const std::vector<std::uint64_t>& seeds) {
+  if (seeds.empty()) return {};
+  const YAML::Node tree = load_tree(read_file(path), path, overrides, false);
+  std::vector<std::string> out;
+  for (const auto seed : seeds) {
+    YAML::Node copy = YAML::Clone(tree);
+    if (!copy["faults"] || !copy["faults"].IsMap()) copy["faults"] = YAML::Node(YAML::NodeType::Map);
+    copy["faults"]["seed"] = seed;
+    out.push_back(emit_resolved(copy, path, overrides.size() + 1));
+  }
+  return out;
+}
+
+namespace {
+std::string emit_resolved(YAML::Node tree, const std::string& path, std::size_t overrides) {
   // A recorded run named relative to the scenario stays findable from the run directory.
   const auto slash = path.find_last_of('/');
   if (tree.IsMap() && tree["attacks"].IsSequence())
@@ -1191,8 +1213,9 @@ std::string resolved_scenario_yaml(const std::string& path, const std::vector<Ov
       }
   YAML::Emitter out;
   out << tree;
-  return std::string("# Resolved from ") + path + " with " + std::to_string(overrides.size()) +
+  return std::string("# Resolved from ") + path + " with " + std::to_string(overrides) +
          " override(s); fields not written take their documented defaults.\n" + out.c_str() + "\n";
 }
+}  // namespace
 
 }  // namespace kairos

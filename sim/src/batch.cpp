@@ -21,15 +21,13 @@ std::vector<BatchRun> plan_batch(const std::string& scenario_path, const std::ve
                                  const std::vector<double>& scales, const std::vector<std::uint64_t>& seeds, bool per_scale_dirs) {
   namespace fs = std::filesystem;
   std::vector<BatchRun> jobs;
-  const std::string resolved = resolved_scenario_yaml(scenario_path, overrides);
+  const std::string resolved = seeds.empty() ? resolved_scenario_yaml(scenario_path, overrides) : std::string();
+  const auto per_seed = resolved_scenario_yaml_per_seed(scenario_path, overrides, seeds);  // one parse for all seeds
   for (double s : scales) {
     const std::string dir = per_scale_dirs ? (fs::path(out_dir) / scale_dir_name(s)).string() : out_dir;
     if (seeds.empty()) jobs.push_back({s, std::nullopt, dir, resolved});
-    for (auto seed : seeds) {
-      auto ov = overrides;
-      ov.push_back({"faults.seed", std::to_string(seed)});
-      jobs.push_back({s, seed, (fs::path(dir) / ("seed-" + std::to_string(seed))).string(), resolved_scenario_yaml(scenario_path, ov)});
-    }
+    for (std::size_t j = 0; j < seeds.size(); ++j)
+      jobs.push_back({s, seeds[j], (fs::path(dir) / ("seed-" + std::to_string(seeds[j]))).string(), per_seed[j]});
   }
   return jobs;
 }

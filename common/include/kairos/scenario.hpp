@@ -308,5 +308,9 @@ Scenario load_scenario_text(const std::string& yaml, const std::string& source,
 /// The YAML text after overrides, as loaded (written to a run directory as
 /// the resolved scenario, so that a run can be repeated exactly).
 std::string resolved_scenario_yaml(const std::string& path, const std::vector<Override>& overrides);
+/// The same for each of `seeds` (faults.seed set last), from one parse of the
+/// file: a Monte Carlo over many seeds reads and parses its scenario once.
+std::vector<std::string> resolved_scenario_yaml_per_seed(const std::string& path, const std::vector<Override>& overrides,
+                                                         const std::vector<std::uint64_t>& seeds);
 
 }  // namespace kairos

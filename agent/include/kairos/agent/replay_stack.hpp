@@ -11,6 +11,9 @@
 //                sigma_min the most; refuse the new one if none does
 #include <vector>
 
+#include <Eigen/QR>
+#include <Eigen/SVD>
+
 #include "kairos/linalg.hpp"
 #include "kairos/scenario.hpp"
 
@@ -39,7 +42,7 @@ class ReplayStack {
   void restore(std::vector<ReplaySample> samples);
   /// Grows by one every time a sample is stored (checkpoint trigger).
   long stored() const { return stored_; }
-  /// varsigma = sigma_min(Psi), from the eigenvalues of the kept Psi Psi^T.
+  /// varsigma = sigma_min(Psi), by an SVD of R in Psi^T = QR.
   double informativity() const;
 
  private:
@@ -51,6 +54,13 @@ class ReplayStack {
   std::vector<ReplaySample> samples_;
   Mat gram_;  ///< Psi Psi^T, kept for the informative selection
   long stored_ = 0;
+  /// informativity()'s buffers, reused: once the stack is full it allocates nothing.
+  struct Workspace {
+    Mat psi_t, r;
+    Eigen::HouseholderQR<Mat> qr;
+    Eigen::JacobiSVD<Mat, Eigen::NoQRPreconditioner> svd;
+  };
+  mutable Workspace workspace_;
 };
 
 }  // namespace kairos::agent
