@@ -39,13 +39,14 @@ Channel channel(Participant& p, const std::string& topic, TopicKind kind, unsign
   Channel c{topic, nullptr, [reader] { return reader->matched(); }};
   c.drain = [reader, m, cdr, topic, run_id](RecordingWriter& w, bool& stop_seen) {
     long n = 0;
-    while (!w.full() && reader->take(*m)) {
+    long long written = 0;
+    while (!w.full() && reader->take(*m, nullptr, &written)) {
       if (m->stamp().run_id() != run_id) continue;
       int follower = 0;
       if constexpr (requires { m->follower(); }) follower = m->follower();
       if constexpr (std::is_same_v<T, msg::Clock>) stop_seen = stop_seen || m->action() == msg::CLOCK_STOP;
       to_cdr<T, P>(*m, *cdr);
-      if (w.add(topic, unix_ns(), m->stamp().step(), follower, *cdr)) ++n;
+      if (w.add(topic, unix_ns(), m->stamp().step(), follower, *cdr, written)) ++n;
     }
     return n;
   };

@@ -33,7 +33,7 @@ RecordingWriter::RecordingWriter(const std::string& path, const std::map<std::st
     exec("PRAGMA synchronous=NORMAL");
     exec("CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL)");
     exec("CREATE TABLE samples(seq INTEGER PRIMARY KEY, topic TEXT NOT NULL, received_unix_ns INTEGER NOT NULL, "
-         "step INTEGER NOT NULL, follower INTEGER NOT NULL, cdr BLOB NOT NULL)");
+         "step INTEGER NOT NULL, follower INTEGER NOT NULL, cdr BLOB NOT NULL, written_unix_ns INTEGER NOT NULL DEFAULT 0)");
     sqlite3_stmt* m = nullptr;
     if (sqlite3_prepare_v2(db_, "INSERT INTO meta VALUES(?, ?)", -1, &m, nullptr) != SQLITE_OK)
       throw RecordingError(sqlite_message(db_, path_, "prepare"));
@@ -47,7 +47,7 @@ RecordingWriter::RecordingWriter(const std::string& path, const std::map<std::st
       sqlite3_reset(m);
     }
     sqlite3_finalize(m);
-    if (sqlite3_prepare_v2(db_, "INSERT INTO samples(topic, received_unix_ns, step, follower, cdr) VALUES(?, ?, ?, ?, ?)",
+    if (sqlite3_prepare_v2(db_, "INSERT INTO samples(topic, received_unix_ns, step, follower, cdr, written_unix_ns) VALUES(?, ?, ?, ?, ?, ?)",
                            -1, &insert_, nullptr) != SQLITE_OK)
       throw RecordingError(sqlite_message(db_, path_, "prepare"));
     committed_bytes_ = bytes();
@@ -87,7 +87,7 @@ long long RecordingWriter::bytes() const {
 }
 
 bool RecordingWriter::add(const std::string& topic, long long received_unix_ns, long long step, int follower,
-                          const std::vector<unsigned char>& cdr) {
+                          const std::vector<unsigned char>& cdr, long long written_unix_ns) {
   // Bound: what is on disk plus what this transaction adds (with ~64 bytes
   // of row and index overhead each) must stay within the limit.
   const long long row = static_cast<long long>(cdr.size() + topic.size()) + 64;
@@ -105,6 +105,7 @@ bool RecordingWriter::add(const std::string& topic, long long received_unix_ns, 
   sqlite3_bind_int(insert_, 4, follower);
   if (cdr.empty()) sqlite3_bind_zeroblob(insert_, 5, 0);  // a null pointer would bind NULL
   else sqlite3_bind_blob(insert_, 5, cdr.data(), static_cast<int>(cdr.size()), SQLITE_STATIC);
+  sqlite3_bind_int64(insert_, 6, written_unix_ns);
   const int rc = sqlite3_step(insert_);
   sqlite3_reset(insert_);
   if (rc != SQLITE_DONE) throw RecordingError(sqlite_message(db_, path_, "insert"));

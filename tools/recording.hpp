@@ -49,7 +49,7 @@ class RecordingWriter {
   /// Adds one sample to the open transaction. False (and nothing added) once
   /// the size limit is reached.
   bool add(const std::string& topic, long long received_unix_ns, long long step, int follower,
-           const std::vector<unsigned char>& cdr);
+           const std::vector<unsigned char>& cdr, long long written_unix_ns = 0);
   /// Commits what was added since the last commit; cheap when nothing was.
   void commit();
   long long samples() const { return samples_; }

@@ -135,10 +135,13 @@ class Reader {
  public:
   Reader(eprosima::fastdds::dds::DataReader* r, std::string topic) : r_(r), topic_(std::move(topic)) {}
   /// Takes the next valid sample, if any; `writer` identifies who wrote it.
-  bool take(T& out, std::uint64_t* writer = nullptr) {
+  bool take(T& out, std::uint64_t* writer = nullptr, long long* written_unix_ns = nullptr) {
     eprosima::fastdds::dds::SampleInfo info;
     while (r_->take_next_sample(&out, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       if (info.valid_data) {
+        // DDS source timestamp: the writer's clock when it wrote (one host: one clock).
+        if (written_unix_ns)
+          *written_unix_ns = static_cast<long long>(info.source_timestamp.seconds()) * 1000000000LL + info.source_timestamp.nanosec();
         if (writer) {
           std::uint64_t h = 1469598103934665603ULL;  // FNV-1a of the writer's instance handle
           for (std::size_t q = 0; q < sizeof(info.publication_handle.value); ++q)
