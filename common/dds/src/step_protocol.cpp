@@ -17,10 +17,26 @@ std::string seconds(double s) {
 
 void await_peers(StepWaiter& waiter, double timeout_s, const std::string& who,
                  const std::function<std::vector<std::string>()>& missing) {
-  if (waiter.wait_until([&] { return missing().empty(); }, waiter.after(timeout_s))) return;
-  if (waiter.stop_requested()) throw PeerTimeout("interrupted while waiting for peers");
-  std::string list;
-  for (const auto& m : missing()) list.append(list.empty() ? "" : ", ").append(m);
+  // Every 5 s, say who is still missing (a large or secure start can take a while).
+  const auto deadline = waiter.after(timeout_s);
+  const auto listed = [&](std::size_t at_most) {
+    const auto m = missing();
+    std::string list;
+    for (std::size_t q = 0; q < m.size() && q < at_most; ++q) list.append(q ? ", " : "").append(m[q]);
+    if (m.size() > at_most) list += " and " + std::to_string(m.size() - at_most) + " more";
+    return std::make_pair(m.size(), list);
+  };
+  for (double waited = 0;;) {
+    const double slice = std::min(5.0, timeout_s - waited);
+    if (waiter.wait_until([&] { return missing().empty(); }, std::min(deadline, waiter.after(slice)))) return;
+    if (waiter.stop_requested()) throw PeerTimeout("interrupted while waiting for peers");
+    waited += slice;
+    if (waited >= timeout_s || waiter.now() >= deadline) break;
+    const auto [count, list] = listed(6);
+    spdlog::info("{}startup: after {} s still waiting for {} peer endpoint(s): {}", who.empty() ? "" : who + " ", seconds(waited), count,
+                 list);
+  }
+  const std::string list = listed(1000).second;
   throw PeerTimeout((who.empty() ? std::string() : who + " ") + "startup: no answer within " + seconds(timeout_s) + " s from " + list);
 }
 
