@@ -16,6 +16,7 @@ first step, steps/s, wall time, telemetry equal or not). Whatever happens,
 no container, pod, volume or network of the run is left (`cleanup`).
 """
 import argparse
+import glob
 import json
 import os
 import shutil
@@ -60,7 +61,14 @@ def parse(argv):
     p.add_argument("--kill-agent", type=int, default=0, metavar="I",
                    help="fault: SIGKILL agent I's process once it has written a checkpoint (a crash); its container "
                         "restarts on failure and the agent resumes from its checkpoint")
+    p.add_argument("--startup-attempts", type=int, default=0, metavar="N",
+                   help="start the whole deployment again (new run id) when the plant gave up waiting for its peers at "
+                        "startup, up to N attempts, each counted in result.json (default: 3 with --secure, where Fast DDS 2.9 "
+                        "sometimes leaves a pair of participants unmatched for good, docs/security.md; else 1)")
     a = p.parse_args(argv)
+    if a.startup_attempts < 0:
+        p.error("--startup-attempts must be >= 1")
+    a.startup_attempts = a.startup_attempts or (3 if a.secure else 1)
     a.path = a.path or ("both" if a.command == "test" else "compose")
     a.k8s = a.path == "k8s"
     if a.secure and (a.k8s or a.discovery == "server"):
@@ -232,13 +240,48 @@ def deploy_once(a, out):
     return code, result
 
 
+def startup_failure(out):
+    """The plant's own account when it gave up at startup (its log), else None."""
+    for f in sorted(glob.glob(os.path.join(out, "logs", "*plant*.log"))):
+        with open(f, errors="replace") as fh:
+            for line in fh:
+                if "startup: no answer within" in line:
+                    return line.strip()
+    return None
+
+
+def deploy(a, out):
+    """deploy_once, again from scratch while the plant gave up at startup and
+    attempts are left; the failed attempts stay in OUT.attempt-K."""
+    run_id = a.run_id
+    failures = []
+    for attempt in range(1, a.startup_attempts + 1):
+        code, result = deploy_once(a, out)
+        why = startup_failure(out) if result.get("plant_exit") == 4 else None
+        if why is None or attempt == a.startup_attempts:
+            break
+        failures.append({"attempt": attempt, "run_id": a.run_id, "failure": why})
+        log(f"startup attempt {attempt} of {a.startup_attempts} failed ({why}); starting the deployment again")
+        kept = f"{out}.attempt-{attempt}"
+        if os.path.exists(kept):
+            shutil.rmtree(kept)
+        os.rename(out, kept)
+        a.run_id = int.from_bytes(os.urandom(4), "little") | 1
+    a.run_id = run_id
+    result["startup_attempts"] = len(failures) + 1
+    result["startup_failures"] = failures
+    with open(os.path.join(out, "result.json"), "w") as f:
+        json.dump(result, f, indent=2)
+    return code, result
+
+
 def main(argv):
     a = parse(argv)
     top = a.out
     if os.path.exists(top):
         shutil.rmtree(top)
     if a.path != "both":
-        return deploy_once(a, top)[0]
+        return deploy(a, top)[0]
     os.makedirs(top)
     codes, results = [], []
     for k8s, sub in ((False, "compose"), (True, "kube-play")):
@@ -246,7 +289,7 @@ def main(argv):
             log("kube play skipped: it takes neither --secure nor --discovery (the manifest always uses the server)")
             continue
         a.k8s = k8s
-        code, result = deploy_once(a, os.path.join(top, sub))
+        code, result = deploy(a, os.path.join(top, sub))
         codes.append(code)
         results.append(result)
     with open(os.path.join(top, "result.json"), "w") as f:

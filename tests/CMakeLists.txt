@@ -115,6 +115,9 @@ add_test(NAME cli.emit_deployments COMMAND ${PYTHON3} ${IT}/test_emit.py ${IT_AR
 # kairos-record / kairos-echo --from / kairos-replay on a lockstep run.
 add_test(NAME it.record COMMAND ${PYTHON3} ${IT}/test_record.py ${IT_ARGS} --domain 56)
 set_tests_properties(it.record PROPERTIES TIMEOUT 300 LABELS integration)
+# deploy/containers.py's counted startup retry, with a stand-in for the deployment (no podman needed).
+add_test(NAME cli.containers_startup_retry COMMAND ${PYTHON3} ${IT}/test_containers_retry.py)
+set_tests_properties(cli.containers_startup_retry PROPERTIES TIMEOUT 60)
 # Containers with podman: compose (multicast, server, secure) and kube play equal kairos-sim, a crashed agent
 # container resumes; the fast image from this build's binaries (deploy/containers.sh). Needs root.
 add_test(NAME it.containers COMMAND ${PYTHON3} ${IT}/test_containers.py ${IT_ARGS})
