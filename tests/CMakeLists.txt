@@ -111,7 +111,13 @@ add_test(NAME it.realtime_under_load
 add_test(NAME it.crash_realtime COMMAND ${PYTHON3} ${IT}/test_crash_realtime.py ${IT_ARGS} --domain 24)
 # Namespace mode needs root (CI runs as root): namespaces, a bridge, UDP across them.
 add_test(NAME it.netns COMMAND ${PYTHON3} ${IT}/test_netns.py ${IT_ARGS} --domain 25)
+# The kernel's one neighbour table for all namespaces: the launcher raises a limit too small for the run.
+add_test(NAME it.netns_neighbours COMMAND ${PYTHON3} ${IT}/test_netns_neighbours.py ${IT_ARGS} --domain 31)
+set_tests_properties(it.netns_neighbours PROPERTIES TIMEOUT 300 LABELS integration)
 add_test(NAME cli.emit_deployments COMMAND ${PYTHON3} ${IT}/test_emit.py ${IT_ARGS})
+# A run's process leaves without a participant dispose (the Fast DDS 2.9 PDP assertion, docs/runtime.md).
+add_test(NAME it.quiet_leave COMMAND ${PYTHON3} ${IT}/test_quiet_leave.py ${IT_ARGS} --domain 32)
+set_tests_properties(it.quiet_leave PROPERTIES TIMEOUT 120 LABELS integration)
 # kairos-record / kairos-echo --from / kairos-replay on a lockstep run.
 add_test(NAME it.record COMMAND ${PYTHON3} ${IT}/test_record.py ${IT_ARGS} --domain 56)
 set_tests_properties(it.record PROPERTIES TIMEOUT 300 LABELS integration)
@@ -123,6 +129,8 @@ set_tests_properties(cli.containers_startup_retry PROPERTIES TIMEOUT 60)
 add_test(NAME it.containers COMMAND ${PYTHON3} ${IT}/test_containers.py ${IT_ARGS})
 # COST: started first, so that its ~2 min do not trail the suite.
 set_tests_properties(it.containers PROPERTIES TIMEOUT 1500 COST 10000 LABELS integration)
+# They change or fill that table: never at the same time.
+set_tests_properties(it.netns it.netns_neighbours it.containers PROPERTIES RESOURCE_LOCK kernel_neighbour_table)
 # A foreign DDS peer (Cyclone DDS) as the run's leader and recorder; skipped where Cyclone is absent.
 add_subdirectory(interop)
 if(TARGET kairos-cyclone-peer)

@@ -16,6 +16,8 @@
 #include "launch/report.hpp"
 #include "launch/schedule.hpp"
 #include "launch/supervisor.hpp"
+#include "netns.hpp"
+#include "kairos/dds/process.hpp"
 #include "recording.hpp"
 
 namespace kairos::tools {
@@ -391,3 +393,38 @@ TEST(Supervisor, AMissingExecutableIsNamedBeforeAnythingStarts) {
 
 }  // namespace
 }  // namespace kairos::tools
+
+// The kernel's one IPv4 neighbour table for every namespace (tools/netns.hpp):
+// 35 namespaces (32 followers) need more than its default limit of 1024.
+TEST(NeighbourTable, ThirtyFiveNamespacesOutgrowTheDefaultLimitAndSevenDoNot) {
+  const kairos::tools::NeighbourLimits defaults{512, 1024};
+  EXPECT_EQ(kairos::tools::neighbour_entries_needed(35), 35 * 38 + 35);
+  EXPECT_EQ(kairos::tools::raised_neighbour_limits(7, 3, defaults), std::nullopt);  // the paper's 7 processes
+  const auto raised = kairos::tools::raised_neighbour_limits(35, 3, defaults);
+  ASSERT_TRUE(raised.has_value());
+  EXPECT_GE(raised->gc_thresh3, 2 * (3 + kairos::tools::neighbour_entries_needed(35)));
+  EXPECT_EQ(raised->gc_thresh3 & (raised->gc_thresh3 - 1), 0) << "a power of two";
+  EXPECT_EQ(raised->gc_thresh3, 4096);
+  EXPECT_EQ(raised->gc_thresh2, 2048);
+}
+
+TEST(NeighbourTable, LimitsAreNeverLoweredAndEntriesInUseCount) {
+  // A host with a larger gc_thresh2 keeps it; entries of other namespaces count.
+  const auto raised = kairos::tools::raised_neighbour_limits(7, 900, kairos::tools::NeighbourLimits{3000, 1024});
+  ASSERT_TRUE(raised.has_value()) << "900 entries in use leave no room for two runs of 7 namespaces under 1024";
+  EXPECT_EQ(raised->gc_thresh2, 3000);
+  EXPECT_GT(raised->gc_thresh3, 1024);
+  EXPECT_EQ(kairos::tools::raised_neighbour_limits(67, 0, kairos::tools::NeighbourLimits{512, 1 << 20}), std::nullopt);
+}
+
+// The run's processes announce less often as the run grows (process.hpp):
+// every process then receives at most ~100 periodic announcements a second.
+TEST(AnnouncementPeriod, GrowsWithTheRunBetweenATenthAndOneSecond) {
+  using kairos::dds::announcement_period_for;
+  EXPECT_DOUBLE_EQ(announcement_period_for(7), 0.1);  // the paper's run: as fast as a tool's
+  EXPECT_DOUBLE_EQ(announcement_period_for(11), 0.1);
+  EXPECT_DOUBLE_EQ(announcement_period_for(35), 0.34);
+  EXPECT_DOUBLE_EQ(announcement_period_for(67), 0.66);
+  EXPECT_DOUBLE_EQ(announcement_period_for(500), 1.0);
+  for (int p = 2; p <= 101; ++p) EXPECT_LE((p - 1) / announcement_period_for(p), 100.0 + 1e-9) << p << " processes";
+}

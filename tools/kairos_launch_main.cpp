@@ -119,6 +119,11 @@ int main(int argc, char** argv) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGHUP, &sa, nullptr);  // a closed terminal: the same clean stop
+  // A reader of our output that went away (a killed parent, `| head`) must not
+  // kill the launcher before it stops its processes and removes its namespaces:
+  // writes then fail with EPIPE instead (seen: 68 namespaces left behind).
+  signal(SIGPIPE, SIG_IGN);
 
   try {
     std::vector<kairos::Override> ov;

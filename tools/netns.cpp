@@ -5,8 +5,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 
 namespace kairos::tools {
@@ -37,10 +41,82 @@ void ip(const std::vector<std::string>& args) {
                              "; namespace mode needs root and iproute2)");
 }
 
+constexpr const char* kNeighbourSysctl = "/proc/sys/net/ipv4/neigh/default/";
+
+long read_sysctl(const std::string& name) {
+  std::ifstream f(kNeighbourSysctl + name);
+  long v = -1;
+  if (!(f >> v) || v < 0) throw std::runtime_error("namespace mode: cannot read " + std::string(kNeighbourSysctl) + name);
+  return v;
+}
+
+void write_sysctl(const std::string& name, long value, long before, int hosts) {
+  std::ofstream f(kNeighbourSysctl + name);
+  f << value << '\n';
+  f.flush();
+  if (!f)
+    throw std::runtime_error("namespace mode: " + std::to_string(hosts) + " namespaces need net.ipv4.neigh.default." + name +
+                             " >= " + std::to_string(value) + " (the kernel's IPv4 neighbour table is shared by every "
+                             "namespace), but it is " + std::to_string(before) + " and writing it failed (" +
+                             std::strerror(errno) + "); raise it by hand: sysctl -w net.ipv4.neigh.default." + name + "=" +
+                             std::to_string(value));
+}
+
+// Entries in the table now: the first column of /proc/net/stat/arp_cache
+// (hex, the same on every CPU's line); 0 if it cannot be read.
+long neighbour_entries_now() {
+  std::ifstream f("/proc/net/stat/arp_cache");
+  std::string header, first;
+  if (!std::getline(f, header) || !(f >> first)) return 0;
+  try {
+    return std::stol(first, nullptr, 16);
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
+long power_of_two_at_least(long n) {
+  long p = 1;
+  while (p < n) p *= 2;
+  return p;
+}
+
+// Raises the kernel's limits if this fabric needs it (see netns.hpp).
+void make_room_in_neighbour_table(int hosts) {
+  const NeighbourLimits current{read_sysctl("gc_thresh2"), read_sysctl("gc_thresh3")};
+  const long entries = neighbour_entries_now();
+  const auto raised = raised_neighbour_limits(hosts, entries, current);
+  if (!raised) return;
+  if (raised->gc_thresh3 != current.gc_thresh3) write_sysctl("gc_thresh3", raised->gc_thresh3, current.gc_thresh3, hosts);
+  if (raised->gc_thresh2 != current.gc_thresh2) write_sysctl("gc_thresh2", raised->gc_thresh2, current.gc_thresh2, hosts);
+  std::fprintf(stderr,
+               "kairos-launch: raised the kernel's IPv4 neighbour table limits for %d namespaces (about %ld entries "
+               "beside %ld in use): net.ipv4.neigh.default.gc_thresh3 %ld -> %ld, gc_thresh2 %ld -> %ld. The table is "
+               "shared by every namespace on this host; when it is full, pairs of processes never reach each other "
+               "(docs/deploy.md). Left raised after the run.\n",
+               hosts, neighbour_entries_needed(hosts), entries, current.gc_thresh3, raised->gc_thresh3, current.gc_thresh2,
+               raised->gc_thresh2);
+}
+
 }  // namespace
+
+long neighbour_entries_needed(int hosts) {
+  const long h = hosts;
+  return h * (h + 3) + h;
+}
+
+std::optional<NeighbourLimits> raised_neighbour_limits(int hosts, long entries, const NeighbourLimits& current) {
+  const long room = 2 * (entries + neighbour_entries_needed(hosts));
+  if (current.gc_thresh3 >= room) return std::nullopt;
+  NeighbourLimits out;
+  out.gc_thresh3 = power_of_two_at_least(room);
+  out.gc_thresh2 = std::max(current.gc_thresh2, out.gc_thresh3 / 2);
+  return out;
+}
 
 NetnsFabric::NetnsFabric(const std::string& tag, int hosts) : tag_(tag), hosts_(hosts), switch_("kairos-" + tag + "-sw") {
   if (hosts < 1 || hosts > 250) throw std::runtime_error("namespace mode: 1..250 processes, got " + std::to_string(hosts));
+  make_room_in_neighbour_table(hosts);
   try {
     ip({"netns", "add", switch_});
     created_.push_back(switch_);

@@ -12,15 +12,46 @@
 //                       route and multicast via eth0
 //
 // Needs root (CAP_NET_ADMIN, CAP_SYS_ADMIN) and iproute2.
+//
+// The kernel keeps ONE IPv4 neighbour (ARP) table for every network
+// namespace on the host, limited by net.ipv4.neigh.default.gc_thresh3
+// (1024 by default). Each host of the fabric holds an entry per peer it
+// talks to and per multicast group it sends to, so 35 namespaces need about
+// 1400: past the limit the kernel refuses new entries ("arp_cache: neighbor
+// table overflow!"), the packets to that neighbour are dropped, and whole
+// pairs of participants never discover each other (measured with 32
+// followers, docs/deploy.md). The fabric raises the limit when it must,
+// and says so on stderr; it never lowers it.
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace kairos::tools {
 
+/// The kernel's IPv4 neighbour-table limits (net.ipv4.neigh.default.*).
+struct NeighbourLimits {
+  long gc_thresh2 = 0;  ///< above it, unused entries are collected within 5 s
+  long gc_thresh3 = 0;  ///< the hard limit: no entry beyond it
+  bool operator==(const NeighbourLimits&) const = default;
+};
+
+/// Entries a fabric of `hosts` namespaces can hold at once: per host its
+/// hosts - 1 peers, the switch, the SPDP and IGMP multicast groups and a
+/// spare; the switch one per host (the Discovery Server's clients).
+long neighbour_entries_needed(int hosts);
+
+/// Pure: the limits to set for a fabric of `hosts` namespaces when the
+/// table holds `entries` already, or nullopt if `current` leaves room for
+/// twice what is needed (two runs at once). Raised limits are powers of two;
+/// neither limit is ever lowered.
+std::optional<NeighbourLimits> raised_neighbour_limits(int hosts, long entries, const NeighbourLimits& current);
+
 class NetnsFabric {
  public:
-  /// Creates the switch and `hosts` namespaces; throws std::runtime_error
-  /// naming the command that failed (after removing what it created).
+  /// Creates the switch and `hosts` namespaces, first raising the kernel's
+  /// neighbour-table limits if they are too small for them; throws
+  /// std::runtime_error naming the command or setting that failed (after
+  /// removing what it created).
   NetnsFabric(const std::string& tag, int hosts);
   ~NetnsFabric();
   NetnsFabric(const NetnsFabric&) = delete;

@@ -6,6 +6,19 @@
 #include "kairos/agent/replay_stack.hpp"
 
 namespace kairos::agent {
+namespace {
+
+// (a^p, a^q) for a >= 0 from one logarithm, a^x = exp(x ln a): two std::pow
+// were half of a learning step's instructions. Relative error a few ulp times
+// |x ln a| (below 1e-13 for the residuals here); a = 0 gives what pow gives
+// for p, q != 0 (0 for a positive exponent, +inf for a negative one).
+inline void two_powers(double a, double p, double q, double& ap, double& aq) {
+  const double l = std::log(a);
+  ap = std::exp(p * l);
+  aq = std::exp(q * l);
+}
+
+}  // namespace
 
 void ResidualObjective::add(const Vec& delta_phi, double rho, double k1, double k2) {
   if (count_ == static_cast<int>(terms_.size())) terms_.emplace_back();
@@ -19,8 +32,9 @@ double ResidualObjective::value(const Vec& w) const {
   for (int q = 0; q < count_; ++q) {
     const auto& t = terms_[static_cast<std::size_t>(q)];
     const double a = std::abs(bellman_residual(w, t.delta_phi, t.rho));
-    v += (t.k1 * std::pow(a, e_.gamma1 + 1.0) / (e_.gamma1 + 1.0) + t.k2 * std::pow(a, e_.gamma2 + 1.0) / (e_.gamma2 + 1.0)) /
-         t.mu;
+    double a1, a2;
+    two_powers(a, e_.gamma1 + 1.0, e_.gamma2 + 1.0, a1, a2);
+    v += (t.k1 * a1 / (e_.gamma1 + 1.0) + t.k2 * a2 / (e_.gamma2 + 1.0)) / t.mu;
   }
   return v;
 }
@@ -32,7 +46,9 @@ void ResidualObjective::gradient(const Vec& w, Vec& g) const {
     const double d = bellman_residual(w, t.delta_phi, t.rho);
     const double a = std::abs(d);
     const double s = (d > 0) - (d < 0);
-    g += (s * (t.k1 * std::pow(a, e_.gamma1) + t.k2 * std::pow(a, e_.gamma2)) / t.mu) * t.delta_phi;
+    double a1, a2;
+    two_powers(a, e_.gamma1, e_.gamma2, a1, a2);
+    g += (s * (t.k1 * a1 + t.k2 * a2) / t.mu) * t.delta_phi;
   }
 }
 
@@ -47,7 +63,9 @@ void ResidualObjective::hessian(const Vec& w, Mat& h, double floor) const {
   for (int q = 0; q < count_; ++q) {
     const auto& t = terms_[static_cast<std::size_t>(q)];
     const double a = std::max(std::abs(bellman_residual(w, t.delta_phi, t.rho)), floor);
-    const double c = (t.k1 * e_.gamma1 * std::pow(a, e_.gamma1 - 1.0) + t.k2 * e_.gamma2 * std::pow(a, e_.gamma2 - 1.0)) / t.mu;
+    double a1, a2;
+    two_powers(a, e_.gamma1 - 1.0, e_.gamma2 - 1.0, a1, a2);
+    const double c = (t.k1 * e_.gamma1 * a1 + t.k2 * e_.gamma2 * a2) / t.mu;
     h.selfadjointView<Eigen::Lower>().rankUpdate(t.delta_phi, c);
   }
   for (Eigen::Index c = 1; c < h.cols(); ++c)  // the upper triangle from the lower

@@ -109,3 +109,33 @@ if code == 0:
 if set(namespaces()) - before:
     fail(f"new namespaces left: {set(namespaces()) - before}")
 print("OK: a failed namespace run removed all its namespaces and processes")
+
+# A launcher whose reader went away (its parent killed, a closed terminal) and
+# that is then stopped still removes its namespaces. It used to die of SIGPIPE
+# on its first line to stderr and leave every namespace behind.
+run_id = new_run_id()
+out = os.path.join(a.work, "netns-no-reader")
+cmd = [os.path.join(a.bin, "kairos-launch"), "--scenario", os.path.join(a.scenarios, "paper-baseline.yaml"), "--out", out,
+       "--run-id", str(run_id), "--domain", str(a.domain), "--no-plots", "--isolation", "netns"]
+p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+try:
+    deadline = time.time() + 30
+    while time.time() < deadline and not [n for n in namespaces() if n.startswith(tag(run_id))]:
+        time.sleep(0.2)
+    time.sleep(2.0)
+    p.stdout.close()
+    p.stderr.close()
+    p.send_signal(signal.SIGTERM)
+    p.wait(timeout=60)
+finally:
+    if p.poll() is None:
+        p.kill()
+        p.wait()
+assert_no_leftovers(run_id)
+left = [n for n in namespaces() if n.startswith(tag(run_id))]
+if left:
+    subprocess.run(["ip", "netns", "delete", *left])
+    fail(f"a launcher stopped without a reader of its output left {len(left)} namespaces (exit {p.returncode})")
+if p.returncode != 130:
+    fail(f"a launcher stopped by SIGTERM without a reader of its output exited {p.returncode}, expected 130")
+print("OK: a launcher without a reader of its output, stopped by SIGTERM, exited 130 and removed its namespaces")

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -64,7 +65,7 @@ class RunWatch {
       stop_on_failure();
       if (!plant.running && plant.succeeded()) return finish(), false;
       if (std::chrono::duration<double>(Clock::now() - t0).count() > wall_limit) {
-        out_.failure = "the run exceeded its wall-time limit of " + std::to_string(wall_limit) + " s";
+        out_.failure = "the run exceeded its wall-time limit of " + std::to_string(std::lround(wall_limit)) + " s (--max-wall)";
         std::fprintf(stderr, "kairos-launch: %s; stopping every process\n", out_.failure.c_str());
         sup_.stop_all(SIGTERM, milliseconds(3000));
         out_.code = 1;
@@ -239,10 +240,22 @@ RunResult launch_one(const LaunchOptions& o, const Scenario& scenario, const std
                                  out.security_dir);
   const bool gated_recorder =
       o.record && add_recorder(children, o, scenario, o.bin_dir.empty() ? self_dir() : o.bin_dir, dir, run_id, out.security_dir);
+  if (o.discovery == "multicast" && children.size() > 40)
+    std::fprintf(stderr,
+                 "kairos-launch: note: %zu processes with multicast discovery: every pair of participants exchanges "
+                 "announcements, liveliness and heartbeats, which grows as the square of the run (64 followers: 1.3 "
+                 "steps/s and 60 s to start on 2 cores, against 23 steps/s and 7 s with --discovery server; "
+                 "docs/deploy.md)\n",
+                 children.size());
   std::unique_ptr<NetnsFabric> fabric;  // namespace mode: one namespace per process, a bridge between them
   if (o.isolation == "netns") {
     char tag[16];
     std::snprintf(tag, sizeof tag, "%06llx", run_id % 0xFFFFFFULL);
+    if (const auto left = NetnsFabric::leftovers(); !left.empty())
+      std::fprintf(stderr,
+                   "kairos-launch: note: %zu kairos-* network namespace(s) exist already: another run's, or left by a "
+                   "launcher that was SIGKILLed (kairos-launch --cleanup-netns deletes them all; stop other runs first)\n",
+                   left.size());
     fabric = std::make_unique<NetnsFabric>(tag, static_cast<int>(children.size()));
     for (std::size_t i = 0; i < children.size(); ++i) children[i].host = static_cast<int>(i);
   }

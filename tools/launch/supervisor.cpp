@@ -62,6 +62,8 @@ void Supervisor::spawn(Child& c, const std::string& log) {
       _exit(126);
     }
     signal(SIGINT, SIG_IGN);  // Ctrl-C reaches the launcher, which forwards a clean stop
+    signal(SIGHUP, SIG_IGN);  // so does a hang-up
+    signal(SIGPIPE, SIG_DFL);  // the launcher ignores it; a process gets the default back
     const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
       dup2(fd, STDOUT_FILENO);

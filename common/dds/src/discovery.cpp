@@ -35,7 +35,10 @@ bool DiscoveryObserver::in_partition(const std::vector<std::string>& names) cons
 void DiscoveryObserver::on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
                                                  rtps::ParticipantDiscoveryInfo&& info) {
   std::lock_guard<std::mutex> lock(mutex_);
-  nodes_[prefix_of(info.info.m_guid.guidPrefix)].name = info.info.m_participantName.to_string();
+  auto& node = nodes_[prefix_of(info.info.m_guid.guidPrefix)];
+  node.name = info.info.m_participantName.to_string();
+  if (info.status == rtps::ParticipantDiscoveryInfo::REMOVED_PARTICIPANT) node.left = "disposed";
+  if (info.status == rtps::ParticipantDiscoveryInfo::DROPPED_PARTICIPANT) node.left = "lease expired";
 }
 
 void DiscoveryObserver::on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant*,
@@ -61,6 +64,7 @@ nlohmann::json DiscoveryObserver::graph() const {
     if (node.readers.empty() && node.writers.empty()) continue;
     const std::string name = node.name.empty() ? prefix : node.name;
     g[name] = {{"readers", node.readers}, {"writers", node.writers}, {"guid_prefix", prefix}};
+    if (!node.left.empty()) g[name]["left"] = node.left;
   }
   return g;
 }

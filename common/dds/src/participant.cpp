@@ -10,6 +10,7 @@
 #include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
@@ -103,9 +104,21 @@ Participant::Participant(const ParticipantOptions& o) : options_(o) {
   if (!publisher_ || !subscriber_) throw TransportError("cannot create publisher/subscriber for " + o.name);
 }
 
+namespace {
+std::atomic<int> g_quietly_left{0};
+}  // namespace
+
+int quietly_left_participants() { return g_quietly_left.load(); }
+
 Participant::~Participant() {
   if (!participant_) return;
   participant_->delete_contained_entities();
+  if (options_.leave_quietly) {
+    // No dispose: the DDS participant stays until the process ends (participant.hpp).
+    participant_->set_listener(nullptr);
+    ++g_quietly_left;
+    return;
+  }
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
 

@@ -5,10 +5,12 @@
 #include <sched.h>
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 #include "kairos/dds/topics.hpp"
@@ -76,11 +78,26 @@ Scenario load_process_scenario(ProcessOptions& o) {
     o.security_dir = o.security;
   else if (s.security)
     o.security_dir = (std::filesystem::path(o.run_dir) / "security").string();
+  o.run_processes = s.followers_count() + 3;
   return s;
 }
 
+double announcement_period_for(int run_processes) {
+  return std::clamp((run_processes - 1) / 100.0, 0.1, 1.0);
+}
+
 ParticipantOptions participant_options(const ProcessOptions& o, const std::string& name, const std::string& identity) {
-  return tool_participant_options(o.domain, name, o.transport, topics::run_partition(o.run_id), o.security_dir, identity);
+  auto p = tool_participant_options(o.domain, name, o.transport, topics::run_partition(o.run_id), o.security_dir, identity);
+  p.announcement_period_s = announcement_period_for(o.run_processes);
+  p.leave_quietly = true;
+  return p;
+}
+
+int end_process(int code) {
+  if (quietly_left_participants() == 0) return code;
+  spdlog::shutdown();
+  std::fflush(nullptr);
+  std::_Exit(code);
 }
 
 ParticipantOptions tool_participant_options(int domain, const std::string& name, const std::string& transport,
@@ -121,25 +138,25 @@ int process_main(const std::string& description, int argc, char** argv, ProcessO
   const std::string name = app.get_name().empty() ? std::string(argv[0]) : app.get_name();
   try {
     apply_realtime_priority(options.realtime_priority);
-    return body();
+    return end_process(body());
   } catch (const UsageError& e) {
     spdlog::error("{}", e.what());
-    return kExitUsage;
+    return end_process(kExitUsage);
   } catch (const ScenarioError& e) {
     spdlog::error("bad scenario: {}", e.what());
-    return kExitBadScenario;
+    return end_process(kExitBadScenario);
   } catch (const security::SecurityError& e) {
     spdlog::error("security: {} -- refusing to start", e.what());
-    return kExitSecurity;
+    return end_process(kExitSecurity);
   } catch (const PeerTimeout& e) {
     spdlog::error("{}", e.what());
-    return kExitPeerTimeout;
+    return end_process(kExitPeerTimeout);
   } catch (const TransportError& e) {
     spdlog::error("transport: {}", e.what());
-    return kExitTransport;
+    return end_process(kExitTransport);
   } catch (const std::exception& e) {
     spdlog::error("error: {}", e.what());
-    return kExitFailure;
+    return end_process(kExitFailure);
   }
 }
 

@@ -24,13 +24,16 @@ class DiscoveryObserver : public eprosima::fastdds::dds::DomainParticipantListen
   void on_publisher_discovery(eprosima::fastdds::dds::DomainParticipant*,
                               eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
 
-  /// {"<participant name>": {"readers": [...], "writers": [...]}, ...}
+  /// {"<participant name>": {"readers": [...], "writers": [...], "guid_prefix": "..."}, ...},
+  /// with "left": "disposed" (it said goodbye) or "lease expired" (it went
+  /// silent) for a participant that has gone.
   nlohmann::json graph() const;
 
  private:
   struct Node {
     std::string name;
     std::set<std::string> readers, writers;
+    std::string left;
   };
   bool in_partition(const std::vector<std::string>& names) const;
   std::string partition_;

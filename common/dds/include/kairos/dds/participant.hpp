@@ -66,15 +66,31 @@ struct ParticipantOptions {
   /// control plugin (kairos-intruder uses it to show that peers still refuse it).
   bool security_without_access_control = false;
   /// With multicast discovery: announce this participant every this many
-  /// seconds instead of the profile's period (1 s). For tools that join a
-  /// run and wait (kairos-record, kairos-echo): Fast DDS 2.9 can miss the one
-  /// directed announcement a waiting participant sends a process that has
-  /// just started, which then learns of it only at its next periodic
-  /// announcement, up to 1 s (500 lockstep steps) later (docs/interop.md).
+  /// seconds instead of the profile's period (1 s). Fast DDS 2.9 can miss
+  /// the one directed announcement a waiting participant sends a process
+  /// that has just started, which then learns of it only at its next
+  /// periodic announcement, up to 1 s (500 lockstep steps) later
+  /// (docs/interop.md). Tools that join a run use 0.1 s; the run's
+  /// processes a period that grows with the run (announcement_period_for
+  /// in process.hpp).
   std::optional<double> announcement_period_s;
   /// Optional: told about every participant, reader and writer discovered.
   eprosima::fastdds::dds::DomainParticipantListener* discovery_listener = nullptr;
+  /// Leave without disposing the participant. Fast DDS 2.9 can abort a
+  /// process that removes a participant on its dispose while that
+  /// participant's lease timer fires (the assertion in
+  /// PDP::check_remote_participant_liveliness, docs/runtime.md); a
+  /// participant that is never disposed is removed by its peers' lease
+  /// timers, on the timer's own thread, which cannot race. The destructor
+  /// then deletes the readers and writers (peers see them unmatched at once)
+  /// and keeps the empty DDS participant until the process ends: the
+  /// process must end with end_process() (process.hpp), before static
+  /// destructors would dispose it. The run's processes set this.
+  bool leave_quietly = false;
 };
+
+/// How many participants left quietly and are still open (see leave_quietly).
+int quietly_left_participants();
 
 /// The transport failed (a participant, topic or endpoint could not be
 /// created): what() says which and why.

@@ -45,6 +45,9 @@ struct ProcessOptions {
   std::string security;
   /// Filled by load_process_scenario: the artifacts directory, empty = off.
   std::string security_dir;
+  /// Filled by load_process_scenario: the run's processes (N followers + 3),
+  /// which sets the discovery announcement period (announcement_period_for).
+  int run_processes = 0;
   /// --realtime-priority: SCHED_FIFO priority with memory locked; 0 = normal scheduling.
   int realtime_priority = 0;
 };
@@ -57,6 +60,15 @@ void apply_realtime_priority(int priority);
 /// Loads the scenario with the --set overrides and decides whether security
 /// is on (o.security_dir).
 Scenario load_process_scenario(ProcessOptions& o);
+/// The SPDP announcement period of a run's process [s]: 0.1 s, so that a
+/// restarted or late process is found within 0.1 s (Fast DDS 2.9 can miss
+/// the one directed announcement, participant.hpp), but never less than
+/// (processes - 1) / 100 s, capped at 1 s. Each announcement goes to every
+/// known participant, so all of them together send (processes - 1) /
+/// period of them a second to each process: at most ~100. With 35 processes
+/// at 0.1 s that was 12 000 packets a second on the machine, and lockstep
+/// ran at 19-20 steps/s against 34-38 at 1 s (docs/deploy.md).
+double announcement_period_for(int run_processes);
 /// `identity` is the process's security identity (plant, leader, agent-<i>,
 /// attacker, observer), used only when security is on.
 ParticipantOptions participant_options(const ProcessOptions& o, const std::string& name, const std::string& identity);
@@ -67,6 +79,12 @@ ParticipantOptions participant_options(const ProcessOptions& o, const std::strin
 ParticipantOptions tool_participant_options(int domain, const std::string& name, const std::string& transport,
                                             const std::string& partition, const std::string& security_dir = "",
                                             const std::string& identity = "observer");
+
+/// The end of a run process: returns `code` from main, or, when a
+/// participant left quietly (ParticipantOptions::leave_quietly), flushes the
+/// log and stdio and ends the process at once with `code` (std::_Exit), so
+/// that no static destructor disposes the participant. process_main calls it.
+int end_process(int code);
 
 /// SIGINT and SIGTERM set the flag (and nothing else).
 void install_stop_handlers();
