@@ -117,13 +117,8 @@ int main(int argc, char** argv) {
   struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  sigaction(SIGHUP, &sa, nullptr);  // a closed terminal: the same clean stop
-  // A reader of our output that went away (a killed parent, `| head`) must not
-  // kill the launcher before it stops its processes and removes its namespaces:
-  // writes then fail with EPIPE instead (seen: 68 namespaces left behind).
-  signal(SIGPIPE, SIG_IGN);
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP}) sigaction(sig, &sa, nullptr);  // SIGHUP: a closed terminal
+  signal(SIGPIPE, SIG_IGN);  // a gone reader of our output must not kill us before the cleanup (it.netns)
 
   try {
     std::vector<kairos::Override> ov;

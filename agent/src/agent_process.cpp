@@ -297,9 +297,7 @@ class AgentProcess {
         refusals += c.total_rejected();
       }
       steps_without_input_ += bus.at("steps_without_input").get<long>();
-    } catch (const nlohmann::json::exception& e) {
-      throw std::runtime_error("--resume: " + checkpoint_path_ + ": bus: " + e.what());
-    } catch (const std::invalid_argument& e) {
+    } catch (const std::exception& e) {  // a malformed or foreign "bus" (json::exception, invalid_argument)
       throw std::runtime_error("--resume: " + checkpoint_path_ + ": bus: " + e.what());
     }
     return refusals;

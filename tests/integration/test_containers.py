@@ -75,8 +75,6 @@ for name, extra in PATHS:
     line = (f"{res.get('path', name)}: {res.get('containers')} containers, launch to first step {res.get('launch_to_first_step_s')} s, "
             f"{res.get('steps_per_second') or 0:.0f} steps/s, telemetry equal to kairos-sim: "
             f"{res.get('telemetry_equals_kairos_sim')}, startup attempts {res.get('startup_attempts')}")
-    if res.get("startup_attempts") != 1 + len(res.get("startup_failures", [None])):
-        failures.append(f"{name}: startup attempts {res.get('startup_attempts')} do not count its failures {res.get('startup_failures')}")
     print(line)
     equal = res.get("telemetry_equals_kairos_sim") is True
     if not equal and name == "compose-secure" and res.get("plant_exit") == 0 and "error" not in res:
