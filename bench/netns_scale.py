@@ -19,6 +19,8 @@ import subprocess
 import sys
 import time
 
+from launchlib import launch
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 MODES = {"loopback": [], "netns": ["--isolation", "netns"],
          "server": ["--isolation", "netns", "--discovery", "server"], "loopback-server": ["--discovery", "server"]}
@@ -33,16 +35,8 @@ def one_run(a, scen, n, mode, k):
            "--startup-timeout", str(a.startup_timeout), "--max-wall", str(a.startup_timeout + 60 + 3 * a.steps),
            *MODES[mode]]
     t0 = time.time()
-    try:
-        r = subprocess.run(cmd, capture_output=True, text=True, timeout=a.startup_timeout + 120 + 3 * a.steps)
-        code = r.returncode
-    except subprocess.TimeoutExpired:
-        code = "timeout"
-    try:
-        with open(os.path.join(out, "summary.json")) as f:
-            s = json.load(f)
-    except (OSError, ValueError):
-        s = {"processes": [], "verdict": "no summary"}
+    code, s = launch(cmd, out, timeout=a.startup_timeout + 120 + 3 * a.steps)
+    s.setdefault("verdict", "no summary")
     return {"followers": n, "mode": mode, "run": k, "exit": code, "wall_s": round(time.time() - t0, 1),
             "processes": len(s.get("processes", [])), "peer_wait_s": s.get("peer_wait_s"),
             "launch_to_first_step_s": s.get("launch_to_first_step_s"), "steps_per_second": s.get("steps_per_second"),

@@ -20,6 +20,8 @@ import subprocess
 import sys
 import time
 
+from launchlib import launch
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
@@ -50,28 +52,19 @@ def main():
     if a.runs < 1:
         p.error("--runs must be at least 1")
     os.makedirs(a.out, exist_ok=True)
-    launch = os.path.join(a.bin, "kairos-launch")
+    launcher = os.path.join(a.bin, "kairos-launch")
     sec = os.path.join(a.out, "security")
-    subprocess.run([launch, "--scenario", a.scenario, "--make-security", sec], check=True, timeout=120,
+    subprocess.run([launcher, "--scenario", a.scenario, "--make-security", sec], check=True, timeout=120,
                    stdout=subprocess.DEVNULL)
     rows = []
     with open(os.path.join(a.out, "starts.jsonl"), "w") as log:
         for k in range(a.runs):
             run_dir = os.path.join(a.out, f"start-{k}")
-            cmd = [launch, "--scenario", a.scenario, "--out", run_dir, "--no-plots", "-q", "--domain", str(a.domain),
+            cmd = [launcher, "--scenario", a.scenario, "--out", run_dir, "--no-plots", "-q", "--domain", str(a.domain),
                    "--security", sec, "--startup-attempts", "1", "--startup-timeout", f"{a.startup_timeout:g}",
                    "--set", f"time.horizon={a.horizon:g}"]
             t0 = time.time()
-            try:
-                r = subprocess.run(cmd, capture_output=True, text=True, timeout=a.startup_timeout + 120)
-                code = r.returncode
-            except subprocess.TimeoutExpired:
-                code = "timeout"
-            try:
-                with open(os.path.join(run_dir, "summary.json")) as f:
-                    s = json.load(f)
-            except (OSError, ValueError):
-                s = {}
+            code, s = launch(cmd, run_dir, timeout=a.startup_timeout + 120)
             first = s.get("launch_to_first_step_s")
             row = {"start": k, "exit": code, "matched": first is not None, "launch_to_first_step_s": first,
                    "wall_s": round(time.time() - t0, 1)}
