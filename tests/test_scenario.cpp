@@ -1,15 +1,19 @@
 // Scenario loading: the paper's values, overrides, and one clear error per
 // kind of malformed input.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "kairos/attacker/attacker.hpp"
+#include "kairos/files.hpp"
 #include "kairos/plant/plant.hpp"
 #include "kairos/scenario.hpp"
 
@@ -248,4 +252,27 @@ TEST(Scenario, AQuadraticBowlCriticNeedsNoCentres) {
   const Scenario s = load_scenario_text(text, "quadratic-bowl.yaml");
   EXPECT_EQ(s.critic.basis, CriticSpec::Basis::QuadraticBowl);
   EXPECT_EQ(s.critic.size(), 3);
+}
+
+// A scenario file mounted from a ConfigMap can be empty for a moment (kairos/files.hpp).
+TEST(WaitWhileEmpty, ReturnsOnceTheFileIsWrittenAndGivesUpOnOneThatStaysEmpty) {
+  namespace fs = std::filesystem;
+  const auto dir = fs::temp_directory_path() / ("kairos-wait-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto path = (dir / "scenario.yaml").string();
+  std::ofstream(path).close();  // empty
+  const auto t0 = std::chrono::steady_clock::now();
+  std::thread writer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    std::ofstream(path) << "name: x\n";
+  });
+  EXPECT_TRUE(kairos::wait_while_empty(path, std::chrono::seconds(10)));
+  writer.join();
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(150)) << "it returned before the write";
+  const auto empty = (dir / "empty.yaml").string();
+  std::ofstream(empty).close();
+  EXPECT_FALSE(kairos::wait_while_empty(empty, std::chrono::milliseconds(100)));
+  EXPECT_TRUE(kairos::wait_while_empty((dir / "missing.yaml").string(), std::chrono::seconds(10)))
+      << "a missing file is the loader's error to name, not a wait";
+  fs::remove_all(dir);
 }

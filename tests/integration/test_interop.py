@@ -145,7 +145,12 @@ with open(os.path.join(a.work, "interop-listener.log"), "w") as log:
     try:
         with Launch(a, "paper-baseline.yaml", out, run_id, overrides) as launch:
             code, launch_log = launch.wait(timeout=120)
-        listened = listener.wait(timeout=30)
+            # Inside the block: leaving it kills whatever still has the run id on its command line.
+            # The run's processes leave without a participant dispose (docs/runtime.md), so the
+            # listener may see their writers go only when their 3 s lease expires.
+            t_end = time.time()
+            listened = listener.wait(timeout=30)
+            listener_lag = time.time() - t_end
     finally:
         if listener.poll() is None:
             listener.kill()
@@ -155,4 +160,5 @@ if code != 0 or listened != 0:
     fail(f"kairos-launch exit {code}, listener exit {listened}: {launch_log[-2000:]}")
 heard = check_recording(recording, read_telemetry(os.path.join(out, "telemetry.csv")), N, with_leader=True)
 print(f"OK: the Cyclone leader's run equals kairos-sim ({len(telemetry)} rows); its {led} recorded samples and a "
-      f"listener's {heard} beside kairos-leader equal the telemetry, none missing")
+      f"listener's {heard} beside kairos-leader equal the telemetry, none missing; the listener ended "
+      f"{listener_lag:.1f} s after the run")

@@ -15,6 +15,7 @@
 
 #include "kairos/dds/topics.hpp"
 #include "kairos/cli.hpp"
+#include "kairos/files.hpp"
 
 namespace kairos::dds {
 namespace {
@@ -71,6 +72,11 @@ void apply_realtime_priority(int priority) {
 Scenario load_process_scenario(ProcessOptions& o) {
   std::vector<Override> ov;
   for (const auto& s : o.sets) ov.push_back(parse_override(s));
+  if (!wait_while_empty(o.scenario, std::chrono::milliseconds(0))) {
+    spdlog::warn("scenario {} is empty; waiting up to 10 s for it to be written (a mounted ConfigMap can be at first)",
+                 o.scenario);
+    wait_while_empty(o.scenario, std::chrono::seconds(10));
+  }
   Scenario s = load_scenario(o.scenario, ov);
   if (o.security == "off")
     o.security_dir.clear();
