@@ -105,7 +105,28 @@ class Deployment:
             cmd.append("--secure")
         sh(*cmd)
 
+    def container_count(self):
+        """Containers the emitted files start: compose services, or kube play Pods."""
+        import yaml
+        if self.a.k8s:
+            with open(os.path.join(self.dir, "kairos.yaml")) as f:
+                return sum(1 for d in yaml.safe_load_all(f) if d and d.get("kind") == "Pod")
+        with open(os.path.join(self.dir, "compose.yaml")) as f:
+            return len(yaml.safe_load(f)["services"])
+
+    def make_neighbour_room(self):
+        """Every container is a network namespace, and the kernel's IPv4 neighbour table is shared by all
+        of them: past its limit, pairs of containers never reach each other (docs/deploy.md). kairos-launch
+        raises the limit when it is too small for these containers (root), or says what to set by hand."""
+        n = self.container_count()
+        r = sh(os.path.join(self.a.bin, "kairos-launch"), "--make-neighbour-room", str(n), check=False)
+        for line in (r.stdout + r.stderr).strip().splitlines():
+            log(line)
+        if r.returncode != 0 and n > 25:
+            raise RuntimeError(f"{n} containers may overflow the kernel's neighbour table, which could not be raised")
+
     def up(self):
+        self.make_neighbour_room()
         if self.a.k8s:
             sh("podman", "network", "create", self.network)
             sh("podman", "kube", "play", "--network", self.network, os.path.join(self.dir, "kairos.yaml"), timeout=600)

@@ -55,7 +55,7 @@ void write_sysctl(const std::string& name, long value, long before, int hosts) {
   f << value << '\n';
   f.flush();
   if (!f)
-    throw std::runtime_error("namespace mode: " + std::to_string(hosts) + " namespaces need net.ipv4.neigh.default." + name +
+    throw std::runtime_error(std::to_string(hosts) + " namespaces or containers need net.ipv4.neigh.default." + name +
                              " >= " + std::to_string(value) + " (the kernel's IPv4 neighbour table is shared by every "
                              "namespace), but it is " + std::to_string(before) + " and writing it failed (" +
                              std::strerror(errno) + "); raise it by hand: sysctl -w net.ipv4.neigh.default." + name + "=" +
@@ -81,24 +81,24 @@ long power_of_two_at_least(long n) {
   return p;
 }
 
-// Raises the kernel's limits if this fabric needs it (see netns.hpp).
-void make_room_in_neighbour_table(int hosts) {
+}  // namespace
+
+bool make_room_in_neighbour_table(int hosts) {
   const NeighbourLimits current{read_sysctl("gc_thresh2"), read_sysctl("gc_thresh3")};
   const long entries = neighbour_entries_now();
   const auto raised = raised_neighbour_limits(hosts, entries, current);
-  if (!raised) return;
+  if (!raised) return false;
   if (raised->gc_thresh3 != current.gc_thresh3) write_sysctl("gc_thresh3", raised->gc_thresh3, current.gc_thresh3, hosts);
   if (raised->gc_thresh2 != current.gc_thresh2) write_sysctl("gc_thresh2", raised->gc_thresh2, current.gc_thresh2, hosts);
   std::fprintf(stderr,
-               "kairos-launch: raised the kernel's IPv4 neighbour table limits for %d namespaces (about %ld entries "
+               "kairos-launch: raised the kernel's IPv4 neighbour table limits for %d namespaces or containers (about %ld entries "
                "beside %ld in use): net.ipv4.neigh.default.gc_thresh3 %ld -> %ld, gc_thresh2 %ld -> %ld. The table is "
                "shared by every namespace on this host; when it is full, pairs of processes never reach each other "
                "(docs/deploy.md). Left raised after the run.\n",
                hosts, neighbour_entries_needed(hosts), entries, current.gc_thresh3, raised->gc_thresh3, current.gc_thresh2,
                raised->gc_thresh2);
+  return true;
 }
-
-}  // namespace
 
 long neighbour_entries_needed(int hosts) {
   const long h = hosts;

@@ -46,6 +46,13 @@ long neighbour_entries_needed(int hosts);
 /// neither limit is ever lowered.
 std::optional<NeighbourLimits> raised_neighbour_limits(int hosts, long entries, const NeighbourLimits& current);
 
+/// Raises the kernel's neighbour-table limits if they are too small for
+/// `hosts` namespaces or containers on this host beside the entries in use
+/// (raised_neighbour_limits), and says so on stderr. Returns whether it
+/// raised them; throws std::runtime_error with the sysctl to set by hand
+/// when writing fails (not root).
+bool make_room_in_neighbour_table(int hosts);
+
 class NetnsFabric {
  public:
   /// Creates the switch and `hosts` namespaces, first raising the kernel's

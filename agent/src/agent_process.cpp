@@ -319,8 +319,10 @@ class AgentProcess {
     if (text.size() >= 32768) spdlog::warn("report truncated to 32 KiB");
     r->json(text.substr(0, 32767));
     report_->write(*r);
-    if (!report_->wait_acknowledged(std::chrono::milliseconds(static_cast<long>(o_.step_timeout_s * 1000))))
-      spdlog::warn("the end-of-run report was not acknowledged by the plant");
+    // Every writer, not just the report's: the last commands and statuses may
+    // still be owed to a reader that lags (kairos-record), and leaving drops them.
+    if (!participant_.wait_acknowledged(std::chrono::milliseconds(static_cast<long>(o_.step_timeout_s * 1000))))
+      spdlog::warn("the end-of-run report, commands or statuses were not acknowledged by every reader within {} s", o_.step_timeout_s);
   }
 
   const ProcessOptions& o_;

@@ -179,11 +179,12 @@ class PlantProcess {
 
   // A reliable writer deleted early takes unacknowledged samples with it: every
   // reader of the last states and of the stop (a late one, like kairos-record,
-  // too) gets 1 s to acknowledge them before the plant leaves.
+  // too) gets one heartbeat period and a second to acknowledge them (a last
+  // sample lost on the wire is re-sent after the next heartbeat).
   void flush_outputs() {
-    const auto ack = std::chrono::milliseconds(1000);
-    clock_->wait_acknowledged(ack);
-    for (auto& w : states_) w->wait_acknowledged(ack);
+    if (!participant_.wait_acknowledged(kHeartbeatPeriod + std::chrono::milliseconds(1000)))
+      spdlog::warn("the last states or the stop were not acknowledged by every reader within {} s",
+                   std::chrono::duration<double>(kHeartbeatPeriod).count() + 1);
   }
 
   void publish_clock(long k, msg::ClockAction action) {

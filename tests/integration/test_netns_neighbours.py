@@ -60,8 +60,23 @@ try:
     if code != 0:
         fail(f"11 namespaces with the raised limit did not complete:\n{log}")
     s = summary(out)
+    # kairos-launch --make-neighbour-room (what deploy/containers.py calls for its containers): raises, then has room.
+    write("gc_thresh3", low)
+    write("gc_thresh2", min(saved["gc_thresh2"], low))
+    launcher = os.path.join(a.bin, "kairos-launch")
+    r = subprocess.run([launcher, "--make-neighbour-room", "40"], capture_output=True, text=True, timeout=30)
+    needed = 40 * 43 + 40
+    if r.returncode != 0 or "for 40 namespaces or containers" not in r.stderr or read("gc_thresh3") < 2 * needed:
+        fail(f"--make-neighbour-room 40 with gc_thresh3 {low}: exit {r.returncode}, gc_thresh3 {read('gc_thresh3')} "
+             f"(needs >= {2 * needed}): {r.stdout}{r.stderr}")
+    raised = read("gc_thresh3")
+    r = subprocess.run([launcher, "--make-neighbour-room", "40"], capture_output=True, text=True, timeout=30)
+    if r.returncode != 0 or "has room for 40" not in r.stdout or read("gc_thresh3") != raised:
+        fail(f"--make-neighbour-room 40 again: exit {r.returncode}, gc_thresh3 {raised} -> {read('gc_thresh3')}: "
+             f"{r.stdout}{r.stderr}")
     print(f"OK: gc_thresh3 {low} -> {after}; 11 namespaces, multicast, launch to first step "
-          f"{s.get('launch_to_first_step_s', 0):.2f} s, {s['steps_per_second']:.0f} steps/s")
+          f"{s.get('launch_to_first_step_s', 0):.2f} s, {s['steps_per_second']:.0f} steps/s; "
+          f"--make-neighbour-room 40 raised {low} -> {raised}, then left it")
 finally:
     write("gc_thresh3", saved["gc_thresh3"])
     write("gc_thresh2", saved["gc_thresh2"])

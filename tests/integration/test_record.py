@@ -69,7 +69,9 @@ links = list(summary["plant_links"]) + [l for ag in summary["agents"] for l in a
 for link in links:
     steps = {s["step"] for s in topics.get(link["topic"], [])}
     if len(steps) != link["accepted"]:
-        fail(f"{link['topic']}: {len(steps)} distinct steps recorded, the run's link accepted {link['accepted']}")
+        gaps = sorted(set(range(min(steps, default=0), max(steps, default=-1) + 1)) - steps)
+        fail(f"{link['topic']}: {len(steps)} distinct steps recorded (steps {min(steps, default=None)}..{max(steps, default=None)}, "
+             f"missing {gaps[:10]}), the run's link accepted {link['accepted']}")
 # The launcher's own account of the recording, against the file read here.
 account = summary.get("recording", {})
 if not account.get("complete") or account.get("samples") != sum(len(s) for s in topics.values()):

@@ -8,6 +8,31 @@
 
 namespace kairos::tools {
 
+namespace {
+// Options that act on the host (network namespaces, the kernel's neighbour table) and exit.
+void add_host_options(CLI::App& app) {
+  app.add_flag_callback("--cleanup-netns", [] {
+    const auto left = NetnsFabric::leftovers();
+    std::printf("removed %d leftover namespace(s)\n", NetnsFabric::remove(left));
+    std::exit(0);
+  }, "delete every network namespace named kairos-* (left by a launcher that was SIGKILLed) and exit");
+  app.add_option_function<int>("--make-neighbour-room", [](int hosts) {
+    try {
+      if (!make_room_in_neighbour_table(hosts))
+        std::printf("the kernel's IPv4 neighbour table has room for %d namespaces or containers\n", hosts);
+      std::exit(0);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "kairos-launch: %s\n", e.what());
+      std::exit(2);
+    }
+  }, "raise the kernel's IPv4 neighbour table limits (root) if HOSTS namespaces or containers on this host would\n"
+     "overflow it, and exit: the table is shared by every namespace, and when it is full pairs of processes never\n"
+     "reach each other (docs/deploy.md; namespace mode does this itself, deploy/containers.py calls it)")
+      ->type_name("HOSTS")
+      ->check(CLI::Range(1, 1000));
+}
+}  // namespace
+
 void add_launch_options(CLI::App& app, LaunchOptions& o) {
   app.add_option("--scenario", o.scenario, "scenario YAML file")->required();
   app.add_option("--out", o.out, "run directory (with --sweep, one per scale under it); required unless --make-security");
@@ -45,11 +70,7 @@ void add_launch_options(CLI::App& app, LaunchOptions& o) {
                  "scenario/, dds/, runs/, security/) or k8s (kairos.yaml: ConfigMap, Secret, Discovery Server, Pods)")
       ->check(CLI::IsMember({"compose", "k8s"}));
   app.add_option("--image", o.image, "container image for --emit (built from deploy/docker/Dockerfile)")->capture_default_str();
-  app.add_flag_callback("--cleanup-netns", [] {
-    const auto left = NetnsFabric::leftovers();
-    std::printf("removed %d leftover namespace(s)\n", NetnsFabric::remove(left));
-    std::exit(0);
-  }, "delete every network namespace named kairos-* (left by a launcher that was SIGKILLed) and exit");
+  add_host_options(app);
   app.add_flag("--secure", o.secure,
                "DDS-Security on (as if the scenario said security: enabled): every process authenticates with its own\n"
                "certificate, may read and write only what the graph gives its role, and all traffic is encrypted")

@@ -230,6 +230,13 @@ fdds::DataReader* Participant::create_reader(const std::string& name, const std:
   return r;
 }
 
+bool Participant::wait_acknowledged(std::chrono::milliseconds timeout) {
+  const auto ms = timeout.count();
+  return publisher_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(static_cast<int32_t>(ms / 1000),
+                                                                             static_cast<uint32_t>((ms % 1000) * 1000000))) ==
+         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+}
+
 void Participant::notify() {
   {
     std::lock_guard<std::mutex> lock(mutex_);

@@ -89,6 +89,10 @@ struct ParticipantOptions {
   bool leave_quietly = false;
 };
 
+/// Fast DDS's reliable-writer heartbeat period (its default, kept for every
+/// topic but replays): the longest a lost last sample waits for its repair.
+inline constexpr std::chrono::milliseconds kHeartbeatPeriod{3000};
+
 /// How many participants left quietly and are still open (see leave_quietly).
 int quietly_left_participants();
 
@@ -232,6 +236,14 @@ class Participant {
 
   /// Called by the listeners.
   void notify();
+
+  /// Waits until every reliable reader matched to any of this participant's
+  /// writers acknowledged everything written, or the timeout passes; true
+  /// when all did. Call it before leaving: deleting a writer drops what a
+  /// reader (kairos-record, say) has not acknowledged, and a last sample
+  /// lost on the wire is re-sent only after the writer's next periodic
+  /// heartbeat, up to kHeartbeatPeriod later.
+  bool wait_acknowledged(std::chrono::milliseconds timeout);
 
   eprosima::fastdds::dds::DomainParticipant* native() { return participant_; }
   const ParticipantOptions& options() const { return options_; }
