@@ -173,7 +173,10 @@ def slope_kb_per_min(points, skip_s=3.0):
 
 
 def median(xs):
+    """None for no values (a run that measured nothing, e.g. no command reached the plant)."""
     xs = sorted(xs)
+    if not xs:
+        return None
     return xs[len(xs) // 2] if len(xs) % 2 else 0.5 * (xs[len(xs) // 2 - 1] + xs[len(xs) // 2])
 
 
@@ -205,6 +208,10 @@ def security_cost(a):
                                 extra + ["--mode", "realtime", "--set", f"time.horizon={horizon_rt}"],
                                 timeout=horizon_rt * 3 + 120, sample_rss=True)
             lat = s["realtime"]["command_latency_ms"]
+            if not lat.get("samples"):
+                print(f"  security {mode}, real time: no command reached the plant ({s['realtime']['missing_command_steps']} "
+                      f"missing command-steps; {os.path.join(a.out, f'security-{mode}-realtime-{rep}')}); no latency from "
+                      f"this run", flush=True)
             r["latency_p50_ms"].append(lat["p50"])
             r["latency_p99_ms"].append(lat["p99"])
             r["missing_command_steps"].append(s["realtime"]["missing_command_steps"])
@@ -213,7 +220,7 @@ def security_cost(a):
     med = {m: {k: median([x for x in v if x is not None]) for k, v in rows[m].items() if v} for m in rows}
     out["median"] = med
     out["ratio_on_off"] = {k: med["on"][k] / med["off"][k] for k in ("lockstep_steps_per_s", "latency_p50_ms", "latency_p99_ms", "rss_max_kb")
-                           if med["off"].get(k)}
+                           if med["off"].get(k) and med["on"].get(k) is not None}
     return out
 
 
@@ -317,10 +324,12 @@ def security_markdown(x):
     L = ["", f"DDS-Security cost (paper baseline, medians of {x['repetitions']} alternating off/on pairs):", "",
          "| security | lockstep steps/s | launch to first step [s] | 100 Hz latency p50 / p99 [ms] | missing cmd steps | agent RSS max [MB] |",
          "|---|---|---|---|---|---|"]
+    def f(v, key, spec, scale=1.0):  # a median of nothing (no run measured it) is shown as a dash
+        return "—" if v.get(key) is None else format(v[key] / scale, spec)
     for k in ("off", "on"):
         v = m[k]
-        L.append(f"| {k} | {v['lockstep_steps_per_s']:.0f} | {v['first_step_s']:.2f} | {v['latency_p50_ms']:.3f} / {v['latency_p99_ms']:.3f} | "
-                 f"{v['missing_command_steps']:.0f} | {v['rss_max_kb'] / 1024:.1f} |")
+        L.append(f"| {k} | {f(v, 'lockstep_steps_per_s', '.0f')} | {f(v, 'first_step_s', '.2f')} | {f(v, 'latency_p50_ms', '.3f')} / "
+                 f"{f(v, 'latency_p99_ms', '.3f')} | {f(v, 'missing_command_steps', '.0f')} | {f(v, 'rss_max_kb', '.1f', 1024)} |")
     L.append(f"| on / off | {q.get('lockstep_steps_per_s', 0):.2f} | | {q.get('latency_p50_ms', 0):.2f} / {q.get('latency_p99_ms', 0):.2f} | | "
              f"{q.get('rss_max_kb', 0):.2f} |")
     return "\n".join(L) + "\n"

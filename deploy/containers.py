@@ -141,6 +141,16 @@ class Deployment:
             self.plant = f"{self.project}_plant_1"
         if self.plant not in self.containers:
             raise RuntimeError(f"no plant container among {self.containers}")
+        self.check_started()
+
+    def check_started(self):
+        """podman-compose up -d exits 0 when containers failed to start (a network that could not be set
+        up, say), and podman wait then reports 0 for a container that never ran: refuse that here."""
+        r = sh("podman", "inspect", "--format", "{{.Name}}\t{{.State.Status}}\t{{.State.Error}}", *self.containers, check=False)
+        never = [line.split("\t") for line in r.stdout.splitlines() if line.split("\t")[1:2] == ["created"]]
+        if r.returncode != 0 or never:
+            why = "; ".join(f"{n[0]}: {n[2] if len(n) > 2 and n[2] else 'never started'}" for n in never)
+            raise RuntimeError(f"containers that did not start: {why or r.stderr.strip()}")
 
     def agent(self, i):
         return f"kairos-agent-{i}-agent-{i}" if self.a.k8s else f"{self.project}_agent-{i}_1"

@@ -32,7 +32,10 @@ say() { echo "containers: $*" >&2; }
 die() { echo "containers: error: $*" >&2; exit 1; }
 
 setup() {
-  local packages=(podman podman-compose runc debootstrap catatonit netavark aardvark-dns uidmap) missing=()
+  # iptables: netavark 1.4 sets up a bridge's firewall with the iptables
+  # command, and Debian's netavark does not depend on it; without it no
+  # container starts ("netavark: No such file or directory (os error 2)").
+  local packages=(podman podman-compose runc debootstrap catatonit netavark aardvark-dns uidmap iptables) missing=()
   for p in "${packages[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
   done
