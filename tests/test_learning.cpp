@@ -196,6 +196,66 @@ TEST(CriticUpdate, GradientIsTheTwoPowerLawOfTheUpdate) {
   }
 }
 
+TEST(CriticUpdate, ValueGradientAndHessianAgreeWithTheClosedFormAndFiniteDifferences) {
+  // E, grad E and the Hessian from the residual powers kept by value(W, at),
+  // against E and grad E written out with std::pow here, and the Hessian
+  // against central differences of that gradient. One residual is made
+  // tiny (below the Hessian's floor for none of them, but near zero).
+  const auto d = lq_samples(8, 6);
+  const TwoPowerExponents e(0.65, 1.70);
+  ResidualObjective obj(e);
+  for (const auto& s : d.samples) obj.add(s.delta_phi, s.rho, 1.2, 0.18);
+  const Vec w{{3.0, -1.0, 0.5}};
+  auto closed_form = [&](const Vec& x, Vec* grad) {
+    double v = 0;
+    if (grad) grad->setZero(x.size());
+    for (const auto& s : d.samples) {
+      const double r = bellman_residual(x, s.delta_phi, s.rho), a = std::abs(r), mu = 1.0 + s.delta_phi.squaredNorm();
+      v += (1.2 * std::pow(a, e.gamma1 + 1) / (e.gamma1 + 1) + 0.18 * std::pow(a, e.gamma2 + 1) / (e.gamma2 + 1)) / mu;
+      if (grad) *grad += ((r > 0) - (r < 0)) * (1.2 * std::pow(a, e.gamma1) + 0.18 * std::pow(a, e.gamma2)) / mu * s.delta_phi;
+    }
+    return v;
+  };
+  ResidualPowers at;
+  Vec g, g_closed;
+  Mat h;
+  const double v = obj.value(w, at);
+  EXPECT_NEAR(v, closed_form(w, &g_closed), 1e-12 * v);
+  obj.gradient(at, g);
+  EXPECT_LT((g - g_closed).norm(), 1e-12 * g_closed.norm());
+  obj.hessian(at, h);
+  EXPECT_LT((h - h.transpose()).norm(), 1e-14 * h.norm());
+  for (int c = 0; c < 3; ++c) {
+    Vec p = w, m = w, gp, gm;
+    p(c) += 1e-6;
+    m(c) -= 1e-6;
+    closed_form(p, &gp);
+    closed_form(m, &gm);
+    EXPECT_LT((h.col(c) - (gp - gm) / 2e-6).norm(), 1e-5 * (1 + h.norm())) << "column " << c;
+  }
+  // The overloads that take W give the same (they fill their own powers).
+  EXPECT_EQ(obj.value(w), v);
+  EXPECT_EQ(obj.gradient(w), g);
+  Mat h_w;
+  obj.hessian(w, h_w);
+  EXPECT_EQ(h_w, h);
+}
+
+TEST(CriticUpdate, ProximalUpdateSolvesItsOptimalityCondition) {
+  // V = argmin E(V) + ||V - W||^2 / (2h)  <=>  grad E(V) + (V - W) / h = 0:
+  // the Newton iterations must drive that residual to round-off, which they
+  // do only with the gradient and Hessian of each new iterate.
+  const auto d = lq_samples(12, 7);
+  ResidualObjective obj(TwoPowerExponents(0.65, 1.70));
+  for (const auto& s : d.samples) obj.add(s.delta_phi, s.rho, 1.2, 0.18);
+  const Vec w = Vec::Constant(3, 20.0);
+  for (const double h : {0.01, 1.0, 100.0}) {
+    const Vec v = proximal_update(obj, w, h, 30);
+    const Vec optimality = obj.gradient(v) + (v - w) / h;
+    EXPECT_LT(optimality.norm(), 1e-8 * (1.0 + obj.gradient(w).norm())) << "h = " << h << ", V = " << v.transpose();
+  }
+}
+
 // Theorem 2 (i): with exact residuals and alpha_c from eq. alpha_ci_exact,
 // the replay-driven critic error vanishes within T_W.
 TEST(CriticUpdate, ExactDesignGainConvergesWithinTheCriticHorizon) {

@@ -1,6 +1,7 @@
 #include "kairos/agent/critic_update.hpp"
 
 #include <cmath>
+#include <utility>
 
 #include "kairos/agent/bellman.hpp"
 #include "kairos/agent/replay_stack.hpp"
@@ -28,28 +29,41 @@ void ResidualObjective::add(const Vec& delta_phi, double rho, double k1, double 
 }
 
 double ResidualObjective::value(const Vec& w) const {
+  ResidualPowers at;
+  return value(w, at);
+}
+
+double ResidualObjective::value(const Vec& w, ResidualPowers& at) const {
+  const auto n = static_cast<std::size_t>(count_);
+  if (at.delta.size() < n) at.delta.resize(n), at.power1.resize(n), at.power2.resize(n);
+  at.dimension = w.size();
   double v = 0.0;
-  for (int q = 0; q < count_; ++q) {
-    const auto& t = terms_[static_cast<std::size_t>(q)];
-    const double a = std::abs(bellman_residual(w, t.delta_phi, t.rho));
+  for (std::size_t q = 0; q < n; ++q) {
+    const auto& t = terms_[q];
+    const double d = bellman_residual(w, t.delta_phi, t.rho);
+    const double a = std::abs(d);
     double a1, a2;
-    two_powers(a, e_.gamma1 + 1.0, e_.gamma2 + 1.0, a1, a2);
-    v += (t.k1 * a1 / (e_.gamma1 + 1.0) + t.k2 * a2 / (e_.gamma2 + 1.0)) / t.mu;
+    two_powers(a, e_.gamma1, e_.gamma2, a1, a2);
+    at.delta[q] = d, at.power1[q] = a1, at.power2[q] = a2;
+    // k1 |delta|^(g1+1) / (g1+1) + k2 |delta|^(g2+1) / (g2+1), over mu
+    v += a * (t.k1 * a1 / (e_.gamma1 + 1.0) + t.k2 * a2 / (e_.gamma2 + 1.0)) / t.mu;
   }
   return v;
 }
 
-void ResidualObjective::gradient(const Vec& w, Vec& g) const {
-  g.setZero(w.size());
-  for (int q = 0; q < count_; ++q) {
-    const auto& t = terms_[static_cast<std::size_t>(q)];
-    const double d = bellman_residual(w, t.delta_phi, t.rho);
-    const double a = std::abs(d);
-    const double s = (d > 0) - (d < 0);
-    double a1, a2;
-    two_powers(a, e_.gamma1, e_.gamma2, a1, a2);
-    g += (s * (t.k1 * a1 + t.k2 * a2) / t.mu) * t.delta_phi;
+void ResidualObjective::gradient(const ResidualPowers& at, Vec& g) const {
+  g.setZero(at.dimension);
+  for (std::size_t q = 0; q < static_cast<std::size_t>(count_); ++q) {
+    const auto& t = terms_[q];
+    const double s = (at.delta[q] > 0) - (at.delta[q] < 0);
+    g += (s * (t.k1 * at.power1[q] + t.k2 * at.power2[q]) / t.mu) * t.delta_phi;
   }
+}
+
+void ResidualObjective::gradient(const Vec& w, Vec& g) const {
+  ResidualPowers at;
+  value(w, at);
+  gradient(at, g);
 }
 
 Vec ResidualObjective::gradient(const Vec& w) const {
@@ -58,13 +72,15 @@ Vec ResidualObjective::gradient(const Vec& w) const {
   return g;
 }
 
-void ResidualObjective::hessian(const Vec& w, Mat& h, double floor) const {
-  h.setZero(w.size(), w.size());
-  for (int q = 0; q < count_; ++q) {
-    const auto& t = terms_[static_cast<std::size_t>(q)];
-    const double a = std::max(std::abs(bellman_residual(w, t.delta_phi, t.rho)), floor);
-    double a1, a2;
-    two_powers(a, e_.gamma1 - 1.0, e_.gamma2 - 1.0, a1, a2);
+void ResidualObjective::hessian(const ResidualPowers& at, Mat& h, double floor) const {
+  h.setZero(at.dimension, at.dimension);
+  double f1 = 0, f2 = 0;  // floor^(g-1), for the residuals below the floor
+  two_powers(floor, e_.gamma1 - 1.0, e_.gamma2 - 1.0, f1, f2);
+  for (std::size_t q = 0; q < static_cast<std::size_t>(count_); ++q) {
+    const auto& t = terms_[q];
+    const double a = std::abs(at.delta[q]);
+    const bool above = a > floor;
+    const double a1 = above ? at.power1[q] / a : f1, a2 = above ? at.power2[q] / a : f2;  // |delta|^(g-1)
     const double c = (t.k1 * e_.gamma1 * a1 + t.k2 * e_.gamma2 * a2) / t.mu;
     h.selfadjointView<Eigen::Lower>().rankUpdate(t.delta_phi, c);
   }
@@ -72,8 +88,15 @@ void ResidualObjective::hessian(const Vec& w, Mat& h, double floor) const {
     for (Eigen::Index r = 0; r < c; ++r) h(r, c) = h(c, r);
 }
 
+void ResidualObjective::hessian(const Vec& w, Mat& h, double floor) const {
+  ResidualPowers at;
+  value(w, at);
+  hessian(at, h, floor);
+}
+
 void euler_update(const ResidualObjective& objective, const Vec& w, double step, Vec& out, CriticUpdateWorkspace& ws) {
-  objective.gradient(w, ws.grad);
+  objective.value(w, ws.at);
+  objective.gradient(ws.at, ws.grad);
   out = w - step * ws.grad;
 }
 
@@ -89,20 +112,22 @@ void proximal_update(const ResidualObjective& objective, const Vec& w, double st
   v = w;
   if (objective.terms() == 0) return;
   const double inv = 1.0 / step;
-  auto prox = [&](const Vec& x) { return objective.value(x) + 0.5 * inv * (x - w).squaredNorm(); };
-  double f = prox(v);
+  // The proximal objective at x; the residual powers at x go to `at`, for
+  // the gradient and Hessian there if x becomes the next iterate.
+  auto prox = [&](const Vec& x, ResidualPowers& at) { return objective.value(x, at) + 0.5 * inv * (x - w).squaredNorm(); };
+  double f = prox(v, ws.at);
   for (int it = 0; it < iterations; ++it) {
-    objective.gradient(v, ws.grad);
+    objective.gradient(ws.at, ws.grad);
     ws.grad += inv * (v - w);
     const double gnorm = ws.grad.norm();
     if (!(gnorm > 1e-14 * (1.0 + inv * v.norm()))) break;
-    objective.hessian(v, ws.hessian);
+    objective.hessian(ws.at, ws.hessian);
     ws.hessian.diagonal().array() += inv;
     ws.ldlt.compute(ws.hessian);
     ws.dir = ws.ldlt.solve(ws.grad);
     ws.dir = -ws.dir;
     if (!ws.dir.allFinite() || ws.dir.dot(ws.grad) >= 0) {
-      objective.hessian(v, ws.hessian);
+      objective.hessian(ws.at, ws.hessian);
       ws.dir = -ws.grad / (ws.hessian.norm() + inv);
     }
     // Armijo backtracking: accept only a decrease of the proximal objective.
@@ -110,10 +135,11 @@ void proximal_update(const ResidualObjective& objective, const Vec& w, double st
     bool moved = false;
     for (int ls = 0; ls < 40; ++ls, t *= 0.5) {
       ws.candidate = v + t * ws.dir;
-      const double fc = prox(ws.candidate);
+      const double fc = prox(ws.candidate, ws.trial);
       if (std::isfinite(fc) && fc <= f + 1e-4 * t * ws.grad.dot(ws.dir)) {
         v = ws.candidate;
         f = fc;
+        std::swap(ws.at, ws.trial);  // the powers at the new iterate (vectors swap: no copy, no allocation)
         moved = true;
         break;
       }

@@ -21,6 +21,16 @@
 
 namespace kairos::agent {
 
+/// The residuals of a ResidualObjective at one point W, with their powers:
+/// what the value computes and the gradient and Hessian at the same point
+/// reuse (a damped Newton iteration evaluates all three at each iterate).
+struct ResidualPowers {
+  Eigen::Index dimension = 0;  ///< of W
+  std::vector<double> delta;   ///< delta_q = W^T Delta phi_q + rho_q
+  std::vector<double> power1;  ///< |delta_q|^g1
+  std::vector<double> power2;  ///< |delta_q|^g2
+};
+
 class ResidualObjective {
  public:
   explicit ResidualObjective(const TwoPowerExponents& exponents) : e_(exponents) {}
@@ -33,6 +43,14 @@ class ResidualObjective {
   int terms() const { return count_; }
 
   double value(const Vec& w) const;
+  /// E(W), keeping the residuals and their powers at W in `at` (its storage
+  /// is reused: no allocation once it has held as many terms).
+  double value(const Vec& w, ResidualPowers& at) const;
+  /// grad E and the Hessian at the point `at` was filled for by value();
+  /// the powers there give |delta|^(g-1) = |delta|^g / |delta| with no
+  /// further logarithm or exponential (the floor's power is one pow).
+  void gradient(const ResidualPowers& at, Vec& out) const;
+  void hessian(const ResidualPowers& at, Mat& out, double floor = 1e-9) const;
   /// grad E (eq. irl_objective_gradient_basic with the gains).
   Vec gradient(const Vec& w) const;
   void gradient(const Vec& w, Vec& out) const;
@@ -53,6 +71,7 @@ class ResidualObjective {
 /// Buffers of the updates below: reused, they make an update allocate
 /// nothing once they have the weights' size.
 struct CriticUpdateWorkspace {
+  ResidualPowers at, trial;  ///< at the iterate, at the line search's candidate
   Vec grad, dir, candidate;
   Mat hessian;
   Eigen::LDLT<Mat> ldlt;
