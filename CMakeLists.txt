@@ -36,6 +36,21 @@ if(KAIROS_WERROR)
   target_compile_options(kairos_warnings INTERFACE -Werror)
 endif()
 
+# Code that runs once per process or per test, never per step (command lines,
+# the scenario loader, the launcher, the unit tests' own bodies): -O1 in
+# Release. Optimising it at -O3 took about half of a clean build's compile
+# time on a 2-core machine and buys nothing measurable; the numerics it calls
+# stay at -O3 in their own libraries. Results do not change: without
+# -ffast-math and FMA (no -march), GCC's levels give the same floating point.
+# GCC 12's flow-based warnings are wrong at -O1 in the standard library's
+# own code (-Wmaybe-uninitialized on std::optional members of a copied
+# FollowerSpec, -Warray-bounds and -Wstringop-overflow on a std::string's
+# memcpy), so those are off where -O1 is on; the -O3 build keeps them.
+set(KAIROS_COLD_OPTIONS
+    $<$<CONFIG:Release>:-O1$<SEMICOLON>-Wno-maybe-uninitialized$<SEMICOLON>-Wno-array-bounds$<SEMICOLON>-Wno-stringop-overflow>)
+add_library(kairos_cold_code INTERFACE)
+target_compile_options(kairos_cold_code INTERFACE ${KAIROS_COLD_OPTIONS})
+
 # Where the plotting script and scenarios live, baked into the tools so that
 # an installed-in-place build finds them without flags.
 set(KAIROS_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")

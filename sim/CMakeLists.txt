@@ -17,4 +17,4 @@ add_executable(kairos-sim src/kairos_sim_main.cpp)
 target_link_libraries(kairos-sim PRIVATE kairos_sim_core CLI11::CLI11 kairos_warnings)
 
 add_executable(kairos-design src/kairos_design_main.cpp)
-target_link_libraries(kairos-design PRIVATE kairos_sim_core CLI11::CLI11 kairos_warnings)
+target_link_libraries(kairos-design PRIVATE kairos_sim_core CLI11::CLI11 kairos_warnings kairos_cold_code)

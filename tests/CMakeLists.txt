@@ -21,8 +21,11 @@ add_executable(kairos_unit_tests
   test_ring_buffer.cpp
   test_recording.cpp
 )
-target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core kairos_security kairos_launch kairos_recording GTest::gtest_main kairos_warnings)
+target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core kairos_security kairos_launch kairos_recording GTest::gtest_main kairos_warnings
+                                                kairos_cold_code)
 target_compile_definitions(kairos_unit_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
+# The headers every test file parses (about a third of its compile time), once.
+target_precompile_headers(kairos_unit_tests PRIVATE <gtest/gtest.h> <Eigen/Dense> <nlohmann/json.hpp>)
 gtest_discover_tests(kairos_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # Heap allocations per step: a binary of its own, since it interposes malloc.

@@ -199,8 +199,8 @@ TEST(CriticUpdate, GradientIsTheTwoPowerLawOfTheUpdate) {
 TEST(CriticUpdate, ValueGradientAndHessianAgreeWithTheClosedFormAndFiniteDifferences) {
   // E, grad E and the Hessian from the residual powers kept by value(W, at),
   // against E and grad E written out with std::pow here, and the Hessian
-  // against central differences of that gradient. One residual is made
-  // tiny (below the Hessian's floor for none of them, but near zero).
+  // against central differences of that gradient. Every residual here is
+  // above the Hessian's floor; the test below covers the ones beneath it.
   const auto d = lq_samples(8, 6);
   const TwoPowerExponents e(0.65, 1.70);
   ResidualObjective obj(e);
@@ -239,6 +239,35 @@ TEST(CriticUpdate, ValueGradientAndHessianAgreeWithTheClosedFormAndFiniteDiffere
   Mat h_w;
   obj.hessian(w, h_w);
   EXPECT_EQ(h_w, h);
+}
+
+TEST(CriticUpdate, HessianTakesTheFloorsPowerForResidualsBelowTheFloor) {
+  // |delta|^(g-1) is unbounded at delta = 0 for g < 1: below the floor the
+  // Hessian's weight is floor^(g-1), written out here with std::pow. Three
+  // terms on orthogonal regressors so that each one's weight is a diagonal
+  // entry: a residual of exactly 0, one of 1e-12 and one of 0.5 (above).
+  const TwoPowerExponents e(0.65, 1.70);
+  ResidualObjective obj(e);
+  const Vec w{{2.0, -1.0, 0.5}};
+  const double floor = 1e-9, k1 = 1.2, k2 = 0.18;
+  const double residuals[] = {0.0, 1e-12, 0.5};
+  for (int q = 0; q < 3; ++q) {
+    Vec dphi = Vec::Zero(3);
+    dphi(q) = 2.0;
+    obj.add(dphi, residuals[q] - w.dot(dphi), k1, k2);  // delta = W^T dphi + rho
+  }
+  ResidualPowers at;
+  obj.value(w, at);
+  Mat h;
+  obj.hessian(at, h, floor);
+  auto weight = [&](double a) {  // (k1 g1 a^(g1-1) + k2 g2 a^(g2-1)) / mu * dphi_q^2
+    return (k1 * e.gamma1 * std::pow(a, e.gamma1 - 1) + k2 * e.gamma2 * std::pow(a, e.gamma2 - 1)) / (1.0 + 4.0) * 4.0;
+  };
+  EXPECT_NEAR(h(0, 0), weight(floor), 1e-12 * weight(floor));
+  EXPECT_NEAR(h(1, 1), weight(floor), 1e-12 * weight(floor));
+  EXPECT_NEAR(h(2, 2), weight(0.5), 1e-12 * weight(0.5));
+  EXPECT_EQ(h(0, 1), 0.0);
+  EXPECT_TRUE(h.allFinite());
 }
 
 TEST(CriticUpdate, ProximalUpdateSolvesItsOptimalityCondition) {

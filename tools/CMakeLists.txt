@@ -13,17 +13,17 @@ add_library(kairos_launch
   netns.cpp
   emit.cpp)
 target_include_directories(kairos_launch PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(kairos_launch PUBLIC kairos_dds kairos_plots kairos_common CLI11::CLI11 PRIVATE kairos_warnings)
+target_link_libraries(kairos_launch PUBLIC kairos_dds kairos_plots kairos_common CLI11::CLI11 PRIVATE kairos_warnings kairos_cold_code)
 
 add_executable(kairos-launch kairos_launch_main.cpp)
-target_link_libraries(kairos-launch PRIVATE kairos_launch kairos_warnings)
+target_link_libraries(kairos-launch PRIVATE kairos_launch kairos_warnings kairos_cold_code)
 
 add_executable(kairos-echo kairos_echo_main.cpp)
-target_link_libraries(kairos-echo PRIVATE kairos_dds kairos_warnings)
+target_link_libraries(kairos-echo PRIVATE kairos_dds kairos_warnings kairos_cold_code)
 
 # kairos-intruder: security experiments, an outsider trying to read and forge.
 add_executable(kairos-intruder kairos_intruder_main.cpp intruder.cpp)
-target_link_libraries(kairos-intruder PRIVATE kairos_dds kairos_warnings)
+target_link_libraries(kairos-intruder PRIVATE kairos_dds kairos_warnings kairos_cold_code)
 
 # Bus recordings: kairos-record writes one SQLite file (recording.hpp, no DDS
 # in it), kairos-echo --from reads it, kairos-replay republishes it.

@@ -321,8 +321,7 @@ class AgentProcess {
     report_->write(*r);
     // Every writer, not just the report's: the last commands and statuses may
     // still be owed to a reader that lags (kairos-record), and leaving drops them.
-    if (!participant_.wait_acknowledged(std::chrono::milliseconds(static_cast<long>(o_.step_timeout_s * 1000))))
-      spdlog::warn("the end-of-run report, commands or statuses were not acknowledged by every reader within {} s", o_.step_timeout_s);
+    acknowledge_before_leaving(participant_, "the end-of-run report, the last commands or statuses were");
   }
 
   const ProcessOptions& o_;

@@ -90,9 +90,7 @@ int main(int argc, char** argv) {
                 out[i]->write(a);
               }
             },
-            [&] {
-              for (auto& w : out) w->wait_acknowledged(std::chrono::milliseconds(static_cast<long>(o.step_timeout_s * 1000)));
-            });
+            [&] { acknowledge_before_leaving(p, "the last attack or forged samples were"); });
         spdlog::info("finished (exit {}): {} attack channel(s), {} forged sample(s) published", code, out.size(), forged);
         if (!s.faults.spoof.empty()) {
           const nlohmann::json report{{"security", !o.security_dir.empty()},

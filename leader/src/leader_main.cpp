@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
               m.x(to_std(world.state()));
               out->write(m);
             },
-            [&] { out->wait_acknowledged(std::chrono::milliseconds(static_cast<long>(o.step_timeout_s * 1000))); });
+            [&] { acknowledge_before_leaving(p, "the last leader states were"); });
         spdlog::info("finished at step {} (exit {})", k_world, code);
         return code;
       });

@@ -104,7 +104,9 @@ class PlantProcess {
       if (const long n = a.reader().liveliness_losses(); n > 0) lost[a.reader().topic()] = n;
     publish_clock(steps_done_, msg::CLOCK_STOP);
     auto reports = collect_reports();
-    flush_outputs();
+    // Every reader of the last states and of the stop (a late one, like
+    // kairos-record, too) acknowledges them before the writers go.
+    acknowledge_before_leaving(participant_, "the last states or the stop were");
     auto summary = build_summary(s_, o_.scale, design_deadline(s_), stats, reports, loop_s);
     summary["mode"] = o_.mode;
     summary["run_id"] = o_.run_id;
@@ -175,16 +177,6 @@ class PlantProcess {
       return m;
     };
     await_peers(waiter_, o_.startup_timeout_s, "", missing);
-  }
-
-  // A reliable writer deleted early takes unacknowledged samples with it: every
-  // reader of the last states and of the stop (a late one, like kairos-record,
-  // too) gets one heartbeat period and a second to acknowledge them (a last
-  // sample lost on the wire is re-sent after the next heartbeat).
-  void flush_outputs() {
-    if (!participant_.wait_acknowledged(kHeartbeatPeriod + std::chrono::milliseconds(1000)))
-      spdlog::warn("the last states or the stop were not acknowledged by every reader within {} s",
-                   std::chrono::duration<double>(kHeartbeatPeriod).count() + 1);
   }
 
   void publish_clock(long k, msg::ClockAction action) {

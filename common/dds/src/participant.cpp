@@ -231,9 +231,7 @@ fdds::DataReader* Participant::create_reader(const std::string& name, const std:
 }
 
 bool Participant::wait_acknowledged(std::chrono::milliseconds timeout) {
-  const auto ms = timeout.count();
-  return publisher_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(static_cast<int32_t>(ms / 1000),
-                                                                             static_cast<uint32_t>((ms % 1000) * 1000000))) ==
+  return publisher_->wait_for_acknowledgments(to_dds_duration(timeout)) ==
          eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
 }
 

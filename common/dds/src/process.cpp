@@ -99,6 +99,13 @@ ParticipantOptions participant_options(const ProcessOptions& o, const std::strin
   return p;
 }
 
+bool acknowledge_before_leaving(Participant& participant, const std::string& what) {
+  if (participant.wait_acknowledged(kEndOfRunAcknowledgment)) return true;
+  spdlog::warn("{} not acknowledged by every reader within {} s of the end", what,
+               std::chrono::duration<double>(kEndOfRunAcknowledgment).count());
+  return false;
+}
+
 int end_process(int code) {
   if (quietly_left_participants() == 0) return code;
   spdlog::shutdown();

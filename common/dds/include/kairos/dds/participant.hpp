@@ -93,6 +93,17 @@ struct ParticipantOptions {
 /// topic but replays): the longest a lost last sample waits for its repair.
 inline constexpr std::chrono::milliseconds kHeartbeatPeriod{3000};
 
+/// How long a run process waits at its end for every reader to acknowledge
+/// what its writers wrote: one heartbeat period, for the repair of a lost
+/// last sample, and a second (acknowledge_before_leaving, process.hpp).
+inline constexpr std::chrono::milliseconds kEndOfRunAcknowledgment = kHeartbeatPeriod + std::chrono::milliseconds(1000);
+
+/// A non-negative timeout as Fast DDS's Duration_t (seconds, nanoseconds).
+inline eprosima::fastrtps::Duration_t to_dds_duration(std::chrono::milliseconds timeout) {
+  const auto ms = timeout.count();
+  return eprosima::fastrtps::Duration_t(static_cast<int32_t>(ms / 1000), static_cast<uint32_t>((ms % 1000) * 1000000));
+}
+
 /// How many participants left quietly and are still open (see leave_quietly).
 int quietly_left_participants();
 
@@ -138,10 +149,7 @@ class Writer {
   }
   /// Waits until every matched reader acknowledged what was written.
   bool wait_acknowledged(std::chrono::milliseconds timeout) {
-    return w_->wait_for_acknowledgments(
-               eprosima::fastrtps::Duration_t(static_cast<int32_t>(timeout.count() / 1000),
-                                               static_cast<uint32_t>((timeout.count() % 1000) * 1000000))) ==
-           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+    return w_->wait_for_acknowledgments(to_dds_duration(timeout)) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
   }
   const std::string& topic() const { return topic_; }
 
