@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -15,7 +16,10 @@
 #include "kairos/attacker/attacker.hpp"
 #include "kairos/files.hpp"
 #include "kairos/plant/plant.hpp"
+#include "kairos/rk4.hpp"
 #include "kairos/scenario.hpp"
+#include "kairos/signals.hpp"
+#include "kairos/input_model.hpp"
 
 using namespace kairos;
 
@@ -79,6 +83,72 @@ TEST(Scenario, PaperHoldsSectionSix) {
   const Vec g = input_diagonal(s.input_matrix, 3, x);
   EXPECT_NEAR(g(0), 1 + 0.08 * std::cos(0.30 * px + 0.20 * 3), 1e-14);
   EXPECT_NEAR(g(1), 0.95 + 0.08 * std::sin(0.25 * py - 0.20 * 3), 1e-14);
+}
+
+TEST(Signals, OverAStepTheyEqualTheSignalAtRk4sThreeTimes) {
+  // SinusoidsOverStep against value() at t, t + h/2 and t + h: the value at
+  // t is computed the same way (bitwise equal), the two rotated ones agree
+  // to the rounding of value()'s own argument (omega t grows with t). Steps
+  // before, across and after the window's start and stop, and a step across
+  // a start where exp(-decay (t - start)) before it would overflow.
+  DecayingSinusoids sig;
+  sig.start = 2.0, sig.stop = 7.0, sig.decay = 0.06;
+  sig.channels = {{{SinusoidTerm::Kind::Sin, 0.045, 1.3, 0.2}, {SinusoidTerm::Kind::Cos, 0.018, 2.2, -0.4}},
+                  {{SinusoidTerm::Kind::Cos, 0.04, 1.5, 0.0}, {SinusoidTerm::Kind::Sin, 0.02, 2.45, 0.7}}};
+  const double h = 0.01;
+  const SinusoidsOverStep over(sig, h);
+  for (const double t : {0.5, 1.995, 1.99, 3.3, 6.99, 6.995, 7.5}) {
+    SmallVec a, b, c;
+    over.evaluate(t, a, b, c);
+    EXPECT_EQ(a, sig.value(t)) << "t = " << t;
+    EXPECT_LT((b - sig.value(t + 0.5 * h)).cwiseAbs().maxCoeff(), 1e-16) << "t = " << t;
+    EXPECT_LT((c - sig.value(t + h)).cwiseAbs().maxCoeff(), 1e-16) << "t = " << t;
+  }
+  sig.start = 0.0, sig.stop = std::numeric_limits<double>::infinity();
+  const SinusoidsOverStep always(sig, h);
+  for (const double t : {59.99, 1000.123}) {
+    SmallVec a, b, c;
+    always.evaluate(t, a, b, c);
+    EXPECT_EQ(a, sig.value(t));
+    const double tolerance = 4e-16 * 2.45 * t * 0.065;  // ulp(omega t) times the amplitudes
+    EXPECT_LT((b - sig.value(t + 0.5 * h)).cwiseAbs().maxCoeff(), tolerance) << "t = " << t;
+    EXPECT_LT((c - sig.value(t + h)).cwiseAbs().maxCoeff(), tolerance) << "t = " << t;
+  }
+  sig.start = 100.0, sig.decay = 10.0;
+  const SinusoidsOverStep late(sig, h);
+  SmallVec a, b, c;
+  const double t = 99.995;
+  late.evaluate(t, a, b, c);
+  EXPECT_EQ(a.norm(), 0.0);
+  EXPECT_TRUE(b.allFinite() && c.allFinite());  // the envelope directly, not exp(-decay (t - start)) * ...
+  const double tolerance = 4e-16 * 2.45 * t * 0.065;
+  EXPECT_LT((b - sig.value(t + 0.5 * h)).cwiseAbs().maxCoeff(), tolerance);
+  EXPECT_LT((c - sig.value(t + h)).cwiseAbs().maxCoeff(), tolerance);
+}
+
+TEST(Plant, AStepIsRk4OfTheDriftInputAndDisturbanceEvaluatedDirectly) {
+  // The plant takes the time-only terms over a step from SinusoidsOverStep;
+  // here RK4 with drift(spec, i, t, x), input_diagonal and disturbance(i, t)
+  // evaluated at each stage's own time, 200 steps from the paper's start.
+  const Scenario s = load_scenario(kPaper);
+  plant::Plant p(s, 1.0);
+  std::vector<Vec> applied(static_cast<std::size_t>(p.followers()), Vec{{3.0, -2.0}});
+  std::vector<Vec> x;
+  for (int i = 0; i < p.followers(); ++i) x.push_back(p.state(i));
+  for (int k = 0; k < 200; ++k) {
+    for (int i = 0; i < p.followers(); ++i) {
+      auto f = [&](double t, const Vec& xi) {
+        Vec dx = plant::drift(s.drift, i, t, SmallVec(xi));
+        dx.tail(2) += input_diagonal(s.input_matrix, i, SmallVec(xi)).cwiseProduct(applied[0]) +
+                      input_diagonal(s.disturbance_matrix, i, SmallVec(xi)).cwiseProduct(p.disturbance(i, t));
+        return dx;
+      };
+      x[static_cast<std::size_t>(i)] = rk4_step(f, p.time(), x[static_cast<std::size_t>(i)], s.time.dt);
+    }
+    p.step(applied);
+  }
+  for (int i = 0; i < p.followers(); ++i)
+    EXPECT_LT((p.state(i) - x[static_cast<std::size_t>(i)]).norm(), 1e-12 * (1 + x[static_cast<std::size_t>(i)].norm())) << "follower " << i + 1;
 }
 
 TEST(Scenario, BaselineDiffersOnlyInTheCritic) {

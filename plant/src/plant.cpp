@@ -1,7 +1,6 @@
 #include "kairos/plant/plant.hpp"
 
 #include <cmath>
-#include <limits>
 
 #include "kairos/input_model.hpp"
 #include "kairos/rk4.hpp"
@@ -17,16 +16,31 @@ SmallVec drift(const DriftSpec& d, int index, double t, const SmallVec& x) {
     return f;
   }
   // paper_planar (Section VI)
-  const double px = x(0), py = x(1), vx = x(2), vy = x(3);
   const double theta = d.phase_step * index;
+  SmallVec forcing(2);
+  forcing << d.forcing_amplitude * std::cos(d.forcing_frequency(0) * t + theta),
+      d.forcing_amplitude * std::sin(d.forcing_frequency(1) * t + theta);
+  return drift(d, x, forcing);
+}
+
+SmallVec drift(const DriftSpec& d, const SmallVec& x, const SmallVec& forcing) {
+  SmallVec f(x.size());
+  f.head(2) = x.tail(2);  // p' = v
+  const double px = x(0), py = x(1), vx = x(2), vy = x(3);
   const double c = d.coupling_gain * vx * vy / (1.0 + d.coupling_softening * (vx * vx + vy * vy));
-  f(2) = -d.damping(0) * vx + d.sin_gain(0) * std::sin(d.sin_freq(0) * px) +
-         d.cross_gain * std::sin(py * vx / d.cross_scale) +
-         d.forcing_amplitude * std::cos(d.forcing_frequency(0) * t + theta) + c;
-  f(3) = -d.damping(1) * vy + d.sin_gain(1) * std::sin(d.sin_freq(1) * py) +
-         d.cross_gain * std::sin(px * vy / d.cross_scale) +
-         d.forcing_amplitude * std::sin(d.forcing_frequency(1) * t + theta) - c;
+  f(2) = -d.damping(0) * vx + d.sin_gain(0) * std::sin(d.sin_freq(0) * px) + d.cross_gain * std::sin(py * vx / d.cross_scale) +
+         forcing(0) + c;
+  f(3) = -d.damping(1) * vy + d.sin_gain(1) * std::sin(d.sin_freq(1) * py) + d.cross_gain * std::sin(px * vy / d.cross_scale) +
+         forcing(1) - c;
   return f;
+}
+
+DecayingSinusoids forcing_signal(const DriftSpec& d, int index) {
+  const double theta = d.phase_step * index;
+  DecayingSinusoids s;
+  s.channels = {{{SinusoidTerm::Kind::Cos, d.forcing_amplitude, d.forcing_frequency(0), theta}},
+                {{SinusoidTerm::Kind::Sin, d.forcing_amplitude, d.forcing_frequency(1), theta}}};
+  return s;
 }
 
 Vec silent_agent_command(const BusSpec& bus, int m, const Vec* last, long last_step, long k, double dt) {
@@ -67,7 +81,14 @@ nlohmann::json SilenceLog::report(double dt, const BusSpec& bus) const {
 }
 
 Plant::Plant(const Scenario& scenario, double scale) : scenario_(scenario) {
-  for (int i = 0; i < scenario.followers_count(); ++i) states_.push_back(scenario.scaled_initial_state(i, scale));
+  for (int i = 0; i < scenario.followers_count(); ++i) {
+    states_.push_back(scenario.scaled_initial_state(i, scale));
+    const auto& f = scenario.followers[static_cast<std::size_t>(i)];
+    auto& w = disturbance_over_step_.emplace_back();
+    if (f.disturbance) w.emplace(*f.disturbance, scenario.time.dt);
+    auto& forcing = forcing_over_step_.emplace_back();
+    if (scenario.drift.model == DriftSpec::Model::PaperPlanar) forcing.emplace(forcing_signal(scenario.drift, i), scenario.time.dt);
+  }
 }
 
 SmallVec Plant::disturbance(int i, double t) const {
@@ -80,16 +101,24 @@ void Plant::step(const std::vector<Vec>& applied) {
   const double dt = scenario_.time.dt;
   for (int i = 0; i < followers(); ++i) {
     const SmallVec u = applied[static_cast<std::size_t>(i)];
-    // omega_i(t) depends on t alone: RK4's two midpoint stages share one evaluation.
-    double w_at = std::numeric_limits<double>::quiet_NaN();
-    SmallVec w;
+    const auto m = u.size();
+    // The time-only terms (omega_i and the drift's forcing) at RK4's three
+    // times t, t + dt/2 (both midpoint stages) and t + dt, for the step at once.
+    const auto& w_over = disturbance_over_step_[static_cast<std::size_t>(i)];
+    const auto& forcing_over = forcing_over_step_[static_cast<std::size_t>(i)];
+    SmallVec w[3], forcing[3];
+    if (w_over)
+      w_over->evaluate(t_, w[0], w[1], w[2]);
+    else
+      for (auto& v : w) v.setZero(m);
+    if (forcing_over) forcing_over->evaluate(t_, forcing[0], forcing[1], forcing[2]);
+    const double t_half = t_ + 0.5 * dt;  // rk4_step's own expression
     auto rhs = [&](double t, const SmallVec& x) -> SmallVec {
-      SmallVec dx = drift(scenario_.drift, i, t, x);
+      const int at = t == t_ ? 0 : t == t_half ? 1 : 2;
+      SmallVec dx = forcing_over ? drift(scenario_.drift, x, forcing[at]) : drift(scenario_.drift, i, t, x);
       const SmallVec g = input_diagonal(scenario_.input_matrix, i, x);
       const SmallVec d = input_diagonal(scenario_.disturbance_matrix, i, x);
-      if (!(t == w_at)) w = disturbance(i, t), w_at = t;
-      const auto m = u.size();
-      dx.tail(m) += g.cwiseProduct(u) + d.cwiseProduct(w);
+      dx.tail(m) += g.cwiseProduct(u) + d.cwiseProduct(w[at]);
       return dx;
     };
     auto& x = states_[static_cast<std::size_t>(i)];

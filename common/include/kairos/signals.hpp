@@ -37,4 +37,25 @@ struct DecayingSinusoids {
   Vec amplitude_bound() const;
 };
 
+/// A DecayingSinusoids over one RK4 step [t, t + h]: its values at t,
+/// t + h/2 and t + h (RK4's three times) from one sin and cos per term, at
+/// t. Those at t + h/2 and t + h are the ones at t rotated by omega h/2,
+/// once and twice (sin(a + b) = sin a cos b + cos a sin b), under the
+/// envelope times exp(-decay h/2): value()'s numbers to a few ulp, with a
+/// third of its sin/cos calls and one exp instead of three.
+class SinusoidsOverStep {
+ public:
+  SinusoidsOverStep(const DecayingSinusoids& signal, double h);
+  /// s(t), s(t + h/2), s(t + h); each zero where the signal is not active.
+  void evaluate(double t, SmallVec& at_t, SmallVec& at_half, SmallVec& at_end) const;
+
+ private:
+  struct Rotation {
+    double cos_half, sin_half;  ///< of omega h/2
+  };
+  DecayingSinusoids signal_;
+  double h_, envelope_half_;                 ///< exp(-decay h/2)
+  std::vector<std::vector<Rotation>> rotations_;  ///< per channel, per term
+};
+
 }  // namespace kairos

@@ -9,15 +9,24 @@
 // omega_i live only here: no agent sees them.
 #include <nlohmann/json.hpp>
 
+#include <optional>
 #include <vector>
 
 #include "kairos/linalg.hpp"
 #include "kairos/scenario.hpp"
+#include "kairos/signals.hpp"
 
 namespace kairos::plant {
 
 /// f_i(t, x) of follower `index` (0-based) under the scenario's drift model.
 SmallVec drift(const DriftSpec& spec, int index, double t, const SmallVec& x);
+/// paper_planar's f_i with its time-only forcing given: `forcing` =
+/// (A cos(w_0 t + theta_i), A sin(w_1 t + theta_i)), forcing_signal()'s value at t.
+SmallVec drift(const DriftSpec& spec, const SmallVec& x, const SmallVec& forcing);
+/// paper_planar's forcing of follower `index` as a signal: no decay, channel
+/// 0 the cos term, channel 1 the sin term (the plant evaluates it over a
+/// step with SinusoidsOverStep).
+DecayingSinusoids forcing_signal(const DriftSpec& spec, int index);
 
 /// The plant's safe fallback for agent i at step k when no new valid command
 /// arrived (bus.silent_agent): zero, or the last accepted command `last` of
@@ -66,6 +75,9 @@ class Plant {
  private:
   const Scenario& scenario_;
   std::vector<Vec> states_;
+  // Per follower, omega_i and the drift's forcing over a step (the
+  // time-only terms: three RK4 times from one sin/cos per term).
+  std::vector<std::optional<SinusoidsOverStep>> disturbance_over_step_, forcing_over_step_;
   double t_ = 0.0;
   long k_ = 0;
 };
