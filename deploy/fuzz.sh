@@ -8,9 +8,9 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="$(realpath -m "${1:-$here/build-fuzz}")"
 seconds="${2:-20}"
-cmake -S "$here" -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKAIROS_FUZZ=ON \
+cmake -S "$here" -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DKAIROS_FUZZ=ON \
   -DKAIROS_BUILD_TESTS=OFF -DKAIROS_BUILD_BENCH=OFF -DKAIROS_WERROR=ON > "$build.configure.log"
-cmake --build "$build" -j"$(nproc)" --target kairos_fuzz_scenario kairos_fuzz_messages
+cmake --build "$build" -j"$(nproc)" --target kairos_fuzzers
 mkdir -p "$build/corpus/scenario" "$build/corpus/messages" "$build/crashes"
 cp "$here"/deploy/scenarios/*.yaml "$here"/tests/hostile/*.yaml "$build/corpus/scenario/"
 for t in scenario messages; do

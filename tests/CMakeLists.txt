@@ -95,8 +95,10 @@ add_test(NAME it.lockstep_equals_sim.baseline_udp
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 46 --scenario paper-baseline.yaml --transport udp)
 add_test(NAME it.lockstep_equals_sim.directed_ring5
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 13 --scenario directed-ring5.yaml)
+# 20 s of the paper's 60: a secure lockstep run is 0.4x as fast (docs/security.md),
+# and the deadline (entry near 8.6 s) falls inside it.
 add_test(NAME it.lockstep_equals_sim.paper_secure
-  COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 27 --scenario paper.yaml --secure)
+  COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 27 --scenario paper.yaml --secure --horizon 20)
 add_test(NAME it.security COMMAND ${PYTHON3} ${IT}/test_security.py ${IT_ARGS} --domain 26)
 add_test(NAME it.discovery_graph.paper
   COMMAND ${PYTHON3} ${IT}/test_discovery_graph.py ${IT_ARGS} --domain 14 --scenario paper-baseline.yaml)

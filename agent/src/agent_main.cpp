@@ -1,4 +1,5 @@
 // kairos-agent --id I: one follower's controller on the bus (agent_process.hpp).
+#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
 #include "agent_process.hpp"

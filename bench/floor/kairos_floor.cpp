@@ -4,6 +4,7 @@
 // (plant -> agents -> neighbours -> plant) over the same transport profile,
 // but no control code, no validation, no integration, no telemetry. A run's
 // steps/s divided by the floor's is how close Kairos is to Fast DDS itself.
+#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>

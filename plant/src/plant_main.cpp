@@ -1,4 +1,5 @@
 // kairos-plant: the followers' true dynamics and the clock of a Kairos run (plant_process.hpp).
+#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
 #include "plant_process.hpp"

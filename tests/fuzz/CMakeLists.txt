@@ -7,3 +7,7 @@ foreach(t scenario messages)
 endforeach()
 target_link_libraries(kairos_fuzz_scenario PRIVATE kairos_common kairos_warnings)
 target_link_libraries(kairos_fuzz_messages PRIVATE kairos_bus kairos_warnings)
+# Both at once: `--target a b` builds them one after the other with the
+# Makefile generator, which left a core idle behind scenario.cpp.
+add_custom_target(kairos_fuzzers)
+add_dependencies(kairos_fuzzers kairos_fuzz_scenario kairos_fuzz_messages)

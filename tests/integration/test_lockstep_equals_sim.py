@@ -17,6 +17,7 @@ def extra(p):
     p.add_argument("--transport", default="default")
     p.add_argument("--secure", action="store_true")
     p.add_argument("--planned", type=int, metavar="N", help="plan the transient of all N followers")
+    p.add_argument("--horizon", type=float, help="time.horizon [s] for both runs (default: the scenario's)")
 
 
 a = args(extra)
@@ -24,13 +25,13 @@ tag = f"{os.path.splitext(a.scenario)[0]}-s{a.scale}-{a.transport}" + ("-secure"
     ("-planned" if a.planned else "")
 sim_dir = os.path.join(a.work, tag + "-sim")
 dist_dir = os.path.join(a.work, tag + "-dist")
-sets = []
+sets = ["--set", f"time.horizon={a.horizon}"] if a.horizon else []
 if a.planned:
     os.makedirs(a.work, exist_ok=True)
     plan = os.path.join(a.work, tag + "-plan.json")
     with open(plan, "w") as f:
         json.dump({"agents": [{"id": i, "transient_plan": True} for i in range(1, a.planned + 1)]}, f)
-    sets = ["--set", f"critic.initial_from={plan}", "--set", "learning.excitation={kind: none}"]
+    sets += ["--set", f"critic.initial_from={plan}", "--set", "learning.excitation={kind: none}"]
 run_sim(a, a.scenario, sim_dir, ["--scale", a.scale] + sets)
 run_id = new_run_id()
 with Launch(a, a.scenario, dist_dir, run_id,

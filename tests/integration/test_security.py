@@ -37,6 +37,10 @@ from kairos_it import Launch, args, assert_no_leftovers, compare_telemetry, fail
 a = args()
 SPOOF = "faults.events=[{kind: spoof, topic: status, victim: 2, start: 5, duration: 10, bias: [5, 0, 0, 0]}]"
 SCN = "paper-baseline.yaml"
+# 25 s of the baseline's 60: the spoofing (5-15 s) and the intruders (10 s of
+# wall time from the start) fall inside it, and a secure lockstep run is 0.4x
+# as fast as an open one (docs/security.md).
+HORIZON = "time.horizon=25"
 launch = os.path.join(a.bin, "kairos-launch")
 A, B = os.path.join(a.work, "security-A"), os.path.join(a.work, "security-B")
 for d in (A, B):
@@ -79,12 +83,12 @@ def plant_link(s, topic):
 
 
 sim_secure = os.path.join(a.work, "security-sim")
-run_sim(a, SCN, sim_secure, ["--set", SPOOF, "--set", "security=enabled"])
+run_sim(a, SCN, sim_secure, ["--set", SPOOF, "--set", "security=enabled", "--set", HORIZON])
 
 # 1. Security off: the control.
 run_id = new_run_id()
 off = os.path.join(a.work, "security-off")
-with Launch(a, SCN, off, run_id, ["--set", SPOOF]) as l:
+with Launch(a, SCN, off, run_id, ["--set", SPOOF, "--set", HORIZON]) as l:
     time.sleep(0.5)
     p, rep = intruder(run_id, "off", [])
     code, log = l.wait(timeout=180)
@@ -112,7 +116,7 @@ print(f"OK: security off: spoofing landed ({s['attacker']['forged_samples_publis
 # 2. Security on.
 run_id = new_run_id()
 on = os.path.join(a.work, "security-on")
-with Launch(a, SCN, on, run_id, ["--set", SPOOF, "--security", A]) as l:
+with Launch(a, SCN, on, run_id, ["--set", SPOOF, "--set", HORIZON, "--security", A]) as l:
     time.sleep(0.5)
     tries = {
         "none": intruder(run_id, "none", []),

@@ -1,10 +1,12 @@
 #pragma once
 // kairos-launch's command line: the options, their --help, and the checks
 // of combinations CLI11 cannot express.
-#include <CLI/CLI.hpp>
-
 #include <string>
 #include <vector>
+
+namespace CLI {
+class App;  // <CLI/CLI.hpp> where the options are declared (options.cpp)
+}  // namespace CLI
 
 namespace kairos::tools {
 

@@ -2,8 +2,6 @@
 // What the Kairos processes (kairos-plant, -leader, -agent, -attacker) share:
 // their command-line options, the scenario they load, their participant,
 // clean shutdown on SIGINT/SIGTERM, and exit codes.
-#include <CLI/CLI.hpp>
-
 #include <atomic>
 #include <chrono>
 #include <functional>
@@ -14,6 +12,13 @@
 #include "kairos/dds/participant.hpp"
 #include "kairos/dds/step_protocol.hpp"
 #include "kairos/scenario.hpp"
+
+// Declared, not included: CLI11 is header-only and costs about 9-13 s of
+// compile time per translation unit; only the files that declare options
+// include <CLI/CLI.hpp>.
+namespace CLI {
+class App;
+}  // namespace CLI
 
 namespace kairos::dds {
 
