@@ -173,6 +173,32 @@ TEST(Scenario, OverridesApplyAndScaleInitialErrors) {
   EXPECT_THROW(parse_override("no-equals-sign"), UsageError);
 }
 
+// kairos-sim loads its scenario and the resolved text it writes from one
+// parse; each must equal what the two separate loaders give.
+TEST(Scenario, TheOneParseLoaderEqualsTheTwoLoaders) {
+  const std::vector<Override> sets = {parse_override("time.horizon=3"), parse_override("followers.1.x0=[0.5, 1, 0, 0]"),
+                                      parse_override("faults.seed=17")};
+  for (const auto& path : {kPaper, kBaseline}) {
+    const ResolvedScenario r = load_resolved_scenario(path, sets);
+    EXPECT_EQ(r.yaml, resolved_scenario_yaml(path, sets)) << path;
+    const Scenario s = load_scenario(path, sets);
+    EXPECT_EQ(r.scenario.time.steps(), s.time.steps());
+    EXPECT_EQ(r.scenario.followers[1].x0, s.followers[1].x0);
+    EXPECT_EQ(r.scenario.faults.seed, s.faults.seed);
+    EXPECT_EQ(r.scenario.critic.initial_weights, s.critic.initial_weights);
+    // The resolved text loads back into the same scenario.
+    const Scenario again = load_scenario_text(r.yaml, path);
+    EXPECT_EQ(again.time.steps(), 300);
+    EXPECT_EQ(again.followers[1].x0, r.scenario.followers[1].x0);
+  }
+  try {
+    load_resolved_scenario(kBaseline, {parse_override("time.dt=-1")});
+    FAIL() << "accepted";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("(from --set time.dt=-1)"), std::string::npos) << e.what();
+  }
+}
+
 struct BadCase {
   std::string set;       ///< key=value applied to paper-baseline.yaml
   std::string expected;  ///< fragment of the error

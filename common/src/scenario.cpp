@@ -1158,8 +1158,11 @@ const Override* override_of(const std::string& field_text, const std::vector<Ove
 }
 }  // namespace
 
-Scenario load_scenario_text(const std::string& yaml, const std::string& source, const std::vector<Override>& overrides) {
-  const YAML::Node root = load_tree(yaml, source, overrides);
+namespace {
+std::string emit_resolved(YAML::Node tree, const std::string& path, std::size_t overrides);
+
+/// parse(), with an error in a value that came from --set blamed on it.
+Scenario parse_blaming_overrides(const YAML::Node& root, const std::string& source, const std::vector<Override>& overrides) {
   try {
     return parse(root, source);
   } catch (const ScenarioError& e) {
@@ -1173,14 +1176,22 @@ Scenario load_scenario_text(const std::string& yaml, const std::string& source, 
     throw ScenarioError(source, "", e.what());
   }
 }
+}  // namespace
+
+Scenario load_scenario_text(const std::string& yaml, const std::string& source, const std::vector<Override>& overrides) {
+  return parse_blaming_overrides(load_tree(yaml, source, overrides), source, overrides);
+}
 
 Scenario load_scenario(const std::string& path, const std::vector<Override>& overrides) {
   return load_scenario_text(read_file(path), path, overrides);
 }
 
-namespace {
-std::string emit_resolved(YAML::Node tree, const std::string& path, std::size_t overrides);
-}  // namespace
+ResolvedScenario load_resolved_scenario(const std::string& path, const std::vector<Override>& overrides) {
+  const YAML::Node root = load_tree(read_file(path), path, overrides);
+  const YAML::Node copy = YAML::Clone(root);  // as it was before parse() read it
+  Scenario scenario = parse_blaming_overrides(root, path, overrides);  // its errors first
+  return {std::move(scenario), emit_resolved(copy, path, overrides.size())};
+}
 
 std::string resolved_scenario_yaml(const std::string& path, const std::vector<Override>& overrides) {
   return emit_resolved(load_tree(read_file(path), path, overrides, false), path, overrides.size());

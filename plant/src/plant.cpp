@@ -89,9 +89,26 @@ Plant::Plant(const Scenario& scenario, double scale) : scenario_(scenario) {
     auto& forcing = forcing_over_step_.emplace_back();
     if (scenario.drift.model == DriftSpec::Model::PaperPlanar) forcing.emplace(forcing_signal(scenario.drift, i), scenario.time.dt);
   }
+  disturbance_now_.resize(states_.size());
+  forcing_now_.resize(states_.size());
+  evaluate_time_terms();
+}
+
+void Plant::evaluate_time_terms() {
+  for (std::size_t i = 0; i < states_.size(); ++i) {
+    auto& w = disturbance_now_[i];
+    if (disturbance_over_step_[i])
+      disturbance_over_step_[i]->evaluate(t_, w[0], w[1], w[2]);
+    else
+      for (auto& v : w) v.setZero(scenario_.m);
+    auto& forcing = forcing_now_[i];
+    if (forcing_over_step_[i]) forcing_over_step_[i]->evaluate(t_, forcing[0], forcing[1], forcing[2]);
+  }
 }
 
 SmallVec Plant::disturbance(int i, double t) const {
+  // evaluate_time_terms gives omega_i(t_) as value(t_) does, bit for bit.
+  if (t == t_) return disturbance_now_[static_cast<std::size_t>(i)][0];
   const auto& f = scenario_.followers[static_cast<std::size_t>(i)];
   if (!f.disturbance) return SmallVec::Zero(scenario_.m);
   return f.disturbance->value(t);
@@ -104,18 +121,13 @@ void Plant::step(const std::vector<Vec>& applied) {
     const auto m = u.size();
     // The time-only terms (omega_i and the drift's forcing) at RK4's three
     // times t, t + dt/2 (both midpoint stages) and t + dt, for the step at once.
-    const auto& w_over = disturbance_over_step_[static_cast<std::size_t>(i)];
-    const auto& forcing_over = forcing_over_step_[static_cast<std::size_t>(i)];
-    SmallVec w[3], forcing[3];
-    if (w_over)
-      w_over->evaluate(t_, w[0], w[1], w[2]);
-    else
-      for (auto& v : w) v.setZero(m);
-    if (forcing_over) forcing_over->evaluate(t_, forcing[0], forcing[1], forcing[2]);
+    const auto& w = disturbance_now_[static_cast<std::size_t>(i)];
+    const auto& forcing = forcing_now_[static_cast<std::size_t>(i)];
+    const bool forced = forcing_over_step_[static_cast<std::size_t>(i)].has_value();
     const double t_half = t_ + 0.5 * dt;  // rk4_step's own expression
     auto rhs = [&](double t, const SmallVec& x) -> SmallVec {
       const int at = t == t_ ? 0 : t == t_half ? 1 : 2;
-      SmallVec dx = forcing_over ? drift(scenario_.drift, x, forcing[at]) : drift(scenario_.drift, i, t, x);
+      SmallVec dx = forced ? drift(scenario_.drift, x, forcing[at]) : drift(scenario_.drift, i, t, x);
       const SmallVec g = input_diagonal(scenario_.input_matrix, i, x);
       const SmallVec d = input_diagonal(scenario_.disturbance_matrix, i, x);
       dx.tail(m) += g.cwiseProduct(u) + d.cwiseProduct(w[at]);
@@ -126,6 +138,7 @@ void Plant::step(const std::vector<Vec>& applied) {
   }
   ++k_;
   t_ = static_cast<double>(k_) * dt;
+  evaluate_time_terms();
 }
 
 }  // namespace kairos::plant

@@ -17,11 +17,11 @@
 
 namespace kairos::sim {
 
-std::vector<BatchRun> plan_batch(const std::string& scenario_path, const std::vector<Override>& overrides, const std::string& out_dir,
-                                 const std::vector<double>& scales, const std::vector<std::uint64_t>& seeds, bool per_scale_dirs) {
+std::vector<BatchRun> plan_batch(const std::string& scenario_path, const std::vector<Override>& overrides,
+                                 const std::string& resolved, const std::string& out_dir, const std::vector<double>& scales,
+                                 const std::vector<std::uint64_t>& seeds, bool per_scale_dirs) {
   namespace fs = std::filesystem;
   std::vector<BatchRun> jobs;
-  const std::string resolved = seeds.empty() ? resolved_scenario_yaml(scenario_path, overrides) : std::string();
   const auto per_seed = resolved_scenario_yaml_per_seed(scenario_path, overrides, seeds);  // one parse for all seeds
   for (double s : scales) {
     const std::string dir = per_scale_dirs ? (fs::path(out_dir) / scale_dir_name(s)).string() : out_dir;

@@ -38,10 +38,10 @@ void write_results(const std::string& dir, const std::string& name, const nlohma
 int run(const SimOptions& o) {
   std::vector<Override> overrides;
   for (const auto& s : o.sets) overrides.push_back(kairos::parse_override(s));
-  const kairos::Scenario scenario = kairos::load_scenario(o.scenario_path, overrides);
+  const auto [scenario, resolved] = kairos::load_resolved_scenario(o.scenario_path, overrides);
   const std::vector<double> scales = o.sweep.empty() ? std::vector<double>{o.scale} : kairos::parse_scales(o.sweep);
   const std::vector<std::uint64_t> seeds = o.seeds.empty() ? std::vector<std::uint64_t>{} : kairos::sim::parse_seeds(o.seeds);
-  const auto jobs = kairos::sim::plan_batch(o.scenario_path, overrides, o.out_dir, scales, seeds, !o.sweep.empty());
+  const auto jobs = kairos::sim::plan_batch(o.scenario_path, overrides, resolved, o.out_dir, scales, seeds, !o.sweep.empty());
   const int workers = o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   spdlog::info("running '{}': {} run(s) of {} followers, {} steps of {} s, {} at a time -> {}", scenario.name, jobs.size(),
                scenario.followers_count(), scenario.time.steps(), scenario.time.dt, std::min<std::size_t>(workers, jobs.size()),

@@ -38,11 +38,15 @@ std::string positive_entries(const std::vector<double>& v, const char* what) {
   return {};
 }
 
-std::string first_error(std::initializer_list<std::string> errors) {
-  for (const auto& e : errors)
-    if (!e.empty()) return e;
-  return {};
-}
+// A check's message, returned from the enclosing check when it is not empty.
+// The checks run in order and the first failure is the message; on a valid
+// sample each costs an empty string (a list of the checks' strings, copied,
+// was a quarter of a link's cost in kairos-sim).
+#define KAIROS_RETURN_IF_ERROR(check)        \
+  do {                                       \
+    if (std::string e = (check); !e.empty()) \
+      return e;                              \
+  } while (false)
 
 std::string check_source(int got, int expected) {
   if (got != expected) return "wrong source: follower " + std::to_string(got) + ", expected " + std::to_string(expected);
@@ -108,36 +112,44 @@ std::string check_stamp(const kairos::msg::StepStamp& st, const Scenario& s, uns
 }
 
 std::string check_state(const kairos::msg::State& m, const Scenario& s, unsigned long long run_id, int f) {
-  return first_error({check_stamp(m.stamp(), s, run_id), check_source(m.follower(), f),
-                      finite_of_size(m.x(), static_cast<std::size_t>(s.n), "x"), within(m.x(), s.bus.state_bound, "x")});
+  KAIROS_RETURN_IF_ERROR(check_stamp(m.stamp(), s, run_id));
+  KAIROS_RETURN_IF_ERROR(check_source(m.follower(), f));
+  KAIROS_RETURN_IF_ERROR(finite_of_size(m.x(), static_cast<std::size_t>(s.n), "x"));
+  return within(m.x(), s.bus.state_bound, "x");
 }
 
 std::string check_leader(const kairos::msg::LeaderState& m, const Scenario& s, unsigned long long run_id) {
-  return first_error({check_stamp(m.stamp(), s, run_id), finite_of_size(m.x(), static_cast<std::size_t>(s.n), "x0"),
-                      within(m.x(), s.bus.state_bound, "x0")});
+  KAIROS_RETURN_IF_ERROR(check_stamp(m.stamp(), s, run_id));
+  KAIROS_RETURN_IF_ERROR(finite_of_size(m.x(), static_cast<std::size_t>(s.n), "x0"));
+  return within(m.x(), s.bus.state_bound, "x0");
 }
 
 std::string check_status(const kairos::msg::Status& m, const Scenario& s, unsigned long long run_id, int f) {
   const auto n = static_cast<std::size_t>(s.n), mm = static_cast<std::size_t>(s.m);
-  return first_error({check_stamp(m.stamp(), s, run_id), check_source(m.follower(), f),
-                      finite_of_size(m.shifted_state(), n, "shifted_state"),
-                      finite_of_size(m.input_diagonal(), mm, "input_diagonal"),
-                      finite_of_size(m.disturbance_diagonal(), mm, "disturbance_diagonal"),
-                      finite_of_size(m.last_command(), mm, "last_command"),
-                      within(m.shifted_state(), s.bus.state_bound, "shifted_state"),
-                      positive_entries(m.input_diagonal(), "input_diagonal"),
-                      inside_u_bar(m.last_command(), s, "last_command")});
+  KAIROS_RETURN_IF_ERROR(check_stamp(m.stamp(), s, run_id));
+  KAIROS_RETURN_IF_ERROR(check_source(m.follower(), f));
+  KAIROS_RETURN_IF_ERROR(finite_of_size(m.shifted_state(), n, "shifted_state"));
+  KAIROS_RETURN_IF_ERROR(finite_of_size(m.input_diagonal(), mm, "input_diagonal"));
+  KAIROS_RETURN_IF_ERROR(finite_of_size(m.disturbance_diagonal(), mm, "disturbance_diagonal"));
+  KAIROS_RETURN_IF_ERROR(finite_of_size(m.last_command(), mm, "last_command"));
+  KAIROS_RETURN_IF_ERROR(within(m.shifted_state(), s.bus.state_bound, "shifted_state"));
+  KAIROS_RETURN_IF_ERROR(positive_entries(m.input_diagonal(), "input_diagonal"));
+  return inside_u_bar(m.last_command(), s, "last_command");
 }
 
 std::string check_command(const kairos::msg::Command& m, const Scenario& s, unsigned long long run_id, int f) {
-  return first_error({check_stamp(m.stamp(), s, run_id), check_source(m.follower(), f),
-                      finite_of_size(m.u(), static_cast<std::size_t>(s.m), "u"), inside_u_bar(m.u(), s, "u")});
+  KAIROS_RETURN_IF_ERROR(check_stamp(m.stamp(), s, run_id));
+  KAIROS_RETURN_IF_ERROR(check_source(m.follower(), f));
+  KAIROS_RETURN_IF_ERROR(finite_of_size(m.u(), static_cast<std::size_t>(s.m), "u"));
+  return inside_u_bar(m.u(), s, "u");
 }
 
 std::string check_attack(const kairos::msg::Attack& m, const Scenario& s, unsigned long long run_id, int f) {
-  return first_error({check_stamp(m.stamp(), s, run_id), check_source(m.follower(), f),
-                      finite_of_size(m.u(), static_cast<std::size_t>(s.m), "u_a")});
+  KAIROS_RETURN_IF_ERROR(check_stamp(m.stamp(), s, run_id));
+  KAIROS_RETURN_IF_ERROR(check_source(m.follower(), f));
+  return finite_of_size(m.u(), static_cast<std::size_t>(s.m), "u_a");
 }
+#undef KAIROS_RETURN_IF_ERROR
 
 void corrupt(kairos::msg::State& m, BusFault::Corruption c, const Scenario& s) {
   corrupt_vector(m.x(), c, s.bus.state_bound);

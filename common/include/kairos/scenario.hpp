@@ -308,6 +308,13 @@ Scenario load_scenario_text(const std::string& yaml, const std::string& source,
 /// The YAML text after overrides, as loaded (written to a run directory as
 /// the resolved scenario, so that a run can be repeated exactly).
 std::string resolved_scenario_yaml(const std::string& path, const std::vector<Override>& overrides);
+/// A scenario and its resolved YAML text (as resolved_scenario_yaml), from
+/// one read and one parse of the file.
+struct ResolvedScenario {
+  Scenario scenario;
+  std::string yaml;
+};
+ResolvedScenario load_resolved_scenario(const std::string& path, const std::vector<Override>& overrides);
 /// The same for each of `seeds` (faults.seed set last), from one parse of the
 /// file: a Monte Carlo over many seeds reads and parses its scenario once.
 std::vector<std::string> resolved_scenario_yaml_per_seed(const std::string& path, const std::vector<Override>& overrides,

@@ -9,6 +9,7 @@
 // omega_i live only here: no agent sees them.
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <optional>
 #include <vector>
 
@@ -65,7 +66,8 @@ class Plant {
   long step_index() const { return k_; }
   const Vec& state(int i) const { return states_[static_cast<std::size_t>(i)]; }
 
-  /// omega_i(t) for follower i (zero when the scenario gives none).
+  /// omega_i(t) for follower i (zero when the scenario gives none). At
+  /// t == time() it is the value the next step starts from, computed once.
   SmallVec disturbance(int i, double t) const;
 
   /// Advances every follower from t_k to t_{k+1} with the applied input
@@ -78,6 +80,10 @@ class Plant {
   // Per follower, omega_i and the drift's forcing over a step (the
   // time-only terms: three RK4 times from one sin/cos per term).
   std::vector<std::optional<SinusoidsOverStep>> disturbance_over_step_, forcing_over_step_;
+  // Their values at t_, t_ + dt/2 and t_ + dt, for the step from t_
+  // (evaluate_time_terms, when t_ changes); omega_i zero without one.
+  std::vector<std::array<SmallVec, 3>> disturbance_now_, forcing_now_;
+  void evaluate_time_terms();
   double t_ = 0.0;
   long k_ = 0;
 };

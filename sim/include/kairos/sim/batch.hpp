@@ -24,9 +24,11 @@ struct BatchRun {
 
 /// One job per (scale, seed), scales outer: the run directory
 /// (<out>[/scale-S][/seed-N]; scale-S with `per_scale_dirs`) and the resolved
-/// scenario with the run's seed. No seeds: one job per scale.
-std::vector<BatchRun> plan_batch(const std::string& scenario_path, const std::vector<Override>& overrides, const std::string& out_dir,
-                                 const std::vector<double>& scales, const std::vector<std::uint64_t>& seeds, bool per_scale_dirs);
+/// scenario with the run's seed. No seeds: one job per scale, each with
+/// `resolved` (the scenario's resolved YAML, load_resolved_scenario).
+std::vector<BatchRun> plan_batch(const std::string& scenario_path, const std::vector<Override>& overrides,
+                                 const std::string& resolved, const std::string& out_dir, const std::vector<double>& scales,
+                                 const std::vector<std::uint64_t>& seeds, bool per_scale_dirs);
 
 /// Runs every job, at most `workers` at a time; summaries in job order.
 /// `done(i)` is called (from a worker) when job i finished. The first
