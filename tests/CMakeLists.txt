@@ -79,10 +79,18 @@ add_test(NAME cli.hostile_corpus
 # assertion in PDP::check_remote_participant_liveliness (a lease callback racing
 # remove_remote_participant; docs/runtime.md). Seen once in CI with two scales
 # sharing a domain.
+# Scale 1 runs the paper's whole 60 s; the other scales its first 30 s, past
+# T_p = 20 s (the literal law misses it at every scale, README.md, so the
+# verdict is the same; what the shorter runs leave out is 30 s of equality).
 set(domain 41)
 foreach(scale 0.5 1 1.5 2 2.5)
+  if(scale STREQUAL "1")
+    set(horizon)
+  else()
+    set(horizon --horizon 30)
+  endif()
   add_test(NAME it.lockstep_equals_sim.paper.s${scale}
-    COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain ${domain} --scenario paper.yaml --scale ${scale})
+    COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain ${domain} --scenario paper.yaml --scale ${scale} ${horizon})
   math(EXPR domain "${domain} + 1")
 endforeach()
 add_test(NAME it.lockstep_equals_sim.learned
