@@ -285,6 +285,22 @@ TEST(CriticUpdate, ProximalUpdateSolvesItsOptimalityCondition) {
   }
 }
 
+// A diverged critic (weights near 1e200: E and its gradient overflow) gets
+// no step: no candidate along a non-finite direction can be accepted, and
+// the update returns its starting weights as they were, finite or not.
+TEST(CriticUpdate, ProximalUpdateOfAnOverflowingObjectiveKeepsTheWeights) {
+  const auto d = lq_samples(12, 7);
+  ResidualObjective obj(TwoPowerExponents(0.65, 1.70));
+  for (const auto& s : d.samples) obj.add(s.delta_phi, s.rho, 1.2, 0.18);
+  const Vec w = Vec::Constant(3, 1e200);
+  ASSERT_FALSE(std::isfinite(obj.value(w)));
+  const Vec v = proximal_update(obj, w, 0.01, 30);
+  EXPECT_EQ(v, w);
+  // And a finite start next to it still moves (the early stop is not taken).
+  const Vec w_finite = Vec::Constant(3, 20.0);
+  EXPECT_NE(proximal_update(obj, w_finite, 0.01, 30), w_finite);
+}
+
 // Theorem 2 (i): with exact residuals and alpha_c from eq. alpha_ci_exact,
 // the replay-driven critic error vanishes within T_W.
 TEST(CriticUpdate, ExactDesignGainConvergesWithinTheCriticHorizon) {

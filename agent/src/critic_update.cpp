@@ -130,6 +130,10 @@ void proximal_update(const ResidualObjective& objective, const Vec& w, double st
       objective.hessian(ws.at, ws.hessian);
       ws.dir = -ws.grad / (ws.hessian.norm() + inv);
     }
+    // A direction that is not finite (an objective that overflowed, on a
+    // diverging critic) makes every candidate non-finite, and the line search
+    // accepts none: stop here instead of trying all 40 (the same iterate).
+    if (!ws.dir.allFinite()) break;
     // Armijo backtracking: accept only a decrease of the proximal objective.
     double t = 1.0;
     bool moved = false;
