@@ -36,7 +36,7 @@ if(KAIROS_WERROR)
   target_compile_options(kairos_warnings INTERFACE -Werror)
 endif()
 
-# Code that runs once per process or per test, never per step (command lines,
+# Code that runs once per process or per test, not on a step's path (command lines,
 # the scenario loader, the launcher, the unit tests' own bodies): -O1 in
 # Release. Optimising it at -O3 took about half of a clean build's compile
 # time on a 2-core machine and buys nothing measurable; the numerics it calls

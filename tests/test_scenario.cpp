@@ -15,11 +15,11 @@
 
 #include "kairos/attacker/attacker.hpp"
 #include "kairos/files.hpp"
+#include "kairos/input_model.hpp"
 #include "kairos/plant/plant.hpp"
 #include "kairos/rk4.hpp"
 #include "kairos/scenario.hpp"
 #include "kairos/signals.hpp"
-#include "kairos/input_model.hpp"
 
 using namespace kairos;
 

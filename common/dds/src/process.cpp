@@ -99,11 +99,10 @@ ParticipantOptions participant_options(const ProcessOptions& o, const std::strin
   return p;
 }
 
-bool acknowledge_before_leaving(Participant& participant, const std::string& what) {
-  if (participant.wait_acknowledged(kEndOfRunAcknowledgment)) return true;
+void acknowledge_before_leaving(Participant& participant, const std::string& what) {
+  if (participant.wait_acknowledged(kEndOfRunAcknowledgment)) return;
   spdlog::warn("{} not acknowledged by every reader within {} s of the end", what,
                std::chrono::duration<double>(kEndOfRunAcknowledgment).count());
-  return false;
 }
 
 int end_process(int code) {

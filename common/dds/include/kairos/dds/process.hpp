@@ -88,9 +88,8 @@ ParticipantOptions tool_participant_options(int domain, const std::string& name,
 /// The end of a run process's output: waits up to kEndOfRunAcknowledgment
 /// until every matched reliable reader acknowledged every writer of
 /// `participant` (a writer deleted early takes unacknowledged samples with
-/// it), and warns, naming `what` was written, when one did not. Returns
-/// whether all were acknowledged.
-bool acknowledge_before_leaving(Participant& participant, const std::string& what);
+/// it), and warns, naming `what` was written, when one did not.
+void acknowledge_before_leaving(Participant& participant, const std::string& what);
 
 /// The end of a run process: returns `code` from main, or, when a
 /// participant left quietly (ParticipantOptions::leave_quietly), flushes the
