@@ -158,14 +158,23 @@ LearnedRun run(const std::vector<Override>& ov, double scale) {
   out.summary = build_summary(s, scale, sim.design(), st, reports, 0.0);
   return out;
 }
-/// A critic.initial_from file that has every agent of paper-learned plan its transient.
-std::string plan_for_every_agent() {
-  const std::string path = ::testing::TempDir() + "/kairos-plan-" + std::to_string(::getpid()) + ".json";
-  nlohmann::json plan;
-  for (int id = 1; id <= 4; ++id) plan["agents"].push_back({{"id", id}, {"transient_plan", true}});
-  std::ofstream(path) << plan.dump();
-  return path;
-}
+/// A critic.initial_from file that has every agent of paper-learned plan its
+/// transient; removed when the test ends.
+class PlanForEveryAgent {
+ public:
+  PlanForEveryAgent() : path_(::testing::TempDir() + "/kairos-plan-" + std::to_string(::getpid()) + ".json") {
+    nlohmann::json plan;
+    for (int id = 1; id <= 4; ++id) plan["agents"].push_back({{"id", id}, {"transient_plan", true}});
+    std::ofstream(path_) << plan.dump();
+  }
+  ~PlanForEveryAgent() { std::filesystem::remove(path_); }
+  PlanForEveryAgent(const PlanForEveryAgent&) = delete;
+  PlanForEveryAgent& operator=(const PlanForEveryAgent&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
 /// J over [from, T] of a run, from its cumulative cost.
 double cost_from(const LearnedRun& r, double from) {
   for (std::size_t k = 0; k < r.t.size(); ++k)
@@ -181,6 +190,7 @@ double cost_from(const LearnedRun& r, double from) {
 class CertifiedNeverWorse : public ::testing::TestWithParam<std::tuple<int, double>> {};
 
 TEST_P(CertifiedNeverWorse, ThanThePolicyItStartedFrom) {
+  const PlanForEveryAgent plan;
   const std::vector<std::vector<std::string>> configs = {
       {},  // paper-learned.yaml: structured quadratic learner, least squares and the greedy step
       {"learning.compensate_neighbours=false"},
@@ -192,7 +202,7 @@ TEST_P(CertifiedNeverWorse, ThanThePolicyItStartedFrom) {
       // the gradient flow with the structured learner: the same projection and closed-loop checks
       {"learning.learner.evaluation=gradient_flow"},
       // the planned transient of deploy/episodes.py's planned episodes: learning on top of the plan
-      {"critic.initial_from=" + plan_for_every_agent(), "learning.excitation={kind: none}"}};
+      {"critic.initial_from=" + plan.path(), "learning.excitation={kind: none}"}};
   const auto [c, scale] = GetParam();
   std::vector<Override> ov;
   for (const auto& x : configs[static_cast<std::size_t>(c)]) ov.push_back(parse_override(x));

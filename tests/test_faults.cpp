@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <unistd.h>
 
 #include "kairos/attacker/attacker.hpp"
 #include "kairos/dds/link.hpp"
@@ -261,7 +262,7 @@ TEST(Attacker, ShapesFollowTheirFormulas) {
 }
 
 TEST(Attacker, ReplayPlaysARecordedCommandStreamBack) {
-  const std::string dir = ::testing::TempDir() + "/kairos-replay";
+  const std::string dir = ::testing::TempDir() + "/kairos-replay-" + std::to_string(::getpid());
   std::filesystem::create_directories(dir);
   const std::string csv = dir + "/telemetry.csv";
   {
@@ -277,6 +278,7 @@ TEST(Attacker, ReplayPlaysARecordedCommandStreamBack) {
   EXPECT_TRUE(a.injection(1, 1.5).isZero());                    // past the recording
   EXPECT_THROW(load_scenario(kBaseline, {{"attacks", "[{target: 2, shape: replay, file: '" + csv + "', follower: 3}]"}}),
                ScenarioError);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Checkpoint, RestoresExactlyAndRefusesAnotherFollower) {

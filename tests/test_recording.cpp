@@ -14,10 +14,19 @@ namespace fs = std::filesystem;
 
 namespace {
 
+/// This test process's scratch directory, removed when the process exits.
+struct ScratchDirectory {
+  fs::path path = fs::temp_directory_path() / ("kairos-recording-test-" + std::to_string(::getpid()));
+  ScratchDirectory() { fs::create_directories(path); }
+  ~ScratchDirectory() {
+    std::error_code ignored;
+    fs::remove_all(path, ignored);
+  }
+};
+
 std::string scratch(const std::string& name) {
-  const auto dir = fs::temp_directory_path() / ("kairos-recording-test-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const auto p = dir / name;
+  static const ScratchDirectory dir;
+  const auto p = dir.path / name;
   fs::remove(p);
   fs::remove(p.string() + "-wal");
   fs::remove(p.string() + "-shm");
