@@ -103,8 +103,9 @@ add_test(NAME it.lockstep_equals_sim.baseline_udp
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 46 --scenario paper-baseline.yaml --transport udp)
 add_test(NAME it.lockstep_equals_sim.directed_ring5
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 13 --scenario directed-ring5.yaml)
-# 20 s of the paper's 60: a secure lockstep run is 0.4x as fast (docs/security.md),
-# and the deadline (entry near 8.6 s) falls inside it.
+# 20 s of the paper's 60 (up to T_p = 20 s): a secure lockstep run is 0.4x as fast
+# (docs/security.md). The literal law never enters (README.md), so the verdict,
+# a miss, is that of the whole run; what is left out is 40 s of equality on a secure bus.
 add_test(NAME it.lockstep_equals_sim.paper_secure
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 27 --scenario paper.yaml --secure --horizon 20)
 add_test(NAME it.security COMMAND ${PYTHON3} ${IT}/test_security.py ${IT_ARGS} --domain 26)
@@ -116,6 +117,8 @@ add_test(NAME it.process_faults COMMAND ${PYTHON3} ${IT}/test_process_faults.py 
 add_test(NAME it.concurrent_runs COMMAND ${PYTHON3} ${IT}/test_concurrent_runs.py ${IT_ARGS} --domain 17)
 add_test(NAME it.echo COMMAND ${PYTHON3} ${IT}/test_echo.py ${IT_ARGS} --domain 18)
 add_test(NAME it.lost_sample_recovery COMMAND ${PYTHON3} ${IT}/test_lost_sample_recovery.py ${IT_ARGS} --domain 20)
+# A stalled secure startup: an agent renews its participant (one attempt, no launcher).
+add_test(NAME it.participant_renewal COMMAND ${PYTHON3} ${IT}/test_participant_renewal.py ${IT_ARGS} --domain 33)
 add_test(NAME it.realtime_100hz COMMAND ${PYTHON3} ${IT}/test_realtime.py ${IT_ARGS} --domain 19)
 add_test(NAME it.faults COMMAND ${PYTHON3} ${IT}/test_faults.py ${IT_ARGS} --domain 23)
 # Real time beside a CPU hog (stress-ng --cpu 2), kill -9 of an agent, SCHED_FIFO: the guarantee holds.
@@ -155,7 +158,7 @@ set_tests_properties(
   it.lockstep_equals_sim.paper.s2 it.lockstep_equals_sim.paper.s2.5 it.lockstep_equals_sim.baseline it.lockstep_equals_sim.learned it.lockstep_equals_sim.planned
   it.lockstep_equals_sim.baseline_udp it.lockstep_equals_sim.directed_ring5 it.lockstep_equals_sim.paper_secure it.security
   it.discovery_graph.paper
-  it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo it.lost_sample_recovery it.faults it.netns
+  it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo it.lost_sample_recovery it.participant_renewal it.faults it.netns
   PROPERTIES TIMEOUT 300 LABELS integration)
 # Timing-sensitive: alone on the machine.
 set_tests_properties(it.realtime_100hz it.crash_realtime it.realtime_under_load PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS integration)

@@ -338,6 +338,82 @@ TEST(Startup, TheBarrierNamesWhatIsStillMissing) {
   EXPECT_NO_THROW(await_peers(w, 30.0, "agent 3", [] { return std::vector<std::string>{}; }));
 }
 
+// A secure startup renews its participant every renew_after s while the
+// timeout leaves the new one as long again; the last one gets the rest.
+TEST(Startup, ARenewalLeavesTheNewParticipantAsLongAgain) {
+  // --startup-timeout 15, renew after 6: one renewal (at 6 s), then 9 s.
+  StartupWait w = startup_wait(0.0, 15.0, 6.0, 0);
+  EXPECT_DOUBLE_EQ(w.wait_s, 6.0);
+  EXPECT_TRUE(w.renew_if_missing);
+  w = startup_wait(6.2, 15.0, 6.0, 1);
+  EXPECT_DOUBLE_EQ(w.wait_s, 8.8);
+  EXPECT_FALSE(w.renew_if_missing);
+  // Exactly twice renew_after left: still a renewal.
+  EXPECT_TRUE(startup_wait(3.0, 15.0, 6.0, 0).renew_if_missing);
+  // --startup-timeout 88 (a container deployment): at most 3 renewals (6, 12, 18 s), then the 70 s left.
+  int renewals = 0;
+  double t = 0.0;
+  for (w = startup_wait(t, 88.0, 6.0, 0); w.renew_if_missing; w = startup_wait(t, 88.0, 6.0, renewals)) t += w.wait_s, ++renewals;
+  EXPECT_EQ(renewals, kMaxParticipantRenewals);
+  EXPECT_DOUBLE_EQ(t, 18.0);
+  EXPECT_DOUBLE_EQ(t + w.wait_s, 88.0);  // never past the timeout
+  // 0: never renew; past the timeout: nothing left to wait.
+  w = startup_wait(0.0, 15.0, 0.0, 0);
+  EXPECT_DOUBLE_EQ(w.wait_s, 15.0);
+  EXPECT_FALSE(w.renew_if_missing);
+  w = startup_wait(20.0, 15.0, 6.0, 0);
+  EXPECT_DOUBLE_EQ(w.wait_s, 0.0);
+  EXPECT_FALSE(w.renew_if_missing);
+  // Staggered (agent 4 of a run: rank 6, 1.5 s later): renews at 6.5 s, leaving 8.5 >= 5.
+  EXPECT_DOUBLE_EQ(renewal_stagger_s(6), 1.5);
+  w = startup_wait(0.0, 15.0, 5.0, 0, renewal_stagger_s(6));
+  EXPECT_DOUBLE_EQ(w.wait_s, 6.5);
+  EXPECT_TRUE(w.renew_if_missing);
+  EXPECT_FALSE(startup_wait(6.5, 15.0, 5.0, 1, renewal_stagger_s(6)).renew_if_missing);  // 8.5 - 6.5 < 5
+}
+
+// Neighbours in the run's order never renew at the same moment.
+TEST(Startup, NeighbouringRanksRenewAtDifferentTimes) {
+  for (int rank = 1; rank < 70; ++rank) {
+    EXPECT_NE(renewal_stagger_s(rank), renewal_stagger_s(rank + 1)) << rank;
+    EXPECT_GE(renewal_stagger_s(rank), 0.0);
+    EXPECT_LE(renewal_stagger_s(rank), 2.25);
+  }
+  EXPECT_DOUBLE_EQ(renewal_stagger_s(1), 0.75);  // the leader
+  EXPECT_DOUBLE_EQ(renewal_stagger_s(3), 2.25);  // agent 1
+}
+
+TEST(Startup, AStalledBarrierAsksForANewParticipantThenTimesOutNamingTheRenewals) {
+  FakeWaiter w;
+  auto leader = [] { return std::vector<std::string>{"kairos-leader (writer of kairos/leader/state)"}; };
+  // First participant: 6 s, then a renewal.
+  EXPECT_THROW(await_peers_renewing(w, 0.0, 15.0, 6.0, 0, 0.0, "agent 3", leader), ParticipantStalled);
+  EXPECT_NEAR(w.elapsed_s(), 6.0, 0.002);
+  // The second one gets the 9 s left and then times out for good, saying so.
+  try {
+    await_peers_renewing(w, 6.0, 15.0, 6.0, 1, 0.0, "agent 3", leader);
+    ADD_FAILURE() << "no timeout";
+  } catch (const ParticipantStalled&) {
+    ADD_FAILURE() << "a second renewal would leave the third participant 3 s";
+  } catch (const PeerTimeout& e) {
+    EXPECT_STREQ(e.what(), "agent 3 startup: no answer within 9 s from kairos-leader (writer of kairos/leader/state) "
+                           "(after 1 participant renewal(s), 15 s in all)");
+  }
+  EXPECT_NEAR(w.elapsed_s(), 15.0, 0.002);
+  // Renewal off (an open bus): the whole timeout, the plain message.
+  FakeWaiter open;
+  EXPECT_EQ(timeout_message([&] { await_peers_renewing(open, 0.0, 15.0, 0.0, 0, 0.0, "agent 3", leader); }),
+            "agent 3 startup: no answer within 15 s from kairos-leader (writer of kairos/leader/state)");
+  // Peers that arrive in time: no renewal.
+  FakeWaiter quick;
+  FakeInput plant(quick);
+  plant.arrives(0, 4.0);
+  EXPECT_NO_THROW(await_peers_renewing(quick, 0.0, 15.0, 6.0, 0, 0.0, "agent 3", [&] {
+    return plant.poll(0) ? std::vector<std::string>{} : std::vector<std::string>{"kairos-plant"};
+  }));
+  EXPECT_NEAR(quick.elapsed_s(), 4.0, 0.03);
+}
+
 TEST(RealTime, APeriodOverrunRestartsTheScheduleInsteadOfCatchingUp) {
   FakeWaiter w;
   PeriodClock period(w, 0.01);

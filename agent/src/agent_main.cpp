@@ -18,6 +18,10 @@ int main(int argc, char** argv) {
         app.add_option("--id", run.id, "follower id (1..N)")->required()->check(CLI::PositiveNumber);
         app.add_option("--test-drop-command", run.drop_command_at,
                        "testing: do not send the command of this step the first time (the plant must recover)");
+        app.add_option("--test-stall-participants", run.stall_participants,
+                       "testing: the first N participants join a partition no peer uses (a stalled secure startup;\n"
+                       "the agent renews them, --renew-participant-after)")
+            ->check(CLI::NonNegativeNumber);
         app.add_flag("--resume", run.resume,
                      "restart after a crash: join at the plant's current step with the learned state of\n"
                      "<run-dir>/checkpoints/agent-<id>.json (a missing checkpoint starts from the scenario's critic)");

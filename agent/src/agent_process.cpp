@@ -44,14 +44,25 @@ namespace kairos::dds {
 
 namespace {
 
+// The agent's participant; `stalled` (testing, AgentRun::stall_participants):
+// in a partition of its own, where no peer ever matches it.
+ParticipantOptions agent_participant(const ProcessOptions& o, int id, bool stalled) {
+  auto p = participant_options(o, "kairos-agent-" + std::to_string(id), security::agent_identity(id));
+  if (stalled) p.partition += ".stalled";
+  return p;
+}
+
 class AgentProcess {
  public:
-  AgentProcess(const ProcessOptions& o, const Scenario& s, int id, long drop_command_at, bool resume)
-      : o_(o), s_(s), id_(id), index_(id - 1), drop_command_at_(drop_command_at), resume_(resume),
-        realtime_(o.mode == "realtime"), participant_(participant_options(o, "kairos-agent-" + std::to_string(id), security::agent_identity(id))),
+  /// `started`: when the process's first participant was created; `renewals`: participants before this one.
+  AgentProcess(const ProcessOptions& o, const Scenario& s, const AgentRun& agent, Clock::time_point started, int renewals)
+      : o_(o), s_(s), id_(agent.id), index_(agent.id - 1), drop_command_at_(agent.drop_command_at), resume_(agent.resume),
+        started_(started), renewals_(renewals), realtime_(o.mode == "realtime"),
+        participant_(agent_participant(o, agent.id, renewals < agent.stall_participants)),
         controller_(s, index_, design_deadline(s)),
-        checkpoint_path_((fs::path(o.run_dir) / "checkpoints" / ("agent-" + std::to_string(id) + ".json")).string()),
+        checkpoint_path_((fs::path(o.run_dir) / "checkpoints" / ("agent-" + std::to_string(agent.id) + ".json")).string()),
         checkpoint_period_steps_(std::max(1L, std::lround(s.bus.checkpoint_period / s.time.dt))) {
+    const int id = agent.id;
     const auto kind = realtime_ ? TopicKind::Latest : TopicKind::Stream;
     const auto run = o.run_id;
     const double dt = s.time.dt;
@@ -114,7 +125,9 @@ class AgentProcess {
         m.push_back(std::to_string(listeners_ - status_->matched()) + " neighbour(s) (readers of " + status_->topic() + ")");
       return m;
     };
-    await_peers(waiter_, o_.startup_timeout_s, "agent " + std::to_string(id_), missing);
+    // A secure startup renews the participant while peers are missing (step_protocol.hpp, startup_wait).
+    await_peers_renewing(waiter_, std::chrono::duration<double>(Clock::now() - started_).count(), o_.startup_timeout_s,
+                         renew_participant_after(o_), renewals_, renewal_stagger_s(2 + id_), "agent " + std::to_string(id_), missing);
     command_ = participant_.writer<msg::Command, msg::CommandPubSubType>(topics::agent_command(id_),
                                                                           realtime_ ? TopicKind::Latest : TopicKind::Stream);
     report_ = participant_.writer<msg::Report, msg::ReportPubSubType>(topics::agent_report(id_), TopicKind::Report);
@@ -305,7 +318,7 @@ class AgentProcess {
 
   nlohmann::json bus_report() {
     return {{"links", links_json()}, {"steps_without_input", steps_without_input_}, {"steps_skipped", protocol_->steps_skipped()},
-            {"checkpoints_written", checkpoints_written_},
+            {"checkpoints_written", checkpoints_written_}, {"participant_renewals", renewals_},
             {"checkpoint_last_step", last_checkpoint_step_}, {"resumed", resumed_.empty() ? nlohmann::json(nullptr) : resumed_}};
   }
 
@@ -329,6 +342,8 @@ class AgentProcess {
   int id_, index_;
   long drop_command_at_;
   bool resume_;
+  Clock::time_point started_;
+  int renewals_;
   bool realtime_;
   Participant participant_;
   ParticipantWaiter waiter_{participant_};
@@ -353,8 +368,10 @@ class AgentProcess {
 }  // namespace
 
 int run_agent(const ProcessOptions& o, const Scenario& s, const AgentRun& run) {
-  AgentProcess a(o, s, run.id, run.drop_command_at, run.resume);
-  return a.run();
+  return run_renewing_participant("agent " + std::to_string(run.id), [&](Clock::time_point started, int renewals) {
+    AgentProcess a(o, s, run, started, renewals);
+    return a.run();
+  });
 }
 
 }  // namespace kairos::dds

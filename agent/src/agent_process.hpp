@@ -10,6 +10,9 @@ struct AgentRun {
   int id = 0;                 ///< follower id, 1..N
   long drop_command_at = -1;  ///< testing: cmd(k) not sent the first time
   bool resume = false;        ///< join at the plant's step from the checkpoint
+  /// testing: the first N participants join a partition no peer uses, so
+  /// that a secure startup stalls and the participant is renewed (docs/security.md)
+  int stall_participants = 0;
 };
 
 /// Runs follower `run.id` to the end of the run; returns the exit code.

@@ -29,6 +29,22 @@ namespace msg = kairos::msg;
 using namespace kairos;
 using namespace kairos::dds;
 
+namespace {
+
+// A secure startup's barrier (clock_follower.hpp): kairos-plant reads every attack channel.
+RenewingStartup startup_of(const std::vector<std::unique_ptr<Writer<msg::Attack>>>& out, Clock::time_point started, int renewals) {
+  return {"kairos-attacker",
+          [&out] {
+            std::vector<std::string> missing;
+            for (const auto& w : out)
+              if (w->matched() < 1) missing.push_back("kairos-plant (reader of " + w->topic() + ")");
+            return missing;
+          },
+          started, renewals, 2};
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   ProcessOptions o;
   return process_main(
@@ -37,67 +53,70 @@ int main(int argc, char** argv) {
       argc, argv, o, nullptr, [&] {
         spdlog::set_pattern("[%H:%M:%S.%e] [kairos-attacker] [%l] %v");
         const Scenario s = load_process_scenario(o);
-        Participant p(participant_options(o, "kairos-attacker", "attacker"));
-        const auto kind = o.mode == "realtime" ? TopicKind::Latest : TopicKind::Stream;
-        std::vector<std::unique_ptr<Writer<msg::Attack>>> out;
-        if (!s.attacks.empty())
-          for (int i = 1; i <= s.followers_count(); ++i)
-            out.push_back(p.writer<msg::Attack, msg::AttackPubSubType>(topics::attack(i), kind));
-        // Spoofing writers, one per victim topic.
-        std::map<int, std::unique_ptr<Writer<msg::Status>>> forged_status;
-        std::map<int, std::unique_ptr<Writer<msg::Command>>> forged_command;
-        nlohmann::json refused = nlohmann::json::array();
-        auto try_writer = [&](auto make, const std::string& topic) -> decltype(make()) {
-          try {
-            return make();
-          } catch (const TransportError& e) {
-            if (o.security_dir.empty()) throw;  // without security a refused writer is a real failure
-            spdlog::warn("spoofing {} refused by DDS-Security access control: {}", topic, e.what());
-            refused.push_back(topic);
-            return nullptr;
+        return run_renewing_participant("kairos-attacker", [&](Clock::time_point started, int renewals) {
+          Participant p(participant_options(o, "kairos-attacker", "attacker"));
+          const auto kind = o.mode == "realtime" ? TopicKind::Latest : TopicKind::Stream;
+          std::vector<std::unique_ptr<Writer<msg::Attack>>> out;
+          if (!s.attacks.empty())
+            for (int i = 1; i <= s.followers_count(); ++i)
+              out.push_back(p.writer<msg::Attack, msg::AttackPubSubType>(topics::attack(i), kind));
+          // Spoofing writers, one per victim topic.
+          std::map<int, std::unique_ptr<Writer<msg::Status>>> forged_status;
+          std::map<int, std::unique_ptr<Writer<msg::Command>>> forged_command;
+          nlohmann::json refused = nlohmann::json::array();
+          auto try_writer = [&](auto make, const std::string& topic) -> decltype(make()) {
+            try {
+              return make();
+            } catch (const TransportError& e) {
+              if (o.security_dir.empty()) throw;  // without security a refused writer is a real failure
+              spdlog::warn("spoofing {} refused by DDS-Security access control: {}", topic, e.what());
+              refused.push_back(topic);
+              return nullptr;
+            }
+          };
+          for (const auto& sp : s.faults.spoof) {
+            if (sp.topic == BusTopic::Status && !forged_status.count(sp.victim)) {
+              const auto topic = topics::agent_status(sp.victim);
+              forged_status[sp.victim] = try_writer([&] { return p.writer<msg::Status, msg::StatusPubSubType>(topic, kind); }, topic);
+            }
+            if (sp.topic == BusTopic::Command && !forged_command.count(sp.victim)) {
+              const auto topic = topics::agent_command(sp.victim);
+              forged_command[sp.victim] = try_writer([&] { return p.writer<msg::Command, msg::CommandPubSubType>(topic, kind); }, topic);
+            }
           }
-        };
-        for (const auto& sp : s.faults.spoof) {
-          if (sp.topic == BusTopic::Status && !forged_status.count(sp.victim)) {
-            const auto topic = topics::agent_status(sp.victim);
-            forged_status[sp.victim] = try_writer([&] { return p.writer<msg::Status, msg::StatusPubSubType>(topic, kind); }, topic);
+          spdlog::info("started: {} attack channel(s), {} spoofing writer(s), following the plant's clock", out.size(),
+                       forged_status.size() + forged_command.size());
+          const attacker::Attacker adversary(s);
+          attacker::Spoofer spoofer(s);
+          long forged = 0;
+          msg::Attack a;
+          const RenewingStartup startup = startup_of(out, started, renewals);
+          const int code = follow_clock(
+              p, o, s.time.steps(),
+              [&](long k, double t) {
+                const long next = k + 1;
+                const double t_next = static_cast<double>(next) * s.time.dt;
+                for (auto& [victim, w] : forged_status)  // a null writer: refused by DDS-Security
+                  if (auto st = w ? spoofer.forged_status(victim, next) : std::nullopt) w->write(to_message(*st, o.run_id, next, t_next)), ++forged;
+                for (auto& [victim, w] : forged_command)
+                  if (auto u = w ? spoofer.forged_command(victim, next) : std::nullopt)
+                    w->write(command_message(*u, victim, o.run_id, next, t_next)), ++forged;
+                for (std::size_t i = 0; i < out.size(); ++i) {
+                  a.stamp(stamp(o.run_id, k, t));
+                  a.follower(static_cast<uint16_t>(i + 1));
+                  a.u(to_std(adversary.injection(static_cast<int>(i), t)));
+                  out[i]->write(a);
+                }
+              },
+              [&] { acknowledge_before_leaving(p, "the last attack or forged samples were"); }, startup);
+          spdlog::info("finished (exit {}): {} attack channel(s), {} forged sample(s) published", code, out.size(), forged);
+          if (!s.faults.spoof.empty()) {
+            const nlohmann::json report{{"security", !o.security_dir.empty()},
+                                        {"forged_samples_published", forged},
+                                        {"spoofing_writers_refused", refused}};
+            write_atomically((std::filesystem::path(o.run_dir) / "attacker.json").string(), report.dump(2) + "\n");
           }
-          if (sp.topic == BusTopic::Command && !forged_command.count(sp.victim)) {
-            const auto topic = topics::agent_command(sp.victim);
-            forged_command[sp.victim] = try_writer([&] { return p.writer<msg::Command, msg::CommandPubSubType>(topic, kind); }, topic);
-          }
-        }
-        spdlog::info("started: {} attack channel(s), {} spoofing writer(s), following the plant's clock", out.size(),
-                     forged_status.size() + forged_command.size());
-        const attacker::Attacker adversary(s);
-        attacker::Spoofer spoofer(s);
-        long forged = 0;
-        msg::Attack a;
-        const int code = follow_clock(
-            p, o, s.time.steps(),
-            [&](long k, double t) {
-              const long next = k + 1;
-              const double t_next = static_cast<double>(next) * s.time.dt;
-              for (auto& [victim, w] : forged_status)  // a null writer: refused by DDS-Security
-                if (auto st = w ? spoofer.forged_status(victim, next) : std::nullopt) w->write(to_message(*st, o.run_id, next, t_next)), ++forged;
-              for (auto& [victim, w] : forged_command)
-                if (auto u = w ? spoofer.forged_command(victim, next) : std::nullopt)
-                  w->write(command_message(*u, victim, o.run_id, next, t_next)), ++forged;
-              for (std::size_t i = 0; i < out.size(); ++i) {
-                a.stamp(stamp(o.run_id, k, t));
-                a.follower(static_cast<uint16_t>(i + 1));
-                a.u(to_std(adversary.injection(static_cast<int>(i), t)));
-                out[i]->write(a);
-              }
-            },
-            [&] { acknowledge_before_leaving(p, "the last attack or forged samples were"); });
-        spdlog::info("finished (exit {}): {} attack channel(s), {} forged sample(s) published", code, out.size(), forged);
-        if (!s.faults.spoof.empty()) {
-          const nlohmann::json report{{"security", !o.security_dir.empty()},
-                                      {"forged_samples_published", forged},
-                                      {"spoofing_writers_refused", refused}};
-          write_atomically((std::filesystem::path(o.run_dir) / "attacker.json").string(), report.dump(2) + "\n");
-        }
-        return code;
+          return code;
+        });
       });
 }

@@ -21,23 +21,32 @@ int main(int argc, char** argv) {
       o, nullptr, [&] {
         spdlog::set_pattern("[%H:%M:%S.%e] [kairos-leader] [%l] %v");
         const Scenario s = load_process_scenario(o);
-        Participant p(participant_options(o, "kairos-leader", "leader"));
-        auto out = p.writer<msg::LeaderState, msg::LeaderStatePubSubType>(
-            topics::leader_state(), o.mode == "realtime" ? TopicKind::Latest : TopicKind::Stream);
-        leader::Leader world(s.leader, s.time.dt);
-        long k_world = 0;
-        msg::LeaderState m;
-        spdlog::info("started: {} steps, following the plant's clock", s.time.steps());
-        const int code = follow_clock(
-            p, o, s.time.steps(),
-            [&](long k, double) {
-              while (k_world < k) world.step(), ++k_world;  // a repeated tick publishes the same state again
-              m.stamp(stamp(o.run_id, k, static_cast<double>(k) * s.time.dt));
-              m.x(to_std(world.state()));
-              out->write(m);
-            },
-            [&] { acknowledge_before_leaving(p, "the last leader states were"); });
-        spdlog::info("finished at step {} (exit {})", k_world, code);
-        return code;
+        return run_renewing_participant("kairos-leader", [&](Clock::time_point started, int renewals) {
+          Participant p(participant_options(o, "kairos-leader", "leader"));
+          auto out = p.writer<msg::LeaderState, msg::LeaderStatePubSubType>(
+              topics::leader_state(), o.mode == "realtime" ? TopicKind::Latest : TopicKind::Stream);
+          leader::Leader world(s.leader, s.time.dt);
+          long k_world = 0;
+          msg::LeaderState m;
+          spdlog::info("started: {} steps, following the plant's clock", s.time.steps());
+          const RenewingStartup startup{"kairos-leader",
+                                        [&] {
+                                          std::vector<std::string> missing;
+                                          if (out->matched() < 1) missing.push_back("kairos-plant (reader of " + out->topic() + ")");
+                                          return missing;
+                                        },
+                                        started, renewals, 1};
+          const int code = follow_clock(
+              p, o, s.time.steps(),
+              [&](long k, double) {
+                while (k_world < k) world.step(), ++k_world;  // a repeated tick publishes the same state again
+                m.stamp(stamp(o.run_id, k, static_cast<double>(k) * s.time.dt));
+                m.x(to_std(world.state()));
+                out->write(m);
+              },
+              [&] { acknowledge_before_leaving(p, "the last leader states were"); }, startup);
+          spdlog::info("finished at step {} (exit {})", k_world, code);
+          return code;
+        });
       });
 }

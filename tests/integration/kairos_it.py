@@ -52,6 +52,35 @@ def run_processes(run_id):
     return out
 
 
+def kairos_commands(a, run_dir, common, processes):
+    """(log path, argv) of each (name, extra args) of `processes`: a Kairos
+    process with the `common` args, logging to run_dir/<name>[-<id>].log."""
+    return [(os.path.join(run_dir, f"{name}{'-' + extra[1] if extra else ''}.log"), [os.path.join(a.bin, name), *common, *extra])
+            for name, extra in processes]
+
+
+def run_by_hand(commands, timeout, spacing=0.0):
+    """Starts each (log path, argv) of `commands` in order, `spacing` s apart,
+    as a user spreading a run over hosts would (no launcher), and waits up to
+    `timeout` s for all of them; kills what is left, by PID, either way.
+    Returns their exit codes; fails when the time runs out."""
+    procs = []
+    try:
+        for path, argv in commands:
+            with open(path, "w") as log:
+                procs.append(subprocess.Popen(argv, stdout=log, stderr=log))
+            time.sleep(spacing)
+        deadline = time.time() + timeout
+        return [p.wait(timeout=max(1, deadline - time.time())) for p in procs]
+    except subprocess.TimeoutExpired:
+        fail(f"the processes started by hand did not finish within {timeout} s: {[c[1][0] for c in commands]}")
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+
+
 def assert_no_leftovers(run_id, grace=5.0):
     end = time.time() + grace
     while time.time() < end:

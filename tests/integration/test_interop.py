@@ -21,7 +21,7 @@ import time
 
 import yaml
 
-from kairos_it import Launch, args, assert_no_leftovers, compare_telemetry, fail, new_run_id, run_sim
+from kairos_it import Launch, args, assert_no_leftovers, compare_telemetry, fail, kairos_commands, new_run_id, run_by_hand, run_sim
 
 HORIZON = 15
 
@@ -106,25 +106,12 @@ os.makedirs(run_dir, exist_ok=True)
 recording = os.path.join(run_dir, "cyclone.jsonl")
 common = ["--scenario", scenario_file, *overrides, "--run-dir", run_dir, "--run-id", str(run_id),
           "--domain", str(a.domain), "--step-timeout", "10"]
-procs, logs = [], []
-try:
-    peer_log = open(os.path.join(run_dir, "kairos-cyclone-peer.log"), "w")
-    procs.append(subprocess.Popen([peer, "--domain", str(a.domain), "--run-id", str(run_id), "--followers", str(N),
-                                   "--record", recording, *leader_options(scenario)], stdout=peer_log, stderr=peer_log))
-    kairos = [("kairos-plant", [])] + ([("kairos-attacker", [])] if scenario.get("attacks") else [])
-    kairos += [("kairos-agent", ["--id", str(i)]) for i in range(1, N + 1)]
-    for name, extra in kairos:
-        log = open(os.path.join(run_dir, f"{name}{'-' + extra[1] if extra else ''}.log"), "w")
-        procs.append(subprocess.Popen([os.path.join(a.bin, name), *common, *extra], stdout=log, stderr=log))
-    deadline = time.time() + 120
-    codes = [p.wait(timeout=max(1, deadline - time.time())) for p in procs]
-except subprocess.TimeoutExpired:
-    fail("the run with the Cyclone leader did not finish within 120 s")
-finally:
-    for p in procs:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
+kairos = [("kairos-plant", [])] + ([("kairos-attacker", [])] if scenario.get("attacks") else [])
+kairos += [("kairos-agent", ["--id", str(i)]) for i in range(1, N + 1)]
+peer_command = [peer, "--domain", str(a.domain), "--run-id", str(run_id), "--followers", str(N), "--record", recording,
+                *leader_options(scenario)]
+codes = run_by_hand([(os.path.join(run_dir, "kairos-cyclone-peer.log"), peer_command)] + kairos_commands(a, run_dir, common, kairos),
+                    120)
 assert_no_leftovers(run_id)
 if any(codes):
     with open(os.path.join(run_dir, "kairos-cyclone-peer.log")) as f:

@@ -4,9 +4,9 @@ the repeat, and the run still equals kairos-sim value for value. The
 processes are started by hand here (no launcher), as a user spreading a run
 over hosts would."""
 import os
-import subprocess
 
-from kairos_it import args, assert_no_leftovers, compare_telemetry, fail, new_run_id, run_processes, run_sim, summary
+from kairos_it import (args, assert_no_leftovers, compare_telemetry, fail, kairos_commands, new_run_id, run_by_hand, run_sim,
+                       summary)
 
 a = args()
 sim_dir = os.path.join(a.work, "recovery-sim")
@@ -16,19 +16,9 @@ run_dir = os.path.join(a.work, "recovery")
 os.makedirs(run_dir, exist_ok=True)
 common = ["--scenario", os.path.join(a.scenarios, "paper-baseline.yaml"), "--run-dir", run_dir, "--run-id", str(run_id),
           "--domain", str(a.domain), "--step-timeout", "5"]
-procs = []
-try:
-    for name, extra in [("kairos-plant", []), ("kairos-leader", []), ("kairos-attacker", []),
-                        *[("kairos-agent", ["--id", str(i)]) for i in (1, 3, 4)],
-                        ("kairos-agent", ["--id", "2", "--test-drop-command", "100"])]:
-        log = open(os.path.join(run_dir, f"{name}{'-' + extra[1] if extra else ''}.log"), "w")
-        procs.append(subprocess.Popen([os.path.join(a.bin, name), *common, *extra], stdout=log, stderr=log))
-    codes = [p.wait(timeout=120) for p in procs]
-finally:
-    for p in procs:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
+codes = run_by_hand(kairos_commands(a, run_dir, common, [("kairos-plant", []), ("kairos-leader", []), ("kairos-attacker", []),
+                                                         *[("kairos-agent", ["--id", str(i)]) for i in (1, 3, 4)],
+                                                         ("kairos-agent", ["--id", "2", "--test-drop-command", "100"])]), 120)
 assert_no_leftovers(run_id)
 if any(codes):
     fail(f"exit codes {codes}")

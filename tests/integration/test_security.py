@@ -116,7 +116,8 @@ print(f"OK: security off: spoofing landed ({s['attacker']['forged_samples_publis
 # 2. Security on.
 run_id = new_run_id()
 on = os.path.join(a.work, "security-on")
-with Launch(a, SCN, on, run_id, ["--set", SPOOF, "--set", HORIZON, "--security", A]) as l:
+# One startup attempt (issue 15): the processes renew a stalled participant themselves.
+with Launch(a, SCN, on, run_id, ["--set", SPOOF, "--set", HORIZON, "--security", A, "--startup-attempts", "1"]) as l:
     time.sleep(0.5)
     tries = {
         "none": intruder(run_id, "none", []),
@@ -151,8 +152,11 @@ ng = got["no-grant"]
 for key in ("kairos/agent/2/cmd:write", "kairos/plant/state/2:read"):
     if ng[key]["created"] or "not permitted" not in ng[key].get("refused", ""):
         fail(f"secure: intruder no-grant was allowed {key}: {ng[key]}")
-print(f"OK: security on: spoofing refused, telemetry identical to kairos-sim, one writer on kairos/agent/2/cmd, "
-      f"4 intruders kept out ({s['steps_per_second']:.0f} steps/s)")
+renewals = [ag["bus"].get("participant_renewals") for ag in s["agents"]]
+if not all(isinstance(n, int) and n >= 0 for n in renewals):
+    fail(f"secure: the agents' reports do not count their participant renewals: {renewals}")
+print(f"OK: security on, one startup attempt: spoofing refused, telemetry identical to kairos-sim, one writer on "
+      f"kairos/agent/2/cmd, 4 intruders kept out ({s['steps_per_second']:.0f} steps/s; agents' participant renewals {renewals})")
 
 # 3. A tampered permissions file stops its process at start.
 T = os.path.join(a.work, "security-T")

@@ -13,6 +13,7 @@ class ClockReader final : public ClockInput {
  public:
   ClockReader(Participant& p, unsigned long long run_id)
       : reader_(p.reader<msg::Clock, msg::ClockPubSubType>(topics::clock(), TopicKind::Stream)), run_id_(run_id) {}
+  int matched() const { return reader_->matched(); }
   bool take(ClockTick& tick) override {
     while (reader_->take(c_)) {
       if (c_.stamp().run_id() != run_id_) continue;
@@ -31,9 +32,17 @@ class ClockReader final : public ClockInput {
 }  // namespace
 
 int follow_clock(Participant& p, const ProcessOptions& o, long steps, const std::function<void(long, double)>& on_tick,
-                 const std::function<void()>& flush) {
+                 const std::function<void()>& flush, const RenewingStartup& startup) {
   ClockReader clock(p, o.run_id);
   ParticipantWaiter waiter(p);
+  if (renew_participant_after(o) > 0 && startup.missing) {
+    await_peers_renewing(waiter, std::chrono::duration<double>(Clock::now() - startup.started).count(), o.startup_timeout_s,
+                         renew_participant_after(o), startup.renewals, renewal_stagger_s(startup.rank), startup.who, [&] {
+                           auto m = startup.missing();
+                           if (clock.matched() < 1) m.push_back("kairos-plant (writer of " + topics::clock() + ")");
+                           return m;
+                         });
+  }
   const ClockEnd end = follow_clock(waiter, clock, step_timeouts(o), steps, on_tick, flush);
   return end == ClockEnd::Interrupted ? kExitInterrupted : kExitOk;
 }

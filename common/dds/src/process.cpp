@@ -44,11 +44,29 @@ void add_process_options(CLI::App& app, ProcessOptions& o) {
   app.add_option("--security", o.security,
                  "DDS-Security: DIR with the artifacts (kairos-launch --make-security DIR makes them), or off.\n"
                  "Default: on when the scenario says security: enabled, with DIR = <run-dir>/security");
+  app.add_option("--renew-participant-after", o.renew_participant_after_s,
+                 "secure runs: when peers are still missing after this many seconds, create the participant\n"
+                 "again (Fast DDS 2.9 can leave a pair unauthenticated for good; docs/security.md), at most 3\n"
+                 "times and while --startup-timeout leaves the new one as long again. kairos-plant never\n"
+                 "renews (its peers do). 0: never")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--realtime-priority", o.realtime_priority,
                  "run under SCHED_FIFO at this priority (1-99, every thread, DDS's included) with memory locked\n"
                  "(mlockall), so that other load on the host cannot delay a step; needs root or CAP_SYS_NICE and\n"
                  "CAP_IPC_LOCK, refused with a message otherwise. 0: the normal scheduler")
       ->check(CLI::Range(0, 99))->capture_default_str();
+}
+
+int run_renewing_participant(const std::string& who, const std::function<int(Clock::time_point, int)>& attempt) {
+  const auto started = Clock::now();
+  for (int renewals = 0;; ++renewals) {
+    try {
+      return attempt(started, renewals);
+    } catch (const ParticipantStalled& e) {
+      spdlog::warn("{}; {} creates its participant again (renewal {}: a secure startup can leave a pair of participants "
+                   "unauthenticated for good, docs/security.md)", e.what(), who, renewals + 1);
+    }
+  }
 }
 
 void apply_realtime_priority(int priority) {

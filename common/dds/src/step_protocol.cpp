@@ -40,6 +40,29 @@ void await_peers(StepWaiter& waiter, double timeout_s, const std::string& who,
   throw PeerTimeout((who.empty() ? std::string() : who + " ") + "startup: no answer within " + seconds(timeout_s) + " s from " + list);
 }
 
+StartupWait startup_wait(double elapsed_s, double timeout_s, double renew_after_s, int renewals, double stagger_s) {
+  const double left = std::max(0.0, timeout_s - elapsed_s);
+  const double wait = renew_after_s + stagger_s;
+  if (renew_after_s > 0 && renewals < kMaxParticipantRenewals && left - wait >= renew_after_s) return {wait, true};
+  return {left, false};
+}
+
+double renewal_stagger_s(int rank) { return 0.75 * static_cast<double>(std::max(rank, 0) % 4); }
+
+void await_peers_renewing(StepWaiter& waiter, double elapsed_s, double timeout_s, double renew_after_s, int renewals,
+                          double stagger_s, const std::string& who, const std::function<std::vector<std::string>()>& missing) {
+  const auto plan = startup_wait(elapsed_s, timeout_s, renew_after_s, renewals, stagger_s);
+  try {
+    await_peers(waiter, plan.wait_s, who, missing);
+  } catch (const PeerTimeout& e) {
+    if (waiter.stop_requested()) throw;
+    if (plan.renew_if_missing) throw ParticipantStalled(e.what());
+    if (renewals == 0) throw;
+    throw PeerTimeout(std::string(e.what()) + " (after " + std::to_string(renewals) + " participant renewal(s), " +
+                      seconds(timeout_s) + " s in all)");
+  }
+}
+
 bool LockstepClock::await(long k, double t, const std::vector<Awaited>& inputs, const std::set<std::string>& returning,
                           const std::function<void()>& resend) {
   // A process scheduled back at this step must answer; any other is not

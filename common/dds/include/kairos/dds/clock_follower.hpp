@@ -5,13 +5,28 @@
 // acknowledged (a reliable writer deleted early takes unacknowledged samples
 // with it). Returns the process's exit code.
 #include <functional>
+#include <string>
+#include <vector>
 
 #include "kairos/dds/participant.hpp"
 #include "kairos/dds/process.hpp"
 
 namespace kairos::dds {
 
+/// A secure startup's barrier before the first tick: the clock reader and
+/// the process's own writers matched, the participant renewed while they are
+/// not (await_peers_renewing; run_renewing_participant catches the renewal).
+/// No barrier when renewal is off (an open bus) or `missing` is empty.
+struct RenewingStartup {
+  std::string who;                                    ///< "kairos-leader"
+  std::function<std::vector<std::string>()> missing;  ///< its writers' readers not yet matched, named
+  Clock::time_point started{};                        ///< when the first participant was created
+  int renewals = 0;                                   ///< participants before this one
+  int rank = 1;                                       ///< renewal_stagger_s's rank (leader 1, attacker 2)
+};
+
 int follow_clock(Participant& participant, const ProcessOptions& options, long steps,
-                 const std::function<void(long k, double t)>& on_tick, const std::function<void()>& flush);
+                 const std::function<void(long k, double t)>& on_tick, const std::function<void()>& flush,
+                 const RenewingStartup& startup = {});
 
 }  // namespace kairos::dds

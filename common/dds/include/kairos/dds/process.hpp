@@ -53,6 +53,8 @@ struct ProcessOptions {
   /// Filled by load_process_scenario: the run's processes (N followers + 3),
   /// which sets the discovery announcement period (announcement_period_for).
   int run_processes = 0;
+  /// --renew-participant-after: secure runs only (step_protocol.hpp, startup_wait); 0 = never.
+  double renew_participant_after_s = 5.0;
   /// --realtime-priority: SCHED_FIFO priority with memory locked; 0 = normal scheduling.
   int realtime_priority = 0;
 };
@@ -115,6 +117,19 @@ class ParticipantWaiter final : public StepWaiter {
  private:
   Participant& participant_;
 };
+
+/// --renew-participant-after when security is on (load_process_scenario
+/// decided it), else 0: an open bus has no handshake to renew.
+inline double renew_participant_after(const ProcessOptions& o) {
+  return o.security_dir.empty() ? 0.0 : o.renew_participant_after_s;
+}
+
+/// A process's startup with participant renewal (startup_wait): runs
+/// `attempt(started, renewals)`, which creates the participant and its
+/// endpoints and runs, and runs it again with a new participant each time
+/// it throws ParticipantStalled (logged with `who`'s reason). `started` is
+/// when the first attempt began; `renewals` how many participants came before.
+int run_renewing_participant(const std::string& who, const std::function<int(Clock::time_point started, int renewals)>& attempt);
 
 /// The timeouts of the step protocol, from --startup-timeout and --step-timeout.
 inline StepTimeouts step_timeouts(const ProcessOptions& o) {

@@ -65,6 +65,47 @@ struct StepTimeouts {
 void await_peers(StepWaiter& waiter, double timeout_s, const std::string& who,
                  const std::function<std::vector<std::string>()>& missing);
 
+/// A secure startup's participant renewal (docs/security.md). Fast DDS 2.9
+/// can leave a pair of participants unmatched for good; a participant created
+/// anew (a new GUID) authenticates afresh with every peer. A process that
+/// may renew (every run process but the plant, whose peers renew instead)
+/// waits `renew_after_s` at a time, and when peers are still missing it
+/// creates its participant again, up to kMaxParticipantRenewals times and
+/// as long as what is left of its --startup-timeout gives the new
+/// participant at least as long again. (A peer that is merely late, as in a
+/// container deployment, costs at most that many renewals: the participants
+/// left behind stay, empty, until the process ends; participant.hpp.)
+struct StartupWait {
+  double wait_s = 0.0;           ///< how long to wait for the peers now
+  bool renew_if_missing = false;  ///< when they are still missing then: renew (else: time out)
+};
+inline constexpr int kMaxParticipantRenewals = 3;
+/// `elapsed_s` since the process started waiting (its first participant),
+/// `renew_after_s` 0: never renew; `renewals` so far; `stagger_s` this
+/// process's renewal_stagger_s, added to each wait.
+StartupWait startup_wait(double elapsed_s, double timeout_s, double renew_after_s, int renewals, double stagger_s = 0.0);
+
+/// Both sides of a stalled pair that renew at the same moment can stall
+/// again (measured beside stress-ng: 2 of 6 such pairs did). So each process
+/// renews later by its rank in the run (kairos-leader 1, kairos-attacker 2,
+/// kairos-agent i 2 + i): 0.75 s per rank modulo 4. One side of a pair of
+/// neighbours goes first, and the other then matches its new participant.
+double renewal_stagger_s(int rank);
+
+/// Thrown by a process's startup barrier when startup_wait said to renew:
+/// the caller creates its participant again. A PeerTimeout to anyone else.
+class ParticipantStalled : public PeerTimeout {
+ public:
+  using PeerTimeout::PeerTimeout;
+};
+
+/// The startup barrier of a process that may renew its participant: waits
+/// for `missing()` to be empty as startup_wait(elapsed_s, timeout_s,
+/// renew_after_s, renewals, stagger_s) plans; then throws ParticipantStalled when the plan says
+/// renew, else await_peers's PeerTimeout, which names the `renewals` so far.
+void await_peers_renewing(StepWaiter& waiter, double elapsed_s, double timeout_s, double renew_after_s, int renewals,
+                          double stagger_s, const std::string& who, const std::function<std::vector<std::string>()>& missing);
+
 /// One input awaited at a step, named as the timeout message names it.
 struct Awaited {
   StepInput* input = nullptr;
