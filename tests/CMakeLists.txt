@@ -131,6 +131,9 @@ add_test(NAME it.netns COMMAND ${PYTHON3} ${IT}/test_netns.py ${IT_ARGS} --domai
 add_test(NAME it.netns_neighbours COMMAND ${PYTHON3} ${IT}/test_netns_neighbours.py ${IT_ARGS} --domain 31)
 set_tests_properties(it.netns_neighbours PROPERTIES TIMEOUT 300 LABELS integration)
 add_test(NAME cli.emit_deployments COMMAND ${PYTHON3} ${IT}/test_emit.py ${IT_ARGS})
+# A profiles file written late (a ConfigMap mounted by podman kube play) still loads.
+add_test(NAME cli.late_profiles COMMAND ${PYTHON3} ${IT}/test_late_profiles.py ${IT_ARGS} --domain 34)
+set_tests_properties(cli.late_profiles PROPERTIES TIMEOUT 120)
 # A run's process leaves without a participant dispose (the Fast DDS 2.9 PDP assertion, docs/runtime.md).
 add_test(NAME it.quiet_leave COMMAND ${PYTHON3} ${IT}/test_quiet_leave.py ${IT_ARGS} --domain 32)
 set_tests_properties(it.quiet_leave PROPERTIES TIMEOUT 120 LABELS integration)

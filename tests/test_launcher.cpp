@@ -160,6 +160,22 @@ TEST(Plan, TheDiscoveryServerComesFirstAndEveryProcessUsesItsProfile) {
   fs::remove_all(dir);
 }
 
+// summary.json's processes[].participant_renewals: the renewal lines of a
+// process's own logs, its restarts' included, nobody else's.
+TEST(Report, CountsAProcesssParticipantRenewalsAcrossItsRestarts) {
+  const auto dir = fs::temp_directory_path() / ("kairos-renewal-logs-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string renewed = std::string("[kairos-agent 3] [warning] agent 3 startup: no answer within 5 s from x; agent 3 ") +
+                              dds::kParticipantRenewedLog + " (renewal 1: ...)\n";
+  std::ofstream(dir / "kairos-agent-3.log") << "[info] started\n" << renewed << renewed << "[info] finished\n";
+  std::ofstream(dir / "kairos-agent-3.restart-1.log") << renewed;
+  std::ofstream(dir / "kairos-agent-4.log") << "[info] started\n[info] finished\n";
+  EXPECT_EQ(participant_renewals(dir.string(), "kairos-agent-3"), 3);
+  EXPECT_EQ(participant_renewals(dir.string(), "kairos-agent-4"), 0);
+  EXPECT_EQ(participant_renewals(dir.string(), "kairos-leader"), 0);  // no log at all
+  fs::remove_all(dir);
+}
+
 TEST(Plan, TheRecorderStartsFirstWithTheRunsArgumentsAndEndsAfterIt) {
   const auto dir = fs::temp_directory_path() / ("kairos-record-plan-" + std::to_string(getpid()));
   fs::create_directories(dir);

@@ -155,6 +155,9 @@ for key in ("kairos/agent/2/cmd:write", "kairos/plant/state/2:read"):
 renewals = [ag["bus"].get("participant_renewals") for ag in s["agents"]]
 if not all(isinstance(n, int) and n >= 0 for n in renewals):
     fail(f"secure: the agents' reports do not count their participant renewals: {renewals}")
+by_process = {p["name"]: p.get("participant_renewals") for p in s["processes"]}
+if any(by_process.get(f"kairos-agent-{i + 1}") != n for i, n in enumerate(renewals)):
+    fail(f"secure: the launcher's count of renewals {by_process} differs from the agents' own {renewals}")
 print(f"OK: security on, one startup attempt: spoofing refused, telemetry identical to kairos-sim, one writer on "
       f"kairos/agent/2/cmd, 4 intruders kept out ({s['steps_per_second']:.0f} steps/s; agents' participant renewals {renewals})")
 

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <set>
 
+#include "kairos/dds/process.hpp"
 #include "kairos/files.hpp"
 #include "preflight.hpp"
 #include "recording.hpp"
@@ -85,6 +86,17 @@ nlohmann::json recording_report(const std::string& file, const nlohmann::json& s
   return r;
 }
 
+long participant_renewals(const std::string& log_dir, const std::string& name) {
+  long n = 0;
+  for (int restart = 0;; ++restart) {
+    std::ifstream in(fs::path(log_dir) / (name + (restart > 0 ? ".restart-" + std::to_string(restart) : "") + ".log"));
+    if (!in) break;
+    for (std::string line; std::getline(in, line);)
+      if (line.find(dds::kParticipantRenewedLog) != std::string::npos) ++n;
+  }
+  return n;
+}
+
 nlohmann::json finish_summary(const LaunchOptions& o, const std::string& dir, const std::vector<Child>& children,
                               const ProcessSchedule& schedule, const RunOutcome& r) {
   const auto path = fs::path(dir) / "summary.json";
@@ -101,7 +113,8 @@ nlohmann::json finish_summary(const LaunchOptions& o, const std::string& dir, co
     s["launch_to_first_step_s"] = s["first_step_unix_s"].get<double>() - r.start_unix_s;
   auto procs = nlohmann::json::array();
   for (const auto& c : children)
-    procs.push_back({{"name", c.name}, {"pid", c.pid}, {"exit_status", c.describe()}, {"ok", !c.failed()}, {"restarts", c.restarts}});
+    procs.push_back({{"name", c.name}, {"pid", c.pid}, {"exit_status", c.describe()}, {"ok", !c.failed()}, {"restarts", c.restarts},
+                     {"participant_renewals", participant_renewals((fs::path(dir) / "logs").string(), c.name)}});
   s["processes"] = procs;
   nlohmann::json events = r.events;
   for (const auto& e : schedule.events()) events.push_back(e);

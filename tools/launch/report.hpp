@@ -32,6 +32,12 @@ struct RunOutcome {
 /// cannot be read is reported as such.
 nlohmann::json recording_report(const std::string& file, const nlohmann::json& summary, const Child& recorder);
 
+/// How often process `name` created its participant again at startup
+/// (run_renewing_participant, kairos/dds/process.hpp): the renewal lines of
+/// its logs in `log_dir`, <name>.log and every <name>.restart-<n>.log.
+/// A missing log counts 0.
+long participant_renewals(const std::string& log_dir, const std::string& name);
+
 /// Reads <dir>/summary.json (or starts from {}), adds the launcher's fields
 /// (docs/outputs.md) and writes it back atomically. Returns it.
 nlohmann::json finish_summary(const LaunchOptions& o, const std::string& dir, const std::vector<Child>& children,

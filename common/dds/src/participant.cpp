@@ -9,11 +9,15 @@
 #include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <spdlog/spdlog.h>
 
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
+#include <thread>
+
+#include "kairos/files.hpp"
 
 namespace kairos::dds {
 
@@ -59,8 +63,26 @@ Participant::Participant(const ParticipantOptions& o) : options_(o) {
     }
   });
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  if (factory->load_XML_profiles_file(o.profiles_file) != ReturnCode_t::RETCODE_OK)
-    throw TransportError("cannot load Fast DDS profiles from " + o.profiles_file);
+  // A profiles file mounted from a ConfigMap (podman kube play) can be empty
+  // or absent for a moment when the container starts (kairos/files.hpp):
+  // it.containers' attacker once failed here ("Error opening") while its
+  // scenario, from the same ConfigMap, had loaded. So a failed load is tried
+  // again every 0.5 s: for up to 10 s while the file is empty or missing,
+  // three times when it has content (a malformed file then fails in 1 s).
+  auto load = [&] { return factory->load_XML_profiles_file(o.profiles_file) == ReturnCode_t::RETCODE_OK; };
+  if (!load()) {
+    spdlog::warn("cannot load Fast DDS profiles from {} yet; trying again (a mounted ConfigMap can be empty at first)",
+                 o.profiles_file);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    bool loaded = false;
+    for (int tries = 1; !loaded && std::chrono::steady_clock::now() < until; ++tries) {
+      if (tries > 3 && wait_while_empty(o.profiles_file, std::chrono::milliseconds(0)) && std::filesystem::exists(o.profiles_file))
+        break;  // it has content and still does not load: malformed
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      loaded = load();
+    }
+    if (!loaded) throw TransportError("cannot load Fast DDS profiles from " + o.profiles_file);
+  }
   fdds::DomainParticipantQos qos;
   if (factory->get_participant_qos_from_profile(o.profile, qos) != ReturnCode_t::RETCODE_OK)
     throw TransportError("no participant profile '" + o.profile + "' in " + o.profiles_file);

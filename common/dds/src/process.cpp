@@ -45,10 +45,11 @@ void add_process_options(CLI::App& app, ProcessOptions& o) {
                  "DDS-Security: DIR with the artifacts (kairos-launch --make-security DIR makes them), or off.\n"
                  "Default: on when the scenario says security: enabled, with DIR = <run-dir>/security");
   app.add_option("--renew-participant-after", o.renew_participant_after_s,
-                 "secure runs: when peers are still missing after this many seconds, create the participant\n"
-                 "again (Fast DDS 2.9 can leave a pair unauthenticated for good; docs/security.md), at most 3\n"
-                 "times and while --startup-timeout leaves the new one as long again. kairos-plant never\n"
-                 "renews (its peers do). 0: never")
+                 "secure runs: when peers are still missing after this many seconds (plus 0-2.25 s by the\n"
+                 "process's rank, so that two peers do not renew at once), create the participant again\n"
+                 "(Fast DDS 2.9 can leave a pair unauthenticated for good; docs/security.md), at most 3 times\n"
+                 "and while --startup-timeout leaves the new one as long again. kairos-plant never renews\n"
+                 "(its peers do). 0: never")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--realtime-priority", o.realtime_priority,
                  "run under SCHED_FIFO at this priority (1-99, every thread, DDS's included) with memory locked\n"
@@ -63,8 +64,8 @@ int run_renewing_participant(const std::string& who, const std::function<int(Clo
     try {
       return attempt(started, renewals);
     } catch (const ParticipantStalled& e) {
-      spdlog::warn("{}; {} creates its participant again (renewal {}: a secure startup can leave a pair of participants "
-                   "unauthenticated for good, docs/security.md)", e.what(), who, renewals + 1);
+      spdlog::warn("{}; {} {} (renewal {}: a secure startup can leave a pair of participants unauthenticated for good, "
+                   "docs/security.md)", e.what(), who, kParticipantRenewedLog, renewals + 1);
     }
   }
 }

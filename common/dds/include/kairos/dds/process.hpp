@@ -130,6 +130,9 @@ inline double renew_participant_after(const ProcessOptions& o) {
 /// it throws ParticipantStalled (logged with `who`'s reason). `started` is
 /// when the first attempt began; `renewals` how many participants came before.
 int run_renewing_participant(const std::string& who, const std::function<int(Clock::time_point started, int renewals)>& attempt);
+/// What each renewal's log line says (kairos-launch counts them per process
+/// in summary.json's processes[].participant_renewals).
+inline constexpr const char* kParticipantRenewedLog = "creates its participant again";
 
 /// The timeouts of the step protocol, from --startup-timeout and --step-timeout.
 inline StepTimeouts step_timeouts(const ProcessOptions& o) {

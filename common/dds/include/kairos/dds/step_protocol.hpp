@@ -86,7 +86,8 @@ inline constexpr int kMaxParticipantRenewals = 3;
 StartupWait startup_wait(double elapsed_s, double timeout_s, double renew_after_s, int renewals, double stagger_s = 0.0);
 
 /// Both sides of a stalled pair that renew at the same moment can stall
-/// again (measured beside stress-ng: 2 of 6 such pairs did). So each process
+/// again (measured beside stress-ng: of 5 starts where both sides renewed
+/// within 0.2 s of each other, 3 stalled again). So each process
 /// renews later by its rank in the run (kairos-leader 1, kairos-attacker 2,
 /// kairos-agent i 2 + i): 0.75 s per rank modulo 4. One side of a pair of
 /// neighbours goes first, and the other then matches its new participant.
@@ -101,8 +102,9 @@ class ParticipantStalled : public PeerTimeout {
 
 /// The startup barrier of a process that may renew its participant: waits
 /// for `missing()` to be empty as startup_wait(elapsed_s, timeout_s,
-/// renew_after_s, renewals, stagger_s) plans; then throws ParticipantStalled when the plan says
-/// renew, else await_peers's PeerTimeout, which names the `renewals` so far.
+/// renew_after_s, renewals, stagger_s) plans; then throws ParticipantStalled
+/// when the plan says renew, else await_peers's PeerTimeout, which names the
+/// `renewals` so far.
 void await_peers_renewing(StepWaiter& waiter, double elapsed_s, double timeout_s, double renew_after_s, int renewals,
                           double stagger_s, const std::string& who, const std::function<std::vector<std::string>()>& missing);
 
