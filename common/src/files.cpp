@@ -19,6 +19,12 @@ bool wait_while_empty(const std::string& path, std::chrono::milliseconds timeout
   }
 }
 
+bool has_content(const std::string& path) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  return !ec && size > 0;
+}
+
 void write_atomically(const std::string& path, const std::string& text) {
   const auto tmp = path + ".tmp";
   {

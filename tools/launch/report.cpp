@@ -89,7 +89,7 @@ nlohmann::json recording_report(const std::string& file, const nlohmann::json& s
 long participant_renewals(const std::string& log_dir, const std::string& name) {
   long n = 0;
   for (int restart = 0;; ++restart) {
-    std::ifstream in(fs::path(log_dir) / (name + (restart > 0 ? ".restart-" + std::to_string(restart) : "") + ".log"));
+    std::ifstream in(log_file(log_dir, name, restart));
     if (!in) break;
     for (std::string line; std::getline(in, line);)
       if (line.find(dds::kParticipantRenewedLog) != std::string::npos) ++n;

@@ -44,10 +44,12 @@ Supervisor::~Supervisor() {
   if (any_alive()) stop_all(SIGKILL, std::chrono::milliseconds(0));
 }
 
-std::string Supervisor::log_path(const Child& c) const {
-  const std::string suffix = c.restarts > 0 ? ".restart-" + std::to_string(c.restarts) : "";
-  return (fs::path(log_dir_) / (c.name + suffix + ".log")).string();
+std::string log_file(const std::string& log_dir, const std::string& name, int restart) {
+  const std::string suffix = restart > 0 ? ".restart-" + std::to_string(restart) : "";
+  return (fs::path(log_dir) / (name + suffix + ".log")).string();
 }
+
+std::string Supervisor::log_path(const Child& c) const { return log_file(log_dir_, c.name, c.restarts); }
 
 void Supervisor::spawn(Child& c, const std::string& log) {
   const pid_t launcher = getpid();

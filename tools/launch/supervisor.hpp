@@ -12,6 +12,10 @@ namespace kairos::tools {
 
 class NetnsFabric;
 
+/// The log of process `name` in `log_dir`: <name>.log, or <name>.restart-<n>.log
+/// for its n-th restart (the Supervisor writes them; the summary reads them).
+std::string log_file(const std::string& log_dir, const std::string& name, int restart);
+
 struct Child {
   std::string name;               ///< kairos-plant, kairos-agent-2, fast-discovery-server, ...
   std::vector<std::string> argv;  ///< argv[0] is the executable's path

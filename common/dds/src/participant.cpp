@@ -76,8 +76,7 @@ Participant::Participant(const ParticipantOptions& o) : options_(o) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
     bool loaded = false;
     for (int tries = 1; !loaded && std::chrono::steady_clock::now() < until; ++tries) {
-      if (tries > 3 && wait_while_empty(o.profiles_file, std::chrono::milliseconds(0)) && std::filesystem::exists(o.profiles_file))
-        break;  // it has content and still does not load: malformed
+      if (tries > 3 && has_content(o.profiles_file)) break;  // it has content and still does not load: malformed
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
       loaded = load();
     }

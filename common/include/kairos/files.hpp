@@ -13,6 +13,9 @@ namespace kairos {
 /// (the attacker of an it.containers run exited on "got nothing").
 bool wait_while_empty(const std::string& path, std::chrono::milliseconds timeout);
 
+/// `path` exists and is not empty.
+bool has_content(const std::string& path);
+
 /// Writes `text` to `path` through `path`.tmp and a rename; throws
 /// std::runtime_error naming the file when it cannot be written.
 void write_atomically(const std::string& path, const std::string& text);
