@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <unistd.h>
 
@@ -218,6 +219,108 @@ TEST(Checks, RefuseAStampThatDoesNotMatchItsStep) {
   m = status_at(s, 10);
   m.shifted_state().pop_back();
   EXPECT_EQ(reason_key(check_status(m, s, 1, 2)), "wrong size");
+}
+
+// Every check refuses each single violation, field by field and entry by
+// entry: a valid sample is accepted on the checks' conditions alone (the
+// messages are built only for a failing one), so a condition missing there
+// would let the sample through. One valid message per type, then one fault
+// at a time.
+namespace {
+using Field = std::vector<double>&;
+template <class M>
+void expect_each_violation_refused(const M& valid, const std::function<std::string(const M&)>& check,
+                                   const std::vector<std::pair<std::string, std::function<void(M&)>>>& violations) {
+  ASSERT_EQ(check(valid), "");
+  for (const auto& [what, spoil] : violations) {
+    M m = valid;
+    spoil(m);
+    EXPECT_NE(check(m), "") << what;
+  }
+}
+// NaN, +inf and a wrong size of a vector field, each entry in turn.
+template <class M>
+void add_vector_faults(std::vector<std::pair<std::string, std::function<void(M&)>>>& v, const std::string& name,
+                       std::function<Field(M&)> field, std::size_t size) {
+  for (std::size_t q = 0; q < size; ++q) {
+    v.push_back({name + "[" + std::to_string(q) + "] NaN", [=](M& m) { field(m)[q] = std::nan(""); }});
+    v.push_back({name + "[" + std::to_string(q) + "] inf", [=](M& m) { field(m)[q] = -INFINITY; }});
+  }
+  v.push_back({name + " too short", [=](M& m) { field(m).pop_back(); }});
+  v.push_back({name + " too long", [=](M& m) { field(m).push_back(0.0); }});
+}
+template <class M>
+void add_stamp_faults(std::vector<std::pair<std::string, std::function<void(M&)>>>& v, const Scenario& s) {
+  v.push_back({"run id", [](M& m) { m.stamp().run_id(2); }});
+  v.push_back({"negative step", [](M& m) { m.stamp().step(-1), m.stamp().t(-0.01); }});
+  v.push_back({"step after the run", [&s](M& m) {
+                 m.stamp().step(s.time.steps() + 1), m.stamp().t(static_cast<double>(s.time.steps() + 1) * s.time.dt);
+               }});
+  v.push_back({"t off its step", [](M& m) { m.stamp().t(m.stamp().t() + 1e-3); }});
+  v.push_back({"t NaN", [](M& m) { m.stamp().t(std::nan("")); }});
+}
+// A state message's (State, LeaderState): the stamp, the source where it has
+// one, and x entry by entry (not finite, beyond bus.state_bound), its size.
+template <class M>
+std::vector<std::pair<std::string, std::function<void(M&)>>> state_violations(const Scenario& s, const std::string& name) {
+  std::vector<std::pair<std::string, std::function<void(M&)>>> v;
+  add_stamp_faults(v, s);
+  if constexpr (requires(M m) { m.follower(3); }) v.push_back({"source", [](M& m) { m.follower(3); }});
+  add_vector_faults<M>(v, name, [](M& m) -> Field { return m.x(); }, static_cast<std::size_t>(s.n));
+  const double bound = s.bus.state_bound;
+  for (std::size_t q = 0; q < static_cast<std::size_t>(s.n); ++q)
+    v.push_back({name + " beyond the bound", [=](M& m) { m.x()[q] = 1.5 * bound; }});
+  return v;
+}
+}  // namespace
+
+TEST(Checks, RefuseEachSingleViolationOfEveryMessage) {
+  const Scenario s = load_scenario(kBaseline);
+  const auto n = static_cast<std::size_t>(s.n), mm = static_cast<std::size_t>(s.m);
+  const double bound = s.bus.state_bound;
+  {
+    std::vector<std::pair<std::string, std::function<void(msg::Status&)>>> v;
+    add_stamp_faults(v, s);
+    v.push_back({"source", [](msg::Status& m) { m.follower(3); }});
+    add_vector_faults<msg::Status>(v, "shifted_state", [](msg::Status& m) -> Field { return m.shifted_state(); }, n);
+    add_vector_faults<msg::Status>(v, "input_diagonal", [](msg::Status& m) -> Field { return m.input_diagonal(); }, mm);
+    add_vector_faults<msg::Status>(v, "disturbance_diagonal", [](msg::Status& m) -> Field { return m.disturbance_diagonal(); }, mm);
+    add_vector_faults<msg::Status>(v, "last_command", [](msg::Status& m) -> Field { return m.last_command(); }, mm);
+    for (std::size_t q = 0; q < n; ++q)
+      v.push_back({"shifted_state beyond the bound", [=](msg::Status& m) { m.shifted_state()[q] = -1.5 * bound; }});
+    for (std::size_t q = 0; q < mm; ++q) {
+      v.push_back({"input gain 0", [=](msg::Status& m) { m.input_diagonal()[q] = 0.0; }});
+      v.push_back({"last command at -u_bar", [=, &s](msg::Status& m) { m.last_command()[q] = -s.control.u_bar(static_cast<Eigen::Index>(q)); }});
+    }
+    expect_each_violation_refused<msg::Status>(status_at(s, 10), [&s](const msg::Status& m) { return check_status(m, s, 1, 2); }, v);
+  }
+  {
+    std::vector<std::pair<std::string, std::function<void(msg::Command&)>>> v;
+    add_stamp_faults(v, s);
+    v.push_back({"source", [](msg::Command& m) { m.follower(3); }});
+    add_vector_faults<msg::Command>(v, "u", [](msg::Command& m) -> Field { return m.u(); }, mm);
+    for (std::size_t q = 0; q < mm; ++q)
+      v.push_back({"u at u_bar", [=, &s](msg::Command& m) { m.u()[q] = s.control.u_bar(static_cast<Eigen::Index>(q)); }});
+    expect_each_violation_refused<msg::Command>(command_message(Vec(0.5 * s.control.u_bar), 2, 1, 10, 10 * s.time.dt),
+                                                [&s](const msg::Command& m) { return check_command(m, s, 1, 2); }, v);
+  }
+  msg::State state;
+  state.stamp(stamp(1, 10, 10 * s.time.dt)), state.follower(2), state.x(std::vector<double>(n, 0.5));
+  expect_each_violation_refused<msg::State>(state, [&s](const msg::State& m) { return check_state(m, s, 1, 2); },
+                                            state_violations<msg::State>(s, "x"));
+  msg::LeaderState leader;
+  leader.stamp(stamp(1, 10, 10 * s.time.dt)), leader.x(std::vector<double>(n, 0.5));
+  expect_each_violation_refused<msg::LeaderState>(leader, [&s](const msg::LeaderState& m) { return check_leader(m, s, 1); },
+                                                  state_violations<msg::LeaderState>(s, "x0"));
+  msg::Attack attack;
+  attack.stamp(stamp(1, 10, 10 * s.time.dt)), attack.follower(2), attack.u(std::vector<double>(mm, 3.0));
+  {
+    std::vector<std::pair<std::string, std::function<void(msg::Attack&)>>> v;
+    add_stamp_faults(v, s);
+    v.push_back({"source", [](msg::Attack& m) { m.follower(3); }});
+    add_vector_faults<msg::Attack>(v, "u_a", [](msg::Attack& m) -> Field { return m.u(); }, mm);
+    expect_each_violation_refused<msg::Attack>(attack, [&s](const msg::Attack& m) { return check_attack(m, s, 1, 2); }, v);
+  }
 }
 
 // A command at or beyond u_bar is refused (the plant would apply it otherwise);

@@ -10,9 +10,15 @@
 #include "kairos/agent/bellman.hpp"
 #include "kairos/agent/critic.hpp"
 #include "kairos/agent/critic_update.hpp"
+#include "kairos/agent/follower.hpp"
+#include "kairos/agent/policy.hpp"
+#include "kairos/cost.hpp"
 #include "kairos/deadline.hpp"
 #include "kairos/agent/replay_stack.hpp"
+#include "kairos/input_model.hpp"
 #include "kairos/rk4.hpp"
+#include "kairos/scenario.hpp"
+#include "support/synthetic_inputs.hpp"
 
 using namespace kairos;
 using namespace kairos::agent;
@@ -321,4 +327,51 @@ TEST(CriticUpdate, ExactDesignGainConvergesWithinTheCriticHorizon) {
   for (int k = 0; k * dt < design.t_w; ++k) w = proximal_update(obj, w, alpha * dt, 20);
   // The residuals are exact up to the trapezoid and RK4 errors (~1e-7).
   EXPECT_LT((w - d.w_star).norm(), 1e-3) << "alpha = " << alpha << ", W = " << w.transpose();
+}
+
+// The residual a learning follower reports is the integral Bellman residual
+// delta(k) = W_k . (phi(chi(k)) - phi(chi(k - T))) + rho(k) of its own running
+// cost, recomputed here from the paper's terms at every step of the window:
+// r_hat = Q(chi) + U(u_i) - gamma^2 |varpi_i|^2 + sum_j (U_j(u_j) - gamma^2 |varpi_j|^2),
+// rho by the trapezoid over T. A learning step that left the cost out (or
+// the fixed critic's shortcut taken while learning) fails it.
+TEST(Follower, ReportsTheIntegralBellmanResidualOfItsRunningCost) {
+  const Scenario s = load_scenario(KAIROS_SOURCE_DIR "/deploy/scenarios/paper.yaml", kairos::testing::keep_learning());
+  const DeadlineDesign design = design_deadline(s);
+  FollowerController c(s, 0, design);
+  const CriticBasis basis(s.critic);
+  const StatePenalty penalty = state_penalty(s, design.lambda_x);
+  const double dt = s.time.dt, gamma = s.cost.attenuation, kappa = s.graph.kappa(0);
+  const auto window = static_cast<int>(std::llround(s.learning.window / dt));
+  const auto& ids = s.graph.neighbours(0);
+  std::vector<double> r;
+  std::vector<Vec> phi;
+  int checked = 0;
+  for (int k = 0; k <= window + 20; ++k) {
+    const double t = k * dt;
+    const auto in = kairos::testing::inputs_at(s, t);
+    const FollowerOutput& out = c.step(k, t, in.x, in.nbs, in.leader);
+    ASSERT_TRUE(c.learning());
+    const SmallVec grad = basis.gradient(out.chi, out.weights);
+    double rk = penalty(out.chi) + saturated_utility(out.command, s.control.u_bar, s.control.r) -
+                adversary_cost(gamma, s.cost.t_self, 1.0, kappa * input_diagonal(s.disturbance_matrix, 0, in.x),
+                               kappa * input_diagonal(s.input_matrix, 0, in.x), grad);
+    for (std::size_t q = 0; q < ids.size(); ++q)
+      rk += saturated_utility(in.nbs[q].last_command, s.control.u_bar, s.control.r_neighbour) -
+            adversary_cost(gamma, s.cost.t_neighbour, -s.graph.a(0, ids[q]), in.nbs[q].disturbance_diagonal,
+                           in.nbs[q].input_diagonal, grad);
+    r.push_back(rk);
+    phi.push_back(basis.features(out.chi));
+    if (k < window) {
+      EXPECT_TRUE(std::isnan(out.residual)) << "no full window at step " << k;
+      continue;
+    }
+    double rho = 0.5 * (r[static_cast<std::size_t>(k - window)] + r[static_cast<std::size_t>(k)]);
+    for (int j = k - window + 1; j < k; ++j) rho += r[static_cast<std::size_t>(j)];
+    rho *= dt;
+    const double expected = out.weights.dot(phi[static_cast<std::size_t>(k)] - phi[static_cast<std::size_t>(k - window)]) + rho;
+    EXPECT_NEAR(out.residual, expected, 1e-9 * std::max(1.0, std::abs(expected))) << "step " << k;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 21);
 }

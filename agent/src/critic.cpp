@@ -6,11 +6,14 @@
 namespace kairos::agent {
 
 CriticBasis::CriticBasis(const CriticSpec& spec)
-    : basis_(spec.basis), scale_(spec.normalisation), centres_(spec.centres), widths_(spec.widths) {
+    : basis_(spec.basis),
+      scale_(spec.normalisation),
+      centres_(spec.centres.transpose()),
+      widths_(spec.widths) {
   const auto n = scale_.size();
   size_ = basis_ == CriticSpec::Basis::Quadratic       ? static_cast<int>(n * (n + 1) / 2)
           : basis_ == CriticSpec::Basis::QuadraticBowl ? 3
-                                                       : static_cast<int>(centres_.rows());
+                                                       : static_cast<int>(centres_.cols());
   if (basis_ == CriticSpec::Basis::QuadraticBowl && n % 2 != 0)
     throw std::invalid_argument("critic: the quadratic_bowl basis needs chi = (position, velocity) of even dimension");
 }
@@ -47,14 +50,25 @@ void CriticBasis::evaluate(const SmallVec& chi, Vec& phi, Mat& jac) const {
       }
     return;
   }
-  const double sign = basis_ == CriticSpec::Basis::Gaussian ? 1.0 : -1.0;
-  for (int k = 0; k < size_; ++k) {
-    const SmallVec d = x - centres_.row(k).transpose();
+  const bool gaussian = basis_ == CriticSpec::Basis::Gaussian;
+  const double sign = gaussian ? 1.0 : -1.0;
+  // Plain loops over n: this is most of an agent's step. The squared norm
+  // stays Eigen's (on aligned storage, as a SmallVec's), so the sums are the
+  // same bit for bit.
+  alignas(16) double d[kMaxStateDim];
+  const double* xs = x.data();
+  const double* s = scale_.data();
+  double* J = jac.data();
+  const Eigen::Index K = size_;
+  for (Eigen::Index k = 0; k < K; ++k) {
+    const double* c = centres_.data() + k * n;
+    for (Eigen::Index l = 0; l < n; ++l) d[l] = xs[l] - c[l];
     const double s2 = widths_(k) * widths_(k);
-    const double g = std::exp(-d.squaredNorm() / s2);
-    phi(k) = basis_ == CriticSpec::Basis::Gaussian ? g : 1.0 - g;
+    const double g = std::exp(-Eigen::Map<const Vec>(d, n).squaredNorm() / s2);
+    phi(k) = gaussian ? g : 1.0 - g;
     // d/d chi of exp(-||chi./s - c||^2/sigma^2) = g * (-2 (chi_bar - c) / sigma^2) ./ s
-    jac.row(k) = (sign * g * (-2.0 / s2)) * d.cwiseQuotient(scale_).transpose();
+    const double f = sign * g * (-2.0 / s2);
+    for (Eigen::Index l = 0; l < n; ++l) J[k + l * K] = f * (d[l] / s[l]);  // column-major K x n
   }
 }
 
@@ -82,8 +96,9 @@ SmallVec CriticBasis::gradient(const SmallVec& chi, const Vec& w) const {
     return g;
   }
   const double sign = basis_ == CriticSpec::Basis::Gaussian ? 1.0 : -1.0;
+  SmallVec d(n);
   for (int k = 0; k < size_; ++k) {
-    const SmallVec d = x - centres_.row(k).transpose();
+    d = x - centres_.col(k);
     const double s2 = widths_(k) * widths_(k);
     g += (w(k) * sign * std::exp(-d.squaredNorm() / s2) * (-2.0 / s2)) * d;
   }

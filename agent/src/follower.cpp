@@ -54,8 +54,17 @@ FollowerController::FollowerController(const Scenario& s, int index, const Deadl
 
 NeighbourStatus FollowerController::status(const SmallVec& x) const {
   const auto& f = scenario_.followers[static_cast<std::size_t>(index_)];
-  return {index_ + 1, x - f.offset, input_diagonal(scenario_.input_matrix, index_, x),
-          input_diagonal(scenario_.disturbance_matrix, index_, x), last_command_};
+  return {index_ + 1, x - f.offset, input_gain(x), input_diagonal(scenario_.disturbance_matrix, index_, x),
+          last_command_};
+}
+
+const SmallVec& FollowerController::input_gain(const SmallVec& x) const {
+  // Compared exactly (a NaN never matches, so it is evaluated again).
+  if (gain_state_.size() != x.size() || gain_state_ != x) {
+    input_gain_ = input_diagonal(scenario_.input_matrix, index_, x);
+    gain_state_ = x;
+  }
+  return input_gain_;
 }
 
 // The paper's running cost r_hat(k) with the adversarial terms: Q_ii(chi) +
@@ -118,8 +127,7 @@ const FollowerOutput& FollowerController::step(long k, double t, const SmallVec&
   if (charge_learned_) grad = gradient_in_charge(out.chi);
   else grad.noalias() = jac_.transpose() * weights_;
   const double kappa = g.kappa(index_);
-  const SmallVec gi = input_diagonal(scenario_.input_matrix, index_, x);
-  const SmallVec di = input_diagonal(scenario_.disturbance_matrix, index_, x);
+  const SmallVec& gi = input_gain(x);
   const SmallMat G = velocity_channel_matrix(kappa * gi);
   SmallVec z = policy_argument(scenario_.control.u_bar, scenario_.control.r, G, grad);
   const auto& ex = scenario_.learning.excitation;
@@ -138,7 +146,11 @@ const FollowerOutput& FollowerController::step(long k, double t, const SmallVec&
     return out;
   }
 
-  const double r_hat = running_cost(out.chi, out.command, grad, kappa * gi, kappa * di, nbs);
+  // Nothing reads r_hat or rho with learning off (follower.hpp).
+  const double r_hat =
+      learning_ ? running_cost(out.chi, out.command, grad, kappa * gi,
+                               kappa * input_diagonal(scenario_.disturbance_matrix, index_, x), nbs)
+                : 0.0;
 
   // 3. Bellman window and replay
   window_.push(phi_, r_hat);
@@ -147,7 +159,7 @@ const FollowerOutput& FollowerController::step(long k, double t, const SmallVec&
   double rho = 0.0;
   if (window_.full()) {
     window_.delta_phi(delta_phi_);
-    rho = window_.integral();
+    rho = learning_ ? window_.integral() : 0.0;
     // With learning off there is no residual to report (the fixed critic is not fitted).
     if (learning_) out.residual = bellman_residual(weights_, delta_phi_, rho);
     const auto& rp = scenario_.learning.replay;

@@ -108,6 +108,7 @@ struct TelemetryWriter::Queue {
   std::condition_variable changed;
   std::deque<Row> rows;      ///< waiting to be written
   std::vector<Row> free;     ///< written, their storage kept for the next
+  std::size_t columns = 0;   ///< a row's width: a new row reserves it once
   bool stop = false;
   long flush_requests = 0, flushes_done = 0;
   std::exception_ptr error;
@@ -119,7 +120,9 @@ TelemetryWriter::TelemetryWriter(const std::string& path, int followers, int n, 
   file_ = std::fopen(path.c_str(), "w");
   if (!file_) throw std::runtime_error("cannot write telemetry to " + path);
   std::string header;
-  for (const auto& c : telemetry_header(followers, n, m, basis)) header += (header.empty() ? "" : ",") + c;
+  const auto columns = telemetry_header(followers, n, m, basis);
+  queue_->columns = columns.size();
+  for (const auto& c : columns) header += (header.empty() ? "" : ",") + c;
   header += '\n';
   std::fputs(header.c_str(), file_);
   queue_->worker = std::thread([this] { write_rows(); });
@@ -157,7 +160,7 @@ void TelemetryWriter::write_rows() {
       }
       lock.lock();
       if (!ok && !q.error) q.error = std::make_exception_ptr(std::runtime_error("write failed: " + path_));
-      if (q.free.size() < Queue::kBatch) q.free.push_back(std::move(row));
+      if (q.free.size() < Queue::kMaxQueued) q.free.push_back(std::move(row));
     }
     if (q.flush_requests > q.flushes_done) {
       const long asked = q.flush_requests;
@@ -192,6 +195,7 @@ void TelemetryWriter::write(const StepRecord& r) {
   if (!q.free.empty()) row = std::move(q.free.back()), q.free.pop_back();
   lock.unlock();
   row.clear();
+  row.values.reserve(q.columns), row.count.reserve(q.columns);  // a new row: two allocations, not a doubling series
   row.add(r.t);
   auto vec = [&row](const Vec& v) {
     for (Eigen::Index c = 0; c < v.size(); ++c) row.add(v(c));

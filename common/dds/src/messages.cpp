@@ -7,6 +7,37 @@
 namespace kairos::dds {
 namespace {
 
+// The checks' conditions. A valid sample (nearly every one) is accepted on
+// these alone; the messages below are built only for a failing one and
+// report the first failure in the order the checks run.
+bool finite_sized(const std::vector<double>& v, std::size_t size) {
+  if (v.size() != size) return false;
+  for (double x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+bool all_within(const std::vector<double>& v, double bound) {
+  for (double x : v)
+    if (!(std::abs(x) <= bound)) return false;
+  return true;
+}
+bool all_inside_u_bar(const std::vector<double>& u, const Scenario& s) {
+  if (u.size() != static_cast<std::size_t>(s.m)) return true;  // the size is finite_sized's to refuse
+  for (std::size_t l = 0; l < u.size(); ++l)
+    if (!(std::abs(u[l]) < s.control.u_bar(static_cast<Eigen::Index>(l)))) return false;
+  return true;
+}
+bool all_positive(const std::vector<double>& v) {
+  for (double x : v)
+    if (!(x > 0)) return false;
+  return true;
+}
+bool stamp_ok(const kairos::msg::StepStamp& st, const Scenario& s, unsigned long long run_id) {
+  if (st.run_id() != run_id || st.step() < 0 || st.step() > s.time.steps()) return false;
+  const double expected = static_cast<double>(st.step()) * s.time.dt;
+  return std::isfinite(st.t()) && !(std::abs(st.t() - expected) > 1e-9 * std::max(1.0, expected));
+}
+
 std::string finite_of_size(const std::vector<double>& v, std::size_t size, const char* what) {
   if (v.size() != size)
     return std::string("wrong size: ") + what + " has " + std::to_string(v.size()) + " entries, expected " + std::to_string(size);
@@ -112,6 +143,9 @@ std::string check_stamp(const kairos::msg::StepStamp& st, const Scenario& s, uns
 }
 
 std::string check_state(const kairos::msg::State& m, const Scenario& s, unsigned long long run_id, int f) {
+  if (stamp_ok(m.stamp(), s, run_id) && m.follower() == f && finite_sized(m.x(), static_cast<std::size_t>(s.n)) &&
+      all_within(m.x(), s.bus.state_bound))
+    return {};
   KAIROS_RETURN_IF_ERROR(check_stamp(m.stamp(), s, run_id));
   KAIROS_RETURN_IF_ERROR(check_source(m.follower(), f));
   KAIROS_RETURN_IF_ERROR(finite_of_size(m.x(), static_cast<std::size_t>(s.n), "x"));
@@ -119,6 +153,9 @@ std::string check_state(const kairos::msg::State& m, const Scenario& s, unsigned
 }
 
 std::string check_leader(const kairos::msg::LeaderState& m, const Scenario& s, unsigned long long run_id) {
+  if (stamp_ok(m.stamp(), s, run_id) && finite_sized(m.x(), static_cast<std::size_t>(s.n)) &&
+      all_within(m.x(), s.bus.state_bound))
+    return {};
   KAIROS_RETURN_IF_ERROR(check_stamp(m.stamp(), s, run_id));
   KAIROS_RETURN_IF_ERROR(finite_of_size(m.x(), static_cast<std::size_t>(s.n), "x0"));
   return within(m.x(), s.bus.state_bound, "x0");
@@ -126,6 +163,11 @@ std::string check_leader(const kairos::msg::LeaderState& m, const Scenario& s, u
 
 std::string check_status(const kairos::msg::Status& m, const Scenario& s, unsigned long long run_id, int f) {
   const auto n = static_cast<std::size_t>(s.n), mm = static_cast<std::size_t>(s.m);
+  if (stamp_ok(m.stamp(), s, run_id) && m.follower() == f && finite_sized(m.shifted_state(), n) &&
+      finite_sized(m.input_diagonal(), mm) && finite_sized(m.disturbance_diagonal(), mm) &&
+      finite_sized(m.last_command(), mm) && all_within(m.shifted_state(), s.bus.state_bound) &&
+      all_positive(m.input_diagonal()) && all_inside_u_bar(m.last_command(), s))
+    return {};
   KAIROS_RETURN_IF_ERROR(check_stamp(m.stamp(), s, run_id));
   KAIROS_RETURN_IF_ERROR(check_source(m.follower(), f));
   KAIROS_RETURN_IF_ERROR(finite_of_size(m.shifted_state(), n, "shifted_state"));
@@ -138,6 +180,9 @@ std::string check_status(const kairos::msg::Status& m, const Scenario& s, unsign
 }
 
 std::string check_command(const kairos::msg::Command& m, const Scenario& s, unsigned long long run_id, int f) {
+  if (stamp_ok(m.stamp(), s, run_id) && m.follower() == f && finite_sized(m.u(), static_cast<std::size_t>(s.m)) &&
+      all_inside_u_bar(m.u(), s))
+    return {};
   KAIROS_RETURN_IF_ERROR(check_stamp(m.stamp(), s, run_id));
   KAIROS_RETURN_IF_ERROR(check_source(m.follower(), f));
   KAIROS_RETURN_IF_ERROR(finite_of_size(m.u(), static_cast<std::size_t>(s.m), "u"));
@@ -145,6 +190,7 @@ std::string check_command(const kairos::msg::Command& m, const Scenario& s, unsi
 }
 
 std::string check_attack(const kairos::msg::Attack& m, const Scenario& s, unsigned long long run_id, int f) {
+  if (stamp_ok(m.stamp(), s, run_id) && m.follower() == f && finite_sized(m.u(), static_cast<std::size_t>(s.m))) return {};
   KAIROS_RETURN_IF_ERROR(check_stamp(m.stamp(), s, run_id));
   KAIROS_RETURN_IF_ERROR(check_source(m.follower(), f));
   return finite_of_size(m.u(), static_cast<std::size_t>(s.m), "u_a");

@@ -41,7 +41,7 @@ class CriticBasis {
  private:
   CriticSpec::Basis basis_;
   Vec scale_;
-  Mat centres_;
+  Mat centres_;  ///< n x K: column k is c_k (contiguous for the per-centre loop)
   Vec widths_;
   int size_ = 0;
 };

@@ -15,6 +15,10 @@
 //      (W_k -> W_{k+1}); the critic-health monitor rejects a non-finite or
 //      exploding result and falls back (scenario learning.health);
 //   5. returns u_hat(k), which the plant holds over [t_k, t_{k+1}).
+// With learning off (a fixed critic, or one the health monitor stopped) no
+// update reads r_hat or rho, so neither is evaluated: the window and the
+// replay stack carry 0 for them (delta(k) and the informativity, which the
+// telemetry reports, are formed as before).
 #include <nlohmann/json.hpp>
 
 #include <deque>
@@ -158,6 +162,9 @@ class FollowerController {
   /// The greedy policy of learner-basis weights w.
   TargetPolicy learner_policy(const Vec& w) const;
   SmallVec gradient_in_charge(const SmallVec& chi) const;
+  /// g_i(x) of the input model, evaluated once per state: status() and
+  /// step() of the same step share it.
+  const SmallVec& input_gain(const SmallVec& x) const;
   void note_informativity(double t, bool enough_samples);
   double running_cost(const SmallVec& chi, const SmallVec& command, const SmallVec& grad, const SmallVec& input_gain,
                       const SmallVec& disturbance_gain, const std::vector<NeighbourStatus>& nbs) const;
@@ -201,6 +208,7 @@ class FollowerController {
   ResidualObjective objective_;
   Vec weights_, initial_weights_;
   SmallVec last_command_;
+  mutable SmallVec gain_state_, input_gain_;  ///< input_gain()'s x and g_i(x)
   Vec phi_;
   Mat jac_;
   bool learning_;
