@@ -122,6 +122,47 @@ TEST(LinkReceiver, HoldsTheLastValueAndCountsEveryRefusal) {
   EXPECT_EQ(rx.counters().held, 5);
 }
 
+// A link with no faults resolves step by step on a shortcut (its one
+// delivery is step k as offered); a link whose only fault never fires (a drop
+// with p = 0) takes the general path. The same offers (gaps, repeats, a
+// second writer's forgery, a late start, a skipped resolve, an invalid sample)
+// must give the same accepted samples and counters at every step.
+TEST(LinkReceiver, WithoutFaultsItAcceptsWhatTheGeneralPathAccepts) {
+  const Scenario s = load_scenario(kBaseline);
+  BusFault never = fault(BusFault::Kind::Drop, 0.0, 100.0);
+  never.probability = 0.0;
+  auto fast = receiver(s, FaultSpec{});
+  auto general = receiver(s, one(never));
+  ASSERT_FALSE(LinkModel(one(never), BusTopic::Status, 2, 1, s.time.dt).identity());
+  for (long k = 3; k < 40; ++k) {  // no sample before step 3: both start holding nothing
+    for (auto* rx : {&fast, &general}) {
+      if (k % 7 == 0) continue;  // the writer was silent
+      auto m = status_at(s, k);
+      if (k % 11 == 0) m.shifted_state()[1] = std::nan("");  // refused when offered
+      if (k % 5 == 0) {
+        auto forged = m;
+        forged.shifted_state()[0] = 9.0;
+        rx->offer(forged, 1);  // first: it wins, and the true one is a conflict
+      }
+      rx->offer(m, 0);
+      if (k % 3 == 0) rx->offer(m, 0);  // a repeat before the step is decided
+    }
+    if (k % 13 == 0) continue;  // not resolved this step: the next resolve covers two steps
+    ASSERT_EQ(fast.resolve(k), general.resolve(k)) << k;
+    ASSERT_EQ(fast.latest() != nullptr, general.latest() != nullptr) << k;
+    if (fast.latest()) {
+      EXPECT_TRUE(*fast.latest() == *general.latest()) << k;
+    }
+    EXPECT_EQ(fast.latest_step(), general.latest_step()) << k;
+    EXPECT_EQ(fast.counters().accepted, general.counters().accepted) << k;
+    EXPECT_EQ(fast.counters().held, general.counters().held) << k;
+    EXPECT_EQ(fast.counters().rejected, general.counters().rejected) << k;
+    EXPECT_EQ(fast.newest_offered(), general.newest_offered()) << k;
+  }
+  EXPECT_GT(fast.counters().held, 0);
+  EXPECT_GT(fast.counters().accepted, 20);
+}
+
 TEST(LinkReceiver, CountersSurviveACheckpointAndAddUpInTheNextIncarnation) {
   const Scenario s = load_scenario(kBaseline);
   auto before = receiver(s, one(fault(BusFault::Kind::Corrupt, 0.05, 0.05)));  // steps 5..9 refused

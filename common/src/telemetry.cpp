@@ -70,12 +70,24 @@ void append_number(std::string& out, double v) {
 namespace {
 
 // One row's numbers as written: values, and which of them are counts
-// (printed as integers, like std::to_string).
+// (printed as integers, like std::to_string). A row is sized once to the
+// header's width and filled in place (recycled rows keep their storage).
 struct Row {
   std::vector<double> values;
   std::vector<unsigned char> count;
-  void clear() { values.clear(), count.clear(); }
-  void add(double v, bool is_count = false) { values.push_back(v), count.push_back(is_count ? 1 : 0); }
+  std::size_t size = 0;  ///< entries filled
+  void start(std::size_t columns) {
+    values.resize(columns), count.resize(columns);
+    size = 0;
+  }
+  void add(double v, bool is_count = false) {
+    if (size == values.size()) throw std::logic_error("telemetry: a row with more values than the header has columns");
+    values[size] = v, count[size] = is_count ? 1 : 0;
+    ++size;
+  }
+  void add(const Vec& v) {  // a vector's entries, none a count
+    for (Eigen::Index c = 0; c < v.size(); ++c) add(v(c));
+  }
 };
 
 // The text of a column's number, kept from the row before: in most runs many
@@ -147,9 +159,9 @@ void TelemetryWriter::write_rows() {
       lock.unlock();
       bool ok = true;
       if (!failed) {
-        if (cells.size() < row.values.size()) cells.resize(row.values.size());
+        if (cells.size() < row.size) cells.resize(row.size);
         line.clear();
-        for (std::size_t c = 0; c < row.values.size(); ++c) {
+        for (std::size_t c = 0; c < row.size; ++c) {
           format_cell(cells[c], row.values[c], row.count[c] != 0);
           if (c > 0) line += ',';
           line.append(cells[c].text, cells[c].length);
@@ -194,20 +206,16 @@ void TelemetryWriter::write(const StepRecord& r) {
   Row row;
   if (!q.free.empty()) row = std::move(q.free.back()), q.free.pop_back();
   lock.unlock();
-  row.clear();
-  row.values.reserve(q.columns), row.count.reserve(q.columns);  // a new row: two allocations, not a doubling series
+  row.start(q.columns);
   row.add(r.t);
-  auto vec = [&row](const Vec& v) {
-    for (Eigen::Index c = 0; c < v.size(); ++c) row.add(v(c));
-  };
-  vec(r.leader);
+  row.add(r.leader);
   for (const auto& f : r.followers) {
-    vec(f.x);
-    vec(f.command);
-    vec(f.attack);
-    vec(f.disturbance);
-    vec(f.chi);
-    vec(f.weights);
+    row.add(f.x);
+    row.add(f.command);
+    row.add(f.attack);
+    row.add(f.disturbance);
+    row.add(f.chi);
+    row.add(f.weights);
     row.add(f.residual);
     row.add(f.sigma_min);
     row.add(static_cast<double>(f.handovers), true);
@@ -306,6 +314,7 @@ void RunStatistics::add(StepRecord& r) {
       if (!(a < scenario_.control.u_bar(l))) bound_held_ = false;
     }
     auto count = [this](const Vec& v) {
+      if (v.allFinite()) return;  // nearly always: one vectorised test
       for (Eigen::Index c = 0; c < v.size(); ++c)
         if (!std::isfinite(v(c))) ++nonfinite_;
     };
@@ -316,8 +325,9 @@ void RunStatistics::add(StepRecord& r) {
     // NaN chi and weights: not reported (no command yet in real time, or a forged one), not an error;
     // an agent's weights are finite or its health monitor refused them.
     for (const Vec* v : {&f.chi, &f.weights})
-      for (Eigen::Index c = 0; c < v->size(); ++c)
-        if (std::isinf((*v)(c))) ++nonfinite_;
+      if (!v->allFinite())
+        for (Eigen::Index c = 0; c < v->size(); ++c)
+          if (std::isinf((*v)(c))) ++nonfinite_;
     if (std::isinf(f.residual)) ++nonfinite_;  // NaN: no full Bellman window (yet, or again after a resume)
     if (std::isinf(f.sigma_min)) ++nonfinite_;  // NaN: not reported, as chi and weights
   }

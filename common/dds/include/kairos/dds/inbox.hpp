@@ -50,7 +50,7 @@ class Inbox final : public StepInput {
     drain();
     link_.skip_to(k);
   }
-  const std::optional<M>& latest() const { return link_.latest(); }
+  const M* latest() const { return link_.latest(); }
   long latest_step() const { return link_.latest_step(); }
   long newest_offered() const override { return link_.newest_offered(); }
   bool take_repeat() override { return link_.take_repeat(); }

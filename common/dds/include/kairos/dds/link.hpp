@@ -9,7 +9,8 @@
 //                          of its step (the first per step; a different one
 //                          from a second writer is a conflict, counted)
 //   has(k)                 the true sample of step k is here (lockstep waits
-//                          for this, or for the writer to lose liveliness)
+//                          for this, or for the writer to lose liveliness),
+//                          before step k is resolved
 //   resolve(k)             step k: the link model turns the true samples into
 //                          deliveries; each is checked again (an injected
 //                          corruption is caught here) and the newest one that
@@ -24,7 +25,9 @@
 // In steady state a link allocates nothing: the held samples' map nodes are
 // recycled (with the vectors inside them), the accepted sample is assigned
 // into the one held, and a delivery that the link model leaves unchanged is
-// read where it is held, not copied.
+// read where it is held, not copied. A link without faults resolved one step
+// on (nearly every link, every step) takes step k's node out of the map as
+// the accepted sample: no delivery list, no copy.
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -120,6 +123,7 @@ class LinkReceiver {
   /// Resolves every step up to k (once each); true when a sample was accepted.
   bool resolve(long k) {
     if (k <= resolved_) return false;
+    if (model_.identity() && k == resolved_ + 1) return accept_as_offered(k);
     const long before = accepted_step_;
     const M* best = nullptr;  // where it is held, or best_copy_ when the link model changed it
     long best_step = accepted_step_;
@@ -167,23 +171,13 @@ class LinkReceiver {
       }
     }
     for (long r : superseded_) reject("superseded: step " + std::to_string(r) + " arrived with a newer one");
-    if (!best && !latest_ && find(k)) {
+    if (!best && !latest_ptr_ && find(k)) {
       // Nothing was ever accepted (an agent resuming under a fault): take the
       // true sample of this step rather than having no value at all.
       best = find(k);
       best_step = k;
     }
-    resolved_ = k;
-    if (best) {  // before prune(), which may recycle the node best points into
-      if (latest_) *latest_ = *best;  // assigned: the vectors keep their storage
-      else latest_.emplace(*best);
-      accepted_step_ = best_step;
-      ++counters_.accepted;
-    } else {
-      ++counters_.held;
-    }
-    prune();
-    return best != nullptr;
+    return accept(k, best, best_step);
   }
 
   /// Forgets the samples before step k unseen (a reader joining late);
@@ -194,8 +188,9 @@ class LinkReceiver {
     while (!true_.empty() && true_.begin()->first < k) recycle(true_.begin());
   }
 
-  /// The last accepted sample (held while nothing new is accepted).
-  const std::optional<M>& latest() const { return latest_; }
+  /// The last accepted sample (held while nothing new is accepted), null
+  /// before the first; valid until the next resolve() or skip_to().
+  const M* latest() const { return latest_ptr_; }
   long latest_step() const { return accepted_step_; }
   /// The newest step of a true sample held (real time: how far the writer is).
   long newest_offered() const { return true_.empty() ? resolved_ : std::max(resolved_, true_.rbegin()->first); }
@@ -223,6 +218,38 @@ class LinkReceiver {
     std::uint64_t writer;
     bool conflict = false;
   };
+  // Ends resolve(k): `best`, of step best_step, is the accepted sample, or
+  // null when the reader holds.
+  bool accept(long k, const M* best, long best_step) {
+    resolved_ = k;
+    if (best) {  // before prune(), which may recycle the node best points into
+      if (latest_) *latest_ = *best;  // assigned: the vectors keep their storage
+      else latest_.emplace(*best);
+      latest_ptr_ = &*latest_;
+      accepted_step_ = best_step;
+      ++counters_.accepted;
+    } else {
+      ++counters_.held;
+    }
+    prune();
+    return best != nullptr;
+  }
+  // resolve(k) of a link without faults, one step on: its one delivery is
+  // step k as offered (it passed the check then), accepted when it came
+  // (every earlier step is decided, so it is newer than the last accepted),
+  // else the reader holds. No later delivery asks for step k, so its node
+  // leaves the map as the accepted sample: nothing is copied.
+  bool accept_as_offered(long k) {
+    auto it = true_.find(k);
+    if (it == true_.end()) return accept(k, nullptr, accepted_step_);
+    if (!latest_node_.empty() && free_.size() < kMaxFree) free_.push_back(std::move(latest_node_));
+    latest_node_ = true_.extract(it);
+    latest_ptr_ = &latest_node_.mapped().sample;
+    resolved_ = accepted_step_ = k;
+    ++counters_.accepted;
+    prune();
+    return true;
+  }
   const M* find(long step) const {
     auto it = true_.find(step);
     if (it != true_.end()) return &it->second.sample;
@@ -255,7 +282,9 @@ class LinkReceiver {
   std::map<long, Held> true_;
   std::vector<typename std::map<long, Held>::node_type> free_;  ///< recycled nodes of true_
   std::map<long, M> pinned_;
-  std::optional<M> latest_;
+  std::optional<M> latest_;  ///< the general path's accepted sample
+  typename std::map<long, Held>::node_type latest_node_;  ///< accept_as_offered()'s
+  const M* latest_ptr_ = nullptr;  ///< the last accepted sample: in latest_ or latest_node_
   // resolve()'s buffers
   std::vector<Delivery> deliveries_;
   std::vector<long> superseded_;
