@@ -52,9 +52,9 @@ void CriticBasis::evaluate(const SmallVec& chi, Vec& phi, Mat& jac) const {
   }
   const bool gaussian = basis_ == CriticSpec::Basis::Gaussian;
   const double sign = gaussian ? 1.0 : -1.0;
-  // Plain loops over n: this is most of an agent's step. The squared norm
-  // stays Eigen's (on aligned storage, as a SmallVec's), so the sums are the
-  // same bit for bit.
+  // Plain loops over n (a third of a fixed-critic step is this basis). The
+  // squared norm stays Eigen's, on aligned storage as a SmallVec's, so its
+  // sums are the same bit for bit.
   alignas(16) double d[kMaxStateDim];
   const double* xs = x.data();
   const double* s = scale_.data();

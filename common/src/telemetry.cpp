@@ -120,7 +120,7 @@ struct TelemetryWriter::Queue {
   std::condition_variable changed;
   std::deque<Row> rows;      ///< waiting to be written
   std::vector<Row> free;     ///< written, their storage kept for the next
-  std::size_t columns = 0;   ///< a row's width: a new row reserves it once
+  std::size_t columns = 0;   ///< the header's width: every row is sized to it
   bool stop = false;
   long flush_requests = 0, flushes_done = 0;
   std::exception_ptr error;
