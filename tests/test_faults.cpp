@@ -269,9 +269,12 @@ TEST(Checks, RefuseAStampThatDoesNotMatchItsStep) {
 // at a time.
 namespace {
 using Field = std::vector<double>&;
+/// What each violation is called, and how it spoils a valid message.
+template <class M>
+using Violations = std::vector<std::pair<std::string, std::function<void(M&)>>>;
 template <class M>
 void expect_each_violation_refused(const M& valid, const std::function<std::string(const M&)>& check,
-                                   const std::vector<std::pair<std::string, std::function<void(M&)>>>& violations) {
+                                   const Violations<M>& violations) {
   ASSERT_EQ(check(valid), "");
   for (const auto& [what, spoil] : violations) {
     M m = valid;
@@ -279,9 +282,9 @@ void expect_each_violation_refused(const M& valid, const std::function<std::stri
     EXPECT_NE(check(m), "") << what;
   }
 }
-// NaN, +inf and a wrong size of a vector field, each entry in turn.
+// NaN and -inf in each entry of a vector field in turn, and a wrong size.
 template <class M>
-void add_vector_faults(std::vector<std::pair<std::string, std::function<void(M&)>>>& v, const std::string& name,
+void add_vector_faults(Violations<M>& v, const std::string& name,
                        std::function<Field(M&)> field, std::size_t size) {
   for (std::size_t q = 0; q < size; ++q) {
     v.push_back({name + "[" + std::to_string(q) + "] NaN", [=](M& m) { field(m)[q] = std::nan(""); }});
@@ -291,7 +294,7 @@ void add_vector_faults(std::vector<std::pair<std::string, std::function<void(M&)
   v.push_back({name + " too long", [=](M& m) { field(m).push_back(0.0); }});
 }
 template <class M>
-void add_stamp_faults(std::vector<std::pair<std::string, std::function<void(M&)>>>& v, const Scenario& s) {
+void add_stamp_faults(Violations<M>& v, const Scenario& s) {
   v.push_back({"run id", [](M& m) { m.stamp().run_id(2); }});
   v.push_back({"negative step", [](M& m) { m.stamp().step(-1), m.stamp().t(-0.01); }});
   v.push_back({"step after the run", [&s](M& m) {
@@ -303,8 +306,8 @@ void add_stamp_faults(std::vector<std::pair<std::string, std::function<void(M&)>
 // A state message's (State, LeaderState): the stamp, the source where it has
 // one, and x entry by entry (not finite, beyond bus.state_bound), its size.
 template <class M>
-std::vector<std::pair<std::string, std::function<void(M&)>>> state_violations(const Scenario& s, const std::string& name) {
-  std::vector<std::pair<std::string, std::function<void(M&)>>> v;
+Violations<M> state_violations(const Scenario& s, const std::string& name) {
+  Violations<M> v;
   add_stamp_faults(v, s);
   if constexpr (requires(M m) { m.follower(3); }) v.push_back({"source", [](M& m) { m.follower(3); }});
   add_vector_faults<M>(v, name, [](M& m) -> Field { return m.x(); }, static_cast<std::size_t>(s.n));
@@ -320,7 +323,7 @@ TEST(Checks, RefuseEachSingleViolationOfEveryMessage) {
   const auto n = static_cast<std::size_t>(s.n), mm = static_cast<std::size_t>(s.m);
   const double bound = s.bus.state_bound;
   {
-    std::vector<std::pair<std::string, std::function<void(msg::Status&)>>> v;
+    Violations<msg::Status> v;
     add_stamp_faults(v, s);
     v.push_back({"source", [](msg::Status& m) { m.follower(3); }});
     add_vector_faults<msg::Status>(v, "shifted_state", [](msg::Status& m) -> Field { return m.shifted_state(); }, n);
@@ -336,7 +339,7 @@ TEST(Checks, RefuseEachSingleViolationOfEveryMessage) {
     expect_each_violation_refused<msg::Status>(status_at(s, 10), [&s](const msg::Status& m) { return check_status(m, s, 1, 2); }, v);
   }
   {
-    std::vector<std::pair<std::string, std::function<void(msg::Command&)>>> v;
+    Violations<msg::Command> v;
     add_stamp_faults(v, s);
     v.push_back({"source", [](msg::Command& m) { m.follower(3); }});
     add_vector_faults<msg::Command>(v, "u", [](msg::Command& m) -> Field { return m.u(); }, mm);
@@ -356,7 +359,7 @@ TEST(Checks, RefuseEachSingleViolationOfEveryMessage) {
   msg::Attack attack;
   attack.stamp(stamp(1, 10, 10 * s.time.dt)), attack.follower(2), attack.u(std::vector<double>(mm, 3.0));
   {
-    std::vector<std::pair<std::string, std::function<void(msg::Attack&)>>> v;
+    Violations<msg::Attack> v;
     add_stamp_faults(v, s);
     v.push_back({"source", [](msg::Attack& m) { m.follower(3); }});
     add_vector_faults<msg::Attack>(v, "u_a", [](msg::Attack& m) -> Field { return m.u(); }, mm);
