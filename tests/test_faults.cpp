@@ -245,6 +245,27 @@ TEST(LinkReceiver, ASecondWriterWithOtherContentIsAConflict) {
   EXPECT_EQ(rx.counters().rejected.at("conflicting writers"), 1);
 }
 
+// offer() says whether a sample passed the check, whatever the link then
+// does with it (the plant times every command that did, a late one too).
+TEST(LinkReceiver, OfferSaysWhetherTheSamplePassedTheCheck) {
+  const Scenario s = load_scenario(kBaseline);
+  auto rx = receiver(s, FaultSpec{});
+  EXPECT_TRUE(rx.offer(status_at(s, 0)));
+  ASSERT_TRUE(rx.resolve(0));
+  EXPECT_FALSE(rx.resolve(1));  // held: nothing of step 1 came
+  EXPECT_TRUE(rx.offer(status_at(s, 1)));  // late: of a step already resolved, not kept
+  EXPECT_FALSE(rx.has(1));
+  auto bad = status_at(s, 2);
+  bad.shifted_state()[0] = std::nan("");
+  EXPECT_FALSE(rx.offer(bad));
+  auto forged = status_at(s, 2);
+  forged.shifted_state()[0] = 7.0;
+  EXPECT_TRUE(rx.offer(status_at(s, 2), 0));
+  EXPECT_TRUE(rx.offer(forged, 1));  // valid, but a conflict: refused as such
+  EXPECT_EQ(rx.counters().rejected.at("not finite"), 1);
+  EXPECT_EQ(rx.counters().rejected.at("conflicting writers"), 1);
+}
+
 TEST(Checks, RefuseAStampThatDoesNotMatchItsStep) {
   const Scenario s = load_scenario(kBaseline);
   auto m = status_at(s, 10);

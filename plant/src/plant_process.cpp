@@ -292,26 +292,31 @@ class PlantProcess {
     // When state(k) left, for the recent steps a command can still answer.
     constexpr long kRing = 4096;
     std::vector<Clock::time_point> sent(kRing);
+    timed_.assign(commands_.size(), -1);
     for (long k = 0; k <= steps; ++k) {
       if (stop_requested()) return false;
       const double t = world_.time();
       sent[static_cast<std::size_t>(k % kRing)] = Clock::now();
       publish_clock(k, msg::CLOCK_STEP);
       publish_states(k, t);
-      waiter_.wait_until(
-          [&] {
-            for (std::size_t i = 0; i < commands_.size(); ++i) {
-              const long before = commands_[i].newest_offered();
-              commands_[i].drain();
-              const long j = commands_[i].newest_offered();
-              if (j != before && j >= 0 && j <= k && k - j < kRing)
-                latency_ms_.add(std::chrono::duration<double, std::milli>(Clock::now() - sent[static_cast<std::size_t>(j % kRing)]).count());
-            }
-            for (auto& a : attacks_) a.drain();
-            leader_->drain();
-            return false;  // poll until the end of the period
-          },
-          period.deadline());
+      // Every command's first arrival is timed, a late one too (of a step
+      // already applied): p99 is of all the commands, not only of those in
+      // time. Collected until the end of the period, and once more then.
+      auto collect = [&] {
+        for (std::size_t i = 0; i < commands_.size(); ++i)
+          commands_[i].drain([&](const msg::Command& c) {
+            const long j = c.stamp().step();
+            long& last = timed_[i];
+            if (j <= last || j > k || k - j >= kRing) return;
+            last = j;
+            latency_ms_.add(std::chrono::duration<double, std::milli>(Clock::now() - sent[static_cast<std::size_t>(j % kRing)]).count());
+          });
+        for (auto& a : attacks_) a.drain();
+        leader_->drain();
+        return false;  // poll until the end of the period
+      };
+      waiter_.wait_until(collect, period.deadline());
+      collect();
       StepRecord rec = decide(k, t);
       for (auto& c : commands_) {
         if (c.latest()) {
@@ -403,6 +408,7 @@ class PlantProcess {
   Clock::time_point loop_start_, last_progress_;
   double startup_s_ = 0, first_step_unix_s_ = 0;
   StreamingHistogram latency_ms_{0.01, 200.0};  // ms
+  std::vector<long> timed_;                      // per agent: the newest step whose command was timed
   StreamingHistogram age_steps_{1.0, 1000.0};   // steps
   long stale_commands_ = 0, missing_commands_ = 0, overruns_ = 0;
   plant::SilenceLog silent_{N_};

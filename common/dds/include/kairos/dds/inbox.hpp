@@ -40,9 +40,16 @@ class Inbox final : public StepInput {
   }
   /// Takes what the reader holds without deciding anything.
   void drain() override {
+    drain([](const M&) {});
+  }
+  /// The same, and `seen(sample)` for every sample that passed the check,
+  /// late ones included (the plant times its commands with it).
+  template <class Seen>
+  void drain(Seen&& seen) {
     M m;
     std::uint64_t writer = 0;
-    while (reader_->take(m, &writer)) link_.offer(m, writer);
+    while (reader_->take(m, &writer))
+      if (link_.offer(m, writer)) seen(m);
   }
 
   /// Joining late (a restarted agent): forget everything before step k.

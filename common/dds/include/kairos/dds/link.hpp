@@ -87,14 +87,19 @@ class LinkReceiver {
   LinkReceiver(std::string name, LinkModel model, Check check, const Scenario& scenario)
       : name_(std::move(name)), model_(std::move(model)), check_(std::move(check)), scenario_(scenario) {}
 
-  /// A sample from the transport, from writer `writer` (any stable id).
-  void offer(const M& m, std::uint64_t writer = 0) {
+  /// A sample from the transport, from writer `writer` (any stable id);
+  /// true when it passed the message check (whether kept or not: a step
+  /// already resolved, a second writer's, or beyond the buffer).
+  bool offer(const M& m, std::uint64_t writer = 0) {
     const std::string why = check_(m);
-    if (!why.empty()) return reject(why);
+    if (!why.empty()) {
+      reject(why);
+      return false;
+    }
     const long k = m.stamp().step();
     if (k <= resolved_) {
       if (k == resolved_) repeat_ = true;  // lockstep recovery: the writer sent step k again
-      return;
+      return true;
     }
     auto it = true_.find(k);
     if (it != true_.end()) {
@@ -102,12 +107,15 @@ class LinkReceiver {
         it->second.conflict = true;  // once per step, however often the other writer repeats
         reject("conflicting writers: two different samples for step " + std::to_string(k));
       }
-      return;
+      return true;
     }
-    if (true_.size() >= kMaxBuffered) return reject("stale: more than " + std::to_string(kMaxBuffered) + " steps ahead are buffered");
+    if (true_.size() >= kMaxBuffered) {
+      reject("stale: more than " + std::to_string(kMaxBuffered) + " steps ahead are buffered");
+      return true;
+    }
     if (free_.empty()) {
       true_.emplace(k, Held{m, writer, false});
-      return;
+      return true;
     }
     auto node = std::move(free_.back());  // a recycled node: its sample's vectors keep their storage
     free_.pop_back();
@@ -116,6 +124,7 @@ class LinkReceiver {
     node.mapped().writer = writer;
     node.mapped().conflict = false;
     true_.insert(std::move(node));
+    return true;
   }
 
   bool has(long k) const { return true_.count(k) > 0; }
