@@ -28,6 +28,9 @@ import subprocess
 import sys
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "deploy"))
+from run_processes import process_name, rss_kb, run_processes  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCEN = os.path.join(HERE, "..", "deploy", "scenarios")
 
@@ -52,31 +55,8 @@ def micro(a, out):
 
 
 def children_of_run(run_id):
-    pids = {}
-    for pid in os.listdir("/proc"):
-        if not pid.isdigit():
-            continue
-        try:
-            argv = open(f"/proc/{pid}/cmdline", "rb").read().split(b"\0")
-        except OSError:
-            continue
-        if b"--run-id" in argv and argv[argv.index(b"--run-id") + 1] == str(run_id).encode():
-            name = os.path.basename(argv[0].decode())
-            if b"--id" in argv:
-                name += "-" + argv[argv.index(b"--id") + 1].decode()
-            if b"--role" in argv:
-                name += "-" + argv[argv.index(b"--role") + 1].decode()
-            pids[int(pid)] = name
-    return pids
-
-
-def rss_kb(pid):
-    try:
-        for line in open(f"/proc/{pid}/status"):
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    except OSError:
-        return None
+    """{pid: name} of the run's processes (deploy/run_processes.py)."""
+    return {pid: process_name(argv) for pid, argv in run_processes(run_id).items()}
 
 
 def kill_run(run_id):
@@ -119,8 +99,8 @@ def launch(a, scenario, out, extra, timeout, sample_rss=False):
 def floor(a, scenario, steps, transport, timeout, logs):
     """Runs kairos-floor with the scenario's process set; returns the plant's JSON.
     Each process's stderr goes to LOGS/<role>.log."""
-    sc = sh([os.path.join(a.bin, "kairos-sim"), "--scenario", scenario, "--out", os.path.join(a.out, "tmp-floor-sim"),
-             "--no-plots", "-q", "--set", "time.horizon=0.01"], timeout=60)
+    sh([os.path.join(a.bin, "kairos-sim"), "--scenario", scenario, "--out", os.path.join(a.out, "tmp-floor-sim"),
+        "--no-plots", "-q", "--set", "time.horizon=0.01"], timeout=60)
     summary = json.load(open(os.path.join(a.out, "tmp-floor-sim", "summary.json")))
     n = len(summary["agents"])
     has_attacker = "attacks:" in open(scenario).read()
@@ -373,7 +353,7 @@ def markdown(r):
                 L.append("")
     if "memory_long" in r:
         m = r["memory_long"]
-        L += [f"| process (600 s at 100 Hz) | first / max / last RSS [MB] | slope after 30 s [kB/min] |", "|---|---|---|"]
+        L += ["| process (600 s at 100 Hz) | first / max / last RSS [MB] | slope after 30 s [kB/min] |", "|---|---|---|"]
         for name, v in m["rss_kb"].items():
             sl = v["slope_kb_per_min"]
             L.append(f"| {name} | {v['first'] / 1024:.1f} / {v['max'] / 1024:.1f} / {v['last'] / 1024:.1f} | "

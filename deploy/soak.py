@@ -32,6 +32,8 @@ import subprocess
 import sys
 import time
 
+from run_processes import process_name, rss_kb, run_processes
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 REASON = {"nan": "not finite", "inf": "not finite", "-inf": "not finite", "out_of_range": "out of range",
@@ -70,33 +72,10 @@ def kill_events(rng, horizon, followers):
 
 
 def pids_of(run_id):
-    out = {}
-    for pid in os.listdir("/proc"):
-        if not pid.isdigit():
-            continue
-        try:
-            with open(f"/proc/{pid}/cmdline", "rb") as f:
-                argv = f.read().split(b"\0")
-        except OSError:
-            continue
-        if b"--run-id" in argv and argv[argv.index(b"--run-id") + 1] == str(run_id).encode():
-            name = os.path.basename(argv[0].decode())
-            if b"--id" in argv:
-                name += "-" + argv[argv.index(b"--id") + 1].decode()
-            if name != "kairos-launch":
-                out[name] = int(pid)
-    return out
-
-
-def rss_kb(pid):
-    try:
-        with open(f"/proc/{pid}/status") as f:
-            for line in f:
-                if line.startswith("VmRSS:"):
-                    return int(line.split()[1])
-    except OSError:
-        return None
-    return None
+    """{name: pid} of the run's processes but the launcher."""
+    names = {process_name(argv): pid for pid, argv in run_processes(run_id).items()}
+    names.pop("kairos-launch", None)
+    return names
 
 
 def main():

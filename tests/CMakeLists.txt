@@ -119,7 +119,8 @@ add_test(NAME it.echo COMMAND ${PYTHON3} ${IT}/test_echo.py ${IT_ARGS} --domain 
 add_test(NAME it.lost_sample_recovery COMMAND ${PYTHON3} ${IT}/test_lost_sample_recovery.py ${IT_ARGS} --domain 20)
 # A stalled secure startup: an agent renews its participant (one attempt, no launcher).
 add_test(NAME it.participant_renewal COMMAND ${PYTHON3} ${IT}/test_participant_renewal.py ${IT_ARGS} --domain 33)
-add_test(NAME it.realtime_100hz COMMAND ${PYTHON3} ${IT}/test_realtime.py ${IT_ARGS} --domain 19)
+# 30 s of the paper's 60: past the deadline (T_p = 20 s), and it runs serially (CI time).
+add_test(NAME it.realtime_100hz COMMAND ${PYTHON3} ${IT}/test_realtime.py ${IT_ARGS} --domain 19 --horizon 30)
 add_test(NAME it.faults COMMAND ${PYTHON3} ${IT}/test_faults.py ${IT_ARGS} --domain 23)
 # Real time beside a CPU hog (stress-ng --cpu 2), kill -9 of an agent, SCHED_FIFO: the guarantee holds.
 add_test(NAME it.realtime_under_load

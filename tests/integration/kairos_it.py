@@ -11,6 +11,9 @@ import subprocess
 import sys
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "deploy"))
+from run_processes import process_name, run_processes as run_processes_of  # noqa: E402
+
 
 def args(extra=None):
     p = argparse.ArgumentParser()
@@ -36,20 +39,7 @@ def new_run_id():
 
 def run_processes(run_id):
     """PIDs of kairos processes started for `run_id` (by their command line)."""
-    out = []
-    for pid in os.listdir("/proc"):
-        if not pid.isdigit():
-            continue
-        try:
-            with open(f"/proc/{pid}/cmdline", "rb") as f:
-                argv = f.read().split(b"\0")
-        except OSError:
-            continue
-        if b"--run-id" in argv:
-            i = argv.index(b"--run-id")
-            if i + 1 < len(argv) and argv[i + 1] == str(run_id).encode():
-                out.append(int(pid))
-    return out
+    return list(run_processes_of(run_id))
 
 
 def kairos_commands(a, run_dir, common, processes):
@@ -108,10 +98,8 @@ def datasharing_segments():
 
 def agent_pid(run_id, i):
     """The pid of kairos-agent --id i of this run, or None."""
-    for pid in run_processes(run_id):
-        with open(f"/proc/{pid}/cmdline", "rb") as f:
-            argv = [x.decode() for x in f.read().split(b"\0") if x]
-        if os.path.basename(argv[0]) == "kairos-agent" and "--id" in argv and argv[argv.index("--id") + 1] == str(i):
+    for pid, argv in run_processes_of(run_id).items():
+        if process_name(argv) == f"kairos-agent-{i}":
             return pid
     return None
 

@@ -15,7 +15,7 @@ import signal
 import subprocess
 import time
 
-from kairos_it import Launch, args, assert_no_leftovers, compare_telemetry, fail, new_run_id, run_processes, run_sim, summary
+from kairos_it import Launch, agent_pid, args, assert_no_leftovers, compare_telemetry, fail, new_run_id, run_sim, summary
 
 a = args()
 
@@ -85,14 +85,7 @@ with Launch(a, "paper-baseline.yaml", out, run_id, ["--isolation", "netns", "--s
     deadline = time.time() + 30
     victim = None
     while time.time() < deadline and victim is None:
-        for pid in run_processes(run_id):
-            try:  # a process that has just exited has no (or an empty) command line
-                with open(f"/proc/{pid}/cmdline", "rb") as f:
-                    argv = [x.decode() for x in f.read().split(b"\0") if x]
-            except OSError:
-                continue
-            if argv and os.path.basename(argv[0]) == "kairos-agent" and "--id" in argv[:-1] and argv[argv.index("--id") + 1] == "2":
-                victim = pid
+        victim = agent_pid(run_id, 2)
         time.sleep(0.2)
     if victim is None:
         fail("kairos-agent 2 never started in its namespace")

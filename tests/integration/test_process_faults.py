@@ -6,26 +6,25 @@ import os
 import signal
 import time
 
-from kairos_it import Launch, args, assert_no_leftovers, fail, new_run_id, run_processes, summary
+from kairos_it import Launch, args, assert_no_leftovers, fail, new_run_id, summary
+from run_processes import process_name, run_processes as run_processes_of
 
 a = args()
 
 
-def pid_of(run_id, needle):
-    for pid in run_processes(run_id):
-        with open(f"/proc/{pid}/cmdline", "rb") as f:
-            argv = [x.decode() for x in f.read().split(b"\0") if x]
-        if os.path.basename(argv[0]) == needle[0] and all(x in argv for x in needle[1:]):
+def pid_of(run_id, name):
+    for pid, argv in run_processes_of(run_id).items():
+        if process_name(argv) == name:
             return pid
     return None
 
 
-for victim, needle in [("kairos-agent-2", ["kairos-agent", "--id", "2"]), ("kairos-leader", ["kairos-leader"])]:
+for victim in ["kairos-agent-2", "kairos-leader"]:
     run_id = new_run_id()
     out = os.path.join(a.work, "kill-" + victim)
     with Launch(a, "paper-baseline.yaml", out, run_id, ["--step-timeout", "5"]) as l:
         time.sleep(2.0)
-        pid = pid_of(run_id, needle)
+        pid = pid_of(run_id, victim)
         if pid is None:
             fail(f"{victim} is not running")
         os.kill(pid, signal.SIGKILL)
