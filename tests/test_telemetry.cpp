@@ -5,15 +5,9 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <iterator>
-#include <sstream>
 #include <unistd.h>
 #include <limits>
 #include <random>
-#include <sched.h>
-#include <string>
-#include <vector>
-#include <filesystem>
 
 #include "kairos/scenario.hpp"
 
@@ -107,47 +101,6 @@ TEST(TelemetryWriter, AFailedWriteIsThrownNotLost) {
   }
   EXPECT_TRUE(thrown);
   EXPECT_THROW(w.close(), std::runtime_error);  // the error stays until the writer is closed
-}
-
-namespace {
-// The scheduling policy of each of this process's threads but the caller
-// (field 41 of /proc/self/task/TID/stat, after the command's parentheses).
-std::vector<int> other_threads_policies() {
-  std::vector<int> out;
-  const auto self = std::to_string(::gettid());
-  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
-    if (task.path().filename() == self) continue;
-    std::ifstream in(task.path() / "stat");
-    std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    std::istringstream rest(stat.substr(stat.rfind(')') + 2));  // field 3 on
-    std::string field;
-    for (int f = 3; f <= 41 && rest >> field; ++f) {}
-    out.push_back(std::stoi(field));
-  }
-  return out;
-}
-}  // namespace
-
-// Under --realtime-priority the process is SCHED_FIFO; its telemetry thread
-// must not format rows at that priority (docs/runtime.md).
-TEST(TelemetryWriter, ItsThreadRunsUnderNormalSchedulingInARealTimeProcess) {
-  sched_param fifo{};
-  fifo.sched_priority = 1;
-  if (sched_setscheduler(0, SCHED_FIFO, &fifo) != 0) GTEST_SKIP() << "SCHED_FIFO not permitted here";
-  const std::string path = ::testing::TempDir() + "/kairos-telemetry-fifo-" + std::to_string(::getpid()) + ".csv";
-  std::vector<int> policies;
-  {
-    TelemetryWriter w(path, 1, 2, 1, 3);
-    w.write(record_of(0, 1));
-    w.flush();  // the thread has run
-    policies = other_threads_policies();
-    w.close();
-  }
-  sched_param normal{};
-  sched_setscheduler(0, SCHED_OTHER, &normal);
-  std::remove(path.c_str());
-  ASSERT_FALSE(policies.empty()) << "no writer thread";
-  for (int p : policies) EXPECT_EQ(p, SCHED_OTHER) << "a thread at real-time priority";
 }
 
 TEST(StreamingHistogram, QuantilesMatchTheSortedSampleWithinOneBin) {

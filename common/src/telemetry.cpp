@@ -11,8 +11,6 @@
 #include <deque>
 #include <exception>
 #include <mutex>
-#include <pthread.h>
-#include <sched.h>
 #include <stdexcept>
 #include <thread>
 
@@ -139,19 +137,16 @@ TelemetryWriter::TelemetryWriter(const std::string& path, int followers, int n, 
   for (const auto& c : columns) header += (header.empty() ? "" : ",") + c;
   header += '\n';
   std::fputs(header.c_str(), file_);
+  // In a SCHED_FIFO process (--realtime-priority) the thread inherits the
+  // process's priority, and keeps it: lowered (to normal scheduling, or to
+  // the lowest real-time priority) it made the plant's command latency worse,
+  // p99 6.3-9.8 ms against 2.4-5.5 ms beside stress-ng (docs/benchmarks.md).
   queue_->worker = std::thread([this] { write_rows(); });
 }
 
 // The writer's thread: woken for a batch of rows, a flush or the end, it
 // writes every queued row, then flushes when asked.
 void TelemetryWriter::write_rows() {
-  // A real-time process runs under SCHED_FIFO (--realtime-priority), and a
-  // new thread inherits it: formatting rows would then compete with the
-  // period's own work (and the other processes') at real-time priority. The
-  // writer takes what is left: normal scheduling (lowering it needs no
-  // privilege). The queue (4096 rows) absorbs its waits.
-  sched_param normal{};
-  if (sched_getscheduler(0) != SCHED_OTHER) pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
   Queue& q = *queue_;
   std::vector<Cell> cells;
   std::string line;

@@ -65,8 +65,7 @@ void append_number(std::string& out, double value);
 /// written by a thread of the writer's own, off the caller's step path (a
 /// plant's period, a simulation's loop); write() only copies the row's
 /// numbers into a reused buffer, and waits only when 4096 rows are queued. A
-/// write error is thrown by the next write(), flush() or close(). The thread
-/// runs under normal scheduling even in a SCHED_FIFO process.
+/// write error is thrown by the next write(), flush() or close().
 class TelemetryWriter {
  public:
   /// Creates (truncates) the file and writes the header; throws std::runtime_error
