@@ -140,7 +140,9 @@ TelemetryWriter::TelemetryWriter(const std::string& path, int followers, int n, 
   // In a SCHED_FIFO process (--realtime-priority) the thread inherits the
   // process's priority, and keeps it: lowered (to normal scheduling, or to
   // the lowest real-time priority) it made the plant's command latency worse,
-  // p99 6.3-9.8 ms against 2.4-5.5 ms beside stress-ng (docs/benchmarks.md).
+  // p99 6.3-9.8 ms against 2.4-5.5 ms beside stress-ng, as the plant's
+  // write() then waits on the queue's mutex behind it. A lock-free ring made
+  // lowering harmless but gained nothing, so it was not kept (docs/benchmarks.md).
   queue_->worker = std::thread([this] { write_rows(); });
 }
 
