@@ -292,7 +292,7 @@ class PlantProcess {
     // When state(k) left, for the recent steps a command can still answer.
     constexpr long kRing = 4096;
     std::vector<Clock::time_point> sent(kRing);
-    timed_.assign(commands_.size(), -1);
+    std::vector<long> timed(commands_.size(), -1);  // per agent: the newest step whose command was timed
     for (long k = 0; k <= steps; ++k) {
       if (stop_requested()) return false;
       const double t = world_.time();
@@ -306,7 +306,7 @@ class PlantProcess {
         for (std::size_t i = 0; i < commands_.size(); ++i)
           commands_[i].drain([&](const msg::Command& c) {
             const long j = c.stamp().step();
-            long& last = timed_[i];
+            long& last = timed[i];
             if (j <= last || j > k || k - j >= kRing) return;
             last = j;
             latency_ms_.add(std::chrono::duration<double, std::milli>(Clock::now() - sent[static_cast<std::size_t>(j % kRing)]).count());
@@ -408,7 +408,6 @@ class PlantProcess {
   Clock::time_point loop_start_, last_progress_;
   double startup_s_ = 0, first_step_unix_s_ = 0;
   StreamingHistogram latency_ms_{0.01, 200.0};  // ms
-  std::vector<long> timed_;                      // per agent: the newest step whose command was timed
   StreamingHistogram age_steps_{1.0, 1000.0};   // steps
   long stale_commands_ = 0, missing_commands_ = 0, overruns_ = 0;
   plant::SilenceLog silent_{N_};

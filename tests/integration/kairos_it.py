@@ -96,12 +96,17 @@ def datasharing_segments():
         return set()
 
 
-def agent_pid(run_id, i):
-    """The pid of kairos-agent --id i of this run, or None."""
+def pid_named(run_id, name):
+    """The pid of this run's process `name` (kairos-leader, kairos-agent-2, ...), or None."""
     for pid, argv in run_processes_of(run_id).items():
-        if process_name(argv) == f"kairos-agent-{i}":
+        if process_name(argv) == name:
             return pid
     return None
+
+
+def agent_pid(run_id, i):
+    """The pid of kairos-agent --id i of this run, or None."""
+    return pid_named(run_id, f"kairos-agent-{i}")
 
 
 def kill_agent_by_hand(run_id, out, i, wait, settle=3.0):

@@ -6,17 +6,9 @@ import os
 import signal
 import time
 
-from kairos_it import Launch, args, assert_no_leftovers, fail, new_run_id, summary
-from run_processes import process_name, run_processes as run_processes_of
+from kairos_it import Launch, args, assert_no_leftovers, fail, new_run_id, pid_named, summary
 
 a = args()
-
-
-def pid_of(run_id, name):
-    for pid, argv in run_processes_of(run_id).items():
-        if process_name(argv) == name:
-            return pid
-    return None
 
 
 for victim in ["kairos-agent-2", "kairos-leader"]:
@@ -24,7 +16,7 @@ for victim in ["kairos-agent-2", "kairos-leader"]:
     out = os.path.join(a.work, "kill-" + victim)
     with Launch(a, "paper-baseline.yaml", out, run_id, ["--step-timeout", "5"]) as l:
         time.sleep(2.0)
-        pid = pid_of(run_id, victim)
+        pid = pid_named(run_id, victim)
         if pid is None:
             fail(f"{victim} is not running")
         os.kill(pid, signal.SIGKILL)
