@@ -121,6 +121,9 @@ add_test(NAME it.lost_sample_recovery COMMAND ${PYTHON3} ${IT}/test_lost_sample_
 add_test(NAME it.participant_renewal COMMAND ${PYTHON3} ${IT}/test_participant_renewal.py ${IT_ARGS} --domain 33)
 # 30 s of the paper's 60: past the deadline (T_p = 20 s), and it runs serially (CI time).
 add_test(NAME it.realtime_100hz COMMAND ${PYTHON3} ${IT}/test_realtime.py ${IT_ARGS} --domain 19 --horizon 30)
+# A late agent in real time (every command 15 ms after its state, at 100 Hz): used, and timed.
+add_test(NAME it.late_commands COMMAND ${PYTHON3} ${IT}/test_late_commands.py ${IT_ARGS} --domain 58)
+set_tests_properties(it.late_commands PROPERTIES TIMEOUT 120 LABELS integration)
 add_test(NAME it.faults COMMAND ${PYTHON3} ${IT}/test_faults.py ${IT_ARGS} --domain 23)
 # Real time beside a CPU hog (stress-ng --cpu 2), kill -9 of an agent, SCHED_FIFO: the guarantee holds.
 add_test(NAME it.realtime_under_load

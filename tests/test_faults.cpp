@@ -266,6 +266,53 @@ TEST(LinkReceiver, OfferSaysWhetherTheSamplePassedTheCheck) {
   EXPECT_EQ(rx.counters().rejected.at("conflicting writers"), 1);
 }
 
+// Real time (accept_late): a sample that comes after its step was resolved
+// is used at the next resolve when nothing newer came, and counted as late;
+// one older than what the reader holds is refused, a repeat ignored. Off (lockstep,
+// kairos-sim) the late sample changes nothing.
+TEST(LinkReceiver, AcceptsALateSampleAtTheNextStepInRealTime) {
+  const Scenario s = load_scenario(kBaseline);
+  for (const bool late_ok : {false, true}) {
+    auto rx = receiver(s, FaultSpec{});
+    if (late_ok) rx.accept_late();
+    rx.offer(status_at(s, 0));
+    ASSERT_TRUE(rx.resolve(0));
+    EXPECT_FALSE(rx.resolve(1));           // held: step 1 has not come
+    rx.offer(status_at(s, 1));             // late
+    EXPECT_EQ(rx.resolve(2), late_ok);     // nothing of step 2: the late step 1, if accepted
+    EXPECT_EQ(rx.latest_step(), late_ok ? 1 : 0);
+    EXPECT_EQ(rx.counters().late, late_ok ? 1 : 0);
+    rx.offer(status_at(s, 1));             // a repeat of what it holds: ignored
+    rx.offer(status_at(s, 0));             // older than what it holds
+    rx.offer(status_at(s, 3));
+    rx.offer(status_at(s, 2));             // late, but step 3 is newer: not used
+    ASSERT_TRUE(rx.resolve(3));
+    EXPECT_EQ(rx.latest_step(), 3);
+    EXPECT_EQ(rx.counters().late, late_ok ? 1 : 0);
+    EXPECT_EQ(rx.counters().rejected.count("late"), late_ok ? 1u : 0u);
+    EXPECT_EQ(rx.counters().accepted, late_ok ? 3 : 2);
+  }
+}
+
+// A late sample on a faulted link is used only where the link model would
+// have delivered it unchanged at its own step.
+TEST(LinkReceiver, ALateSampleMeetsTheLinksFaults) {
+  const Scenario s = load_scenario(kBaseline);
+  auto rx = receiver(s, one(fault(BusFault::Kind::Drop, 0.05, 0.05)));  // steps 5..9 dropped
+  rx.accept_late();
+  for (long k = 0; k <= 2; ++k) rx.offer(status_at(s, k)), rx.resolve(k);
+  rx.resolve(3);
+  rx.offer(status_at(s, 3));  // late, and step 3 is not dropped
+  EXPECT_TRUE(rx.resolve(4));
+  EXPECT_EQ(rx.latest_step(), 3);
+  rx.resolve(5), rx.resolve(6);
+  rx.offer(status_at(s, 6));  // late, and step 6 is dropped
+  EXPECT_FALSE(rx.resolve(7));
+  EXPECT_EQ(rx.latest_step(), 3);
+  EXPECT_EQ(rx.counters().late, 1);
+  EXPECT_EQ(rx.counters().rejected.at("late"), 1);
+}
+
 TEST(Checks, RefuseAStampThatDoesNotMatchItsStep) {
   const Scenario s = load_scenario(kBaseline);
   auto m = status_at(s, 10);

@@ -18,6 +18,10 @@ int main(int argc, char** argv) {
         app.add_option("--id", run.id, "follower id (1..N)")->required()->check(CLI::PositiveNumber);
         app.add_option("--test-drop-command", run.drop_command_at,
                        "testing: do not send the command of this step the first time (the plant must recover)");
+        app.add_option("--test-delay-command", run.delay_command_ms,
+                       "testing: write every command this many milliseconds after computing it (a late agent;\n"
+                       "in real time the plant must still time those commands)")
+            ->check(CLI::Range(0.0, 10000.0));
         app.add_option("--test-stall-participants", run.stall_participants,
                        "testing: the first N participants join a partition no peer uses (a stalled secure startup;\n"
                        "the agent renews them, --renew-participant-after)")

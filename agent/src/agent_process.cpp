@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <thread>
 
 #include "agent_process.hpp"
 
@@ -56,7 +57,9 @@ class AgentProcess {
  public:
   /// `started`: when the process's first participant was created; `renewals`: participants before this one.
   AgentProcess(const ProcessOptions& o, const Scenario& s, const AgentRun& agent, Clock::time_point started, int renewals)
-      : o_(o), s_(s), id_(agent.id), index_(agent.id - 1), drop_command_at_(agent.drop_command_at), resume_(agent.resume),
+      : o_(o), s_(s), id_(agent.id), index_(agent.id - 1), drop_command_at_(agent.drop_command_at),
+        delay_command_(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(agent.delay_command_ms))),
+        resume_(agent.resume),
         started_(started), renewals_(renewals), realtime_(o.mode == "realtime"),
         participant_(agent_participant(o, agent.id, renewals < agent.stall_participants)),
         controller_(s, index_, design_deadline(s)),
@@ -80,6 +83,11 @@ class AgentProcess {
           participant_.reader<msg::LeaderState, msg::LeaderStatePubSubType>(topics::leader_state(), kind),
           LinkReceiver<msg::LeaderState>(topics::leader_state(), LinkModel(s.faults, BusTopic::Leader, 0, id, dt),
                                          [this, run](const msg::LeaderState& m) { return check_leader(m, s_, run); }, s));
+    if (realtime_) {  // an input after its step is used at the next one (LinkReceiver::accept_late)
+      state_->accept_late();
+      for (auto& n : neighbours_) n.accept_late();
+      if (leader_) leader_->accept_late();
+    }
     status_ = participant_.writer<msg::Status, msg::StatusPubSubType>(topics::agent_status(id), kind);
     for (int i = 0; i < s.followers_count(); ++i)
       if (s.graph.a(i, index_) > 0) ++listeners_;
@@ -272,6 +280,7 @@ class AgentProcess {
       spdlog::warn("test: not sending cmd({}) the first time", k);
       drop_command_at_ = -1;
     } else {
+      if (delay_command_ > Clock::duration::zero()) std::this_thread::sleep_for(delay_command_);
       command_->write(*last_command_);
     }
     maybe_checkpoint(k);
@@ -341,6 +350,7 @@ class AgentProcess {
   const Scenario& s_;
   int id_, index_;
   long drop_command_at_;
+  Clock::duration delay_command_;  ///< testing: --test-delay-command
   bool resume_;
   Clock::time_point started_;
   int renewals_;

@@ -9,6 +9,9 @@ namespace kairos::dds {
 struct AgentRun {
   int id = 0;                 ///< follower id, 1..N
   long drop_command_at = -1;  ///< testing: cmd(k) not sent the first time
+  /// testing: every command is written this many ms after it was computed
+  /// (a late agent: in real time its commands reach the plant after their period)
+  double delay_command_ms = 0.0;
   bool resume = false;        ///< join at the plant's step from the checkpoint
   /// testing: the first N participants join a partition no peer uses, so
   /// that a secure startup stalls and the participant is renewed (docs/security.md)

@@ -77,6 +77,11 @@ class PlantProcess {
                             "kairos-attacker"});
     }
     awaited_.push_back({leader_.get(), "kairos-leader (state)", "kairos-leader"});
+    if (realtime_) {  // a command (or attack) after its period is used at the next step, as a held one
+      for (auto& c : commands_) c.accept_late();
+      for (auto& a : attacks_) a.accept_late();
+      leader_->accept_late();
+    }
   }
 
   int run() {

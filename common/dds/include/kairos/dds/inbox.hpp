@@ -57,6 +57,8 @@ class Inbox final : public StepInput {
     drain();
     link_.skip_to(k);
   }
+  /// Real time: a late sample is used at the next step (LinkReceiver::accept_late).
+  void accept_late() { link_.accept_late(); }
   const M* latest() const { return link_.latest(); }
   long latest_step() const { return link_.latest_step(); }
   long newest_offered() const override { return link_.newest_offered(); }

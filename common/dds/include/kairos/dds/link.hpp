@@ -17,6 +17,15 @@
 //                          is not from the future and newer than the last
 //                          accepted step is accepted. Nothing accepted: the
 //                          reader holds its last accepted sample.
+//   accept_late()          real time: a sample that arrives after its step
+//                          was resolved (a late one) is used at the next
+//                          resolve when nothing newer is accepted by then,
+//                          and if the link model would have delivered it
+//                          unchanged at its own step; otherwise it is
+//                          refused as "late". (Lockstep never resolves a
+//                          step before its sample is here or its writer is
+//                          lost, and kairos-sim offers every sample before
+//                          its step: neither accepts late samples.)
 //
 // Counters by reason (reason_key of the check, plus "from the future",
 // "stale", "duplicate", "superseded", "conflicting writers") say what was
@@ -31,6 +40,7 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <functional>
 #include <map>
 #include <optional>
@@ -50,6 +60,7 @@ struct LinkCounters {
   std::map<std::string, long> rejected;  ///< by reason
   long accepted = 0;
   long held = 0;  ///< resolved steps with nothing new accepted
+  long late = 0;  ///< of the accepted: samples that came after their step was resolved (real time)
   long total_rejected() const {
     long n = 0;
     for (const auto& [k, v] : rejected) n += v;
@@ -59,7 +70,7 @@ struct LinkCounters {
 
 /// {topic, accepted, held, rejected: {reason: count}} of one link (agent reports).
 inline nlohmann::json link_json(const std::string& topic, const LinkCounters& c) {
-  return {{"topic", topic}, {"accepted", c.accepted}, {"held", c.held}, {"rejected", c.rejected}};
+  return {{"topic", topic}, {"accepted", c.accepted}, {"held", c.held}, {"late", c.late}, {"rejected", c.rejected}};
 }
 
 /// The counters of link_json's form back (a checkpoint's); throws
@@ -74,6 +85,7 @@ inline LinkCounters link_counters(const nlohmann::json& j) {
   LinkCounters c;
   c.accepted = count(j["accepted"], "accepted");
   c.held = count(j["held"], "held");
+  if (j.contains("late")) c.late = count(j["late"], "late");  // absent in checkpoints of older builds
   for (const auto& [reason, v] : j["rejected"].items()) c.rejected[reason] = count(v, "rejected[" + reason + "]");
   return c;
 }
@@ -99,6 +111,7 @@ class LinkReceiver {
     const long k = m.stamp().step();
     if (k <= resolved_) {
       if (k == resolved_) repeat_ = true;  // lockstep recovery: the writer sent step k again
+      if (accept_late_) keep_late(m);
       return true;
     }
     auto it = true_.find(k);
@@ -128,6 +141,9 @@ class LinkReceiver {
   }
 
   bool has(long k) const { return true_.count(k) > 0; }
+
+  /// Real time: keep a late sample for the next resolve (see the header).
+  void accept_late() { accept_late_ = true; }
 
   /// Resolves every step up to k (once each); true when a sample was accepted.
   bool resolve(long k) {
@@ -180,6 +196,11 @@ class LinkReceiver {
       }
     }
     for (long r : superseded_) reject("superseded: step " + std::to_string(r) + " arrived with a newer one");
+    if (!best && late_step_ > before) {  // nothing newer came: the late sample is the freshest there is
+      best = &late_;
+      best_step = late_step_;
+      ++counters_.late;
+    }
     if (!best && !latest_ptr_ && find(k)) {
       // Nothing was ever accepted (an agent resuming under a fault): take the
       // true sample of this step rather than having no value at all.
@@ -194,6 +215,7 @@ class LinkReceiver {
   void skip_to(long k) {
     if (k - 1 <= resolved_) return;
     resolved_ = k - 1;
+    late_step_ = -1;
     while (!true_.empty() && true_.begin()->first < k) recycle(true_.begin());
   }
 
@@ -215,6 +237,7 @@ class LinkReceiver {
   void carry_counters(const LinkCounters& before) {
     counters_.accepted += before.accepted;
     counters_.held += before.held;
+    counters_.late += before.late;
     for (const auto& [k, v] : before.rejected) counters_.rejected[k] += v;
   }
   const std::string& name() const { return name_; }
@@ -231,6 +254,7 @@ class LinkReceiver {
   // null when the reader holds.
   bool accept(long k, const M* best, long best_step) {
     resolved_ = k;
+    late_step_ = -1;  // used now, or older than what was accepted
     if (best) {  // before prune(), which may recycle the node best points into
       if (latest_) *latest_ = *best;  // assigned: the vectors keep their storage
       else latest_.emplace(*best);
@@ -250,7 +274,11 @@ class LinkReceiver {
   // leaves the map as the accepted sample: nothing is copied.
   bool accept_as_offered(long k) {
     auto it = true_.find(k);
-    if (it == true_.end()) return accept(k, nullptr, accepted_step_);
+    if (it == true_.end()) {
+      if (late_step_ <= accepted_step_) return accept(k, nullptr, accepted_step_);
+      ++counters_.late;
+      return accept(k, &late_, late_step_);
+    }
     if (!latest_node_.empty() && free_.size() < kMaxFree) free_.push_back(std::move(latest_node_));
     latest_node_ = true_.extract(it);
     latest_ptr_ = &latest_node_.mapped().sample;
@@ -258,6 +286,31 @@ class LinkReceiver {
     ++counters_.accepted;
     prune();
     return true;
+  }
+  // A sample of step j <= resolved_ (real time): kept when it is newer than
+  // what the reader holds and than a late one kept already, and the link
+  // model would have delivered it unchanged at step j; refused otherwise
+  // (a repeat of either is ignored).
+  void keep_late(const M& m) {
+    const long j = m.stamp().step();
+    if (j == accepted_step_ || j == late_step_) return;  // a repeat of what the reader has
+    if (j < accepted_step_ || j < late_step_) {
+      reject("late: step " + std::to_string(j) + " came after step " + std::to_string(std::max(accepted_step_, late_step_)) +
+             " was accepted");
+      return;
+    }
+    if (!model_.identity()) {
+      model_.deliveries(j, deliveries_);
+      const bool plain = std::any_of(deliveries_.begin(), deliveries_.end(), [j](const Delivery& d) {
+        return d.source_step == j && d.stamp_step == j && !d.corruption;
+      });
+      if (!plain) {
+        reject("late: step " + std::to_string(j) + " came after its step was resolved, and the link's faults change it");
+        return;
+      }
+    }
+    late_ = m;  // assigned: its vectors keep their storage
+    late_step_ = j;
   }
   const M* find(long step) const {
     auto it = true_.find(step);
@@ -298,6 +351,9 @@ class LinkReceiver {
   std::vector<Delivery> deliveries_;
   std::vector<long> superseded_;
   M candidate_, best_copy_;
+  M late_;               ///< accept_late(): the newest late sample, of step late_step_
+  long late_step_ = -1;  ///< -1: none
+  bool accept_late_ = false;
   long accepted_step_ = -1;
   long resolved_ = -1;
   bool repeat_ = false;
