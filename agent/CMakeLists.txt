@@ -22,4 +22,5 @@ add_library(kairos_agent_bus src/command_message.cpp)
 target_link_libraries(kairos_agent_bus PUBLIC kairos_agent_core kairos_bus PRIVATE kairos_warnings)
 
 add_executable(kairos-agent src/agent_main.cpp src/agent_process.cpp)
+set_source_files_properties(src/agent_main.cpp PROPERTIES COMPILE_OPTIONS "${KAIROS_COLD_OPTIONS}")  # the command line
 target_link_libraries(kairos-agent PRIVATE kairos_agent_bus kairos_dds kairos_warnings)

@@ -18,7 +18,8 @@ target_link_libraries(kairos_common
   PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json spdlog::spdlog
   PRIVATE kairos_warnings)
 target_compile_definitions(kairos_common PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
-# The scenario loader runs once per process (see kairos_cold_code).
-set_source_files_properties(src/scenario.cpp PROPERTIES COMPILE_OPTIONS "${KAIROS_COLD_OPTIONS}")
+# Code that runs once per process or per run (see kairos_cold_code): the
+# scenario loader, the graph's checks and its design SVDs, the summary.
+set_source_files_properties(src/scenario.cpp src/graph.cpp src/summary.cpp PROPERTIES COMPILE_OPTIONS "${KAIROS_COLD_OPTIONS}")
 add_subdirectory(security)
 add_subdirectory(dds)

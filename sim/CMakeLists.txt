@@ -14,6 +14,8 @@ target_link_libraries(kairos_sim_core
   PRIVATE kairos_warnings)
 
 add_executable(kairos-sim src/kairos_sim_main.cpp)
+# The command line and the run's orchestration; the steps are kairos_sim_core's (-O3).
+set_source_files_properties(src/kairos_sim_main.cpp PROPERTIES COMPILE_OPTIONS "${KAIROS_COLD_OPTIONS}")
 target_link_libraries(kairos-sim PRIVATE kairos_sim_core CLI11::CLI11 kairos_warnings)
 
 add_executable(kairos-design src/kairos_design_main.cpp)

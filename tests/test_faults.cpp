@@ -266,6 +266,24 @@ TEST(LinkReceiver, OfferSaysWhetherTheSamplePassedTheCheck) {
   EXPECT_EQ(rx.counters().rejected.at("conflicting writers"), 1);
 }
 
+// offer_checked() is offer() with the check's verdict given (kairos-sim
+// checks a status once for all its readers): a failure is refused and
+// counted by its reason, a pass is kept, and the link's own check is not run.
+TEST(LinkReceiver, OfferCheckedUsesTheVerdictItIsGiven) {
+  const Scenario s = load_scenario(kBaseline);
+  int checks = 0;
+  LinkReceiver<msg::Status> rx("status/2", LinkModel(FaultSpec{}, BusTopic::Status, 2, 1, s.time.dt),
+                               [&](const msg::Status& m) { return ++checks, check_status(m, s, 1, 2); }, s);
+  EXPECT_FALSE(rx.offer_checked(status_at(s, 0), "not finite: said by the caller"));
+  EXPECT_FALSE(rx.has(0));
+  EXPECT_EQ(rx.counters().rejected.at("not finite"), 1);
+  EXPECT_TRUE(rx.offer_checked(status_at(s, 0), ""));
+  EXPECT_TRUE(rx.has(0));
+  EXPECT_EQ(checks, 0);
+  EXPECT_TRUE(rx.offer(status_at(s, 1)));
+  EXPECT_EQ(checks, 1);
+}
+
 // Real time (accept_late): a sample that comes after its step was resolved
 // is used at the next resolve when nothing newer came, and counted as late;
 // one older than what the reader holds is refused, a repeat ignored. Off (lockstep,

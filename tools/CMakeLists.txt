@@ -40,4 +40,5 @@ target_link_libraries(kairos-record PRIVATE kairos_dds kairos_recording kairos_t
 # kairos-launch --record starts kairos-record and reports what its file holds.
 target_link_libraries(kairos_launch PUBLIC kairos_recording kairos_topic_selection)
 add_executable(kairos-replay kairos_replay_main.cpp)
+set_source_files_properties(kairos_replay_main.cpp kairos_record_main.cpp PROPERTIES COMPILE_OPTIONS "${KAIROS_COLD_OPTIONS}")  # command lines
 target_link_libraries(kairos-replay PRIVATE kairos_dds kairos_recording kairos_warnings)

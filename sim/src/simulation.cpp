@@ -67,6 +67,7 @@ StepRecord& Simulation::step(long k) {
   x_.resize(n_agents);
   state_msgs_.resize(n_agents);
   status_.resize(n_agents);
+  status_check_.resize(n_agents);
   forged_.resize(n_agents);
   for (int i = 0; i < N; ++i) {
     const auto ui = static_cast<std::size_t>(i);
@@ -79,6 +80,7 @@ StepRecord& Simulation::step(long k) {
     link.resolve(k);
     x_[ui] = to_small(link.latest()->x());
     to_message(agents_[ui].status(x_[ui]), kRun, k, t, status_[ui]);
+    status_check_[ui] = check_status(status_[ui], s, kRun, i + 1);  // every reader's link would say the same
     // The attacker published the forgery of step k on tick k-1: it is there first.
     // With DDS-Security the attacker's permissions do not grant the victim's
     // topic: its writer is never created and nothing forged is delivered.
@@ -98,7 +100,7 @@ StepRecord& Simulation::step(long k) {
     for (std::size_t q = 0; q < ids.size(); ++q) {
       const auto j = static_cast<std::size_t>(ids[q]);
       if (forged_[j]) l.neighbours[q].offer(*forged_[j], kAttackerWriter);
-      l.neighbours[q].offer(status_[j], kTrueWriter);
+      l.neighbours[q].offer_checked(status_[j], status_check_[j], kTrueWriter);
       l.neighbours[q].resolve(k);
       if (!l.neighbours[q].latest()) missing = true;
       else nbs_.push_back(from_message(*l.neighbours[q].latest()));

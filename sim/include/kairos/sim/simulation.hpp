@@ -14,6 +14,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "kairos.h"
@@ -72,6 +73,7 @@ class Simulation {
   std::vector<msg::State> state_msgs_;
   std::vector<SmallVec> x_;
   std::vector<msg::Status> status_;
+  std::vector<std::string> status_check_;  ///< check_status of status_[j]: the same for every reader of j
   std::vector<std::optional<msg::Status>> forged_;
   std::vector<msg::Command> cmds_;
   std::vector<NeighbourStatus> nbs_;

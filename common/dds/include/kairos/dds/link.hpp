@@ -102,8 +102,12 @@ class LinkReceiver {
   /// A sample from the transport, from writer `writer` (any stable id);
   /// true when it passed the message check (whether kept or not: a step
   /// already resolved, a second writer's, or beyond the buffer).
-  bool offer(const M& m, std::uint64_t writer = 0) {
-    const std::string why = check_(m);
+  bool offer(const M& m, std::uint64_t writer = 0) { return offer_checked(m, check_(m), writer); }
+
+  /// offer() of a sample whose check (this link's, a pure function of the
+  /// sample) has already run and said `why` (empty: passed): kairos-sim
+  /// checks a status once for all the readers it reaches.
+  bool offer_checked(const M& m, const std::string& why, std::uint64_t writer = 0) {
     if (!why.empty()) {
       reject(why);
       return false;
