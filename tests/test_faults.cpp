@@ -312,6 +312,24 @@ TEST(LinkReceiver, AcceptsALateSampleAtTheNextStepInRealTime) {
   }
 }
 
+// Two writers' different late samples of one step: the first is used, the
+// conflict counted, as for samples in time.
+TEST(LinkReceiver, ALateSampleFromASecondWriterIsAConflict) {
+  const Scenario s = load_scenario(kBaseline);
+  auto rx = receiver(s, FaultSpec{});
+  rx.accept_late();
+  rx.offer(status_at(s, 0));
+  rx.resolve(0), rx.resolve(1);
+  auto forged = status_at(s, 1);
+  forged.shifted_state()[0] = 7.0;
+  rx.offer(status_at(s, 1), 0);
+  rx.offer(forged, 1);
+  rx.offer(forged, 1);  // counted once
+  ASSERT_TRUE(rx.resolve(2));
+  EXPECT_EQ(rx.latest()->shifted_state()[0], status_at(s, 1).shifted_state()[0]);
+  EXPECT_EQ(rx.counters().rejected.at("conflicting writers"), 1);
+}
+
 // A late sample on a faulted link is used only where the link model would
 // have delivered it unchanged at its own step.
 TEST(LinkReceiver, ALateSampleMeetsTheLinksFaults) {

@@ -22,7 +22,9 @@
 //                          resolve when nothing newer is accepted by then,
 //                          and if the link model would have delivered it
 //                          unchanged at its own step; otherwise it is
-//                          refused as "late". (Lockstep never resolves a
+//                          refused as "late"; a second writer's different
+//                          late sample of that step is a conflict, as in
+//                          time. (Lockstep never resolves a
 //                          step before its sample is here or its writer is
 //                          lost, and kairos-sim offers every sample before
 //                          its step: neither accepts late samples.)
@@ -115,7 +117,7 @@ class LinkReceiver {
     const long k = m.stamp().step();
     if (k <= resolved_) {
       if (k == resolved_) repeat_ = true;  // lockstep recovery: the writer sent step k again
-      if (accept_late_) keep_late(m);
+      if (accept_late_) keep_late(m, writer);
       return true;
     }
     auto it = true_.find(k);
@@ -295,8 +297,13 @@ class LinkReceiver {
   // what the reader holds and than a late one kept already, and the link
   // model would have delivered it unchanged at step j; refused otherwise
   // (a repeat of either is ignored).
-  void keep_late(const M& m) {
+  void keep_late(const M& m, std::uint64_t writer) {
     const long j = m.stamp().step();
+    if (j == late_step_ && writer != late_writer_ && !(late_ == m) && !late_conflict_) {
+      late_conflict_ = true;  // as in time: the first sample is kept, the conflict counted once
+      reject("conflicting writers: two different samples for step " + std::to_string(j));
+      return;
+    }
     if (j == accepted_step_ || j == late_step_) return;  // a repeat of what the reader has
     if (j < accepted_step_ || j < late_step_) {
       reject("late: step " + std::to_string(j) + " came after step " + std::to_string(std::max(accepted_step_, late_step_)) +
@@ -315,6 +322,8 @@ class LinkReceiver {
     }
     late_ = m;  // assigned: its vectors keep their storage
     late_step_ = j;
+    late_writer_ = writer;
+    late_conflict_ = false;
   }
   const M* find(long step) const {
     auto it = true_.find(step);
@@ -357,6 +366,8 @@ class LinkReceiver {
   M candidate_, best_copy_;
   M late_;               ///< accept_late(): the newest late sample, of step late_step_
   long late_step_ = -1;  ///< -1: none
+  std::uint64_t late_writer_ = 0;
+  bool late_conflict_ = false;
   bool accept_late_ = false;
   long accepted_step_ = -1;
   long resolved_ = -1;
