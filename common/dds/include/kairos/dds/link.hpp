@@ -30,7 +30,7 @@
 //                          its step: neither accepts late samples.)
 //
 // Counters by reason (reason_key of the check, plus "from the future",
-// "stale", "duplicate", "superseded", "conflicting writers") say what was
+// "stale", "duplicate", "superseded", "conflicting writers", "late") say what was
 // refused; the log shows the first few of each reason in full.
 //
 // In steady state a link allocates nothing: the held samples' map nodes are
