@@ -51,6 +51,16 @@ set(KAIROS_COLD_OPTIONS
 add_library(kairos_cold_code INTERFACE)
 target_compile_options(kairos_cold_code INTERFACE ${KAIROS_COLD_OPTIONS})
 
+# The transport adapters and the processes' DDS glue (participants, readers,
+# writers, the per-step message handling around the numerics): -O2 in
+# Release. Their time is Fast DDS's, not their own code's; -O3 cost about a
+# third more compile time for them (kairos-agent's agent_process.cpp: 47 s
+# at -O3, 27 s at -O2) and nothing measurable. The numerics they call
+# (kairos_agent_core, kairos_plant, kairos_sim_core, kairos_bus, kairos_common)
+# stay at -O3; results do not change (see kairos_cold_code).
+add_library(kairos_transport_code INTERFACE)
+target_compile_options(kairos_transport_code INTERFACE $<$<CONFIG:Release>:-O2>)
+
 # Where the plotting script and scenarios live, baked into the tools so that
 # an installed-in-place build finds them without flags.
 set(KAIROS_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")

@@ -23,4 +23,4 @@ target_link_libraries(kairos_agent_bus PUBLIC kairos_agent_core kairos_bus PRIVA
 
 add_executable(kairos-agent src/agent_main.cpp src/agent_process.cpp)
 set_source_files_properties(src/agent_main.cpp PROPERTIES COMPILE_OPTIONS "${KAIROS_COLD_OPTIONS}")  # the command line
-target_link_libraries(kairos-agent PRIVATE kairos_agent_bus kairos_dds kairos_warnings)
+target_link_libraries(kairos-agent PRIVATE kairos_agent_bus kairos_dds kairos_warnings kairos_transport_code)

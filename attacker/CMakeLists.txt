@@ -4,4 +4,4 @@ target_link_libraries(kairos_attacker PUBLIC kairos_leader kairos_common PRIVATE
 
 add_executable(kairos-attacker src/attacker_main.cpp)
 set_source_files_properties(src/attacker_main.cpp PROPERTIES COMPILE_OPTIONS "${KAIROS_COLD_OPTIONS}")  # the command line; the signals are kairos_attacker's
-target_link_libraries(kairos-attacker PRIVATE kairos_attacker kairos_dds kairos_warnings)
+target_link_libraries(kairos-attacker PRIVATE kairos_attacker kairos_dds kairos_warnings kairos_transport_code)

@@ -96,9 +96,10 @@ def launch(a, scenario, out, extra, timeout, sample_rss=False):
     return json.load(open(os.path.join(out, "summary.json"))), samples
 
 
-def floor(a, scenario, steps, transport, timeout, logs):
-    """Runs kairos-floor with the scenario's process set; returns the plant's JSON.
-    Each process's stderr goes to LOGS/<role>.log."""
+def floor(a, scenario, steps, transport, timeout, logs, extra=()):
+    """Runs kairos-floor with the scenario's process set (EXTRA: more options for
+    every process, e.g. --hops 2); returns the plant's JSON. Each process's
+    stderr goes to LOGS/<role>.log."""
     sh([os.path.join(a.bin, "kairos-sim"), "--scenario", scenario, "--out", os.path.join(a.out, "tmp-floor-sim"),
         "--no-plots", "-q", "--set", "time.horizon=0.01"], timeout=60)
     summary = json.load(open(os.path.join(a.out, "tmp-floor-sim", "summary.json")))
@@ -106,7 +107,7 @@ def floor(a, scenario, steps, transport, timeout, logs):
     has_attacker = "attacks:" in open(scenario).read()
     run_id = random.randrange(1, 2**62)
     common = ["--scenario", scenario, "--run-id", str(run_id), "--domain", str(a.domain), "--transport", transport,
-              "--steps", str(steps), "--run-dir", a.out]
+              "--steps", str(steps), "--run-dir", a.out, *extra]
     exe = os.path.join(a.bin, "kairos-floor")
     os.makedirs(logs, exist_ok=True)
 

@@ -170,10 +170,19 @@ set_tests_properties(
 # Timing-sensitive: alone on the machine.
 set_tests_properties(it.realtime_100hz it.crash_realtime it.realtime_under_load PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS integration)
 
-# The benchmark suite, briefly: checks that it runs end to end; asserts no speed.
+# The benchmark suite, briefly: checks that it runs end to end; asserts no
+# speed, so it shares the machine with the other tests (its figures from CI
+# mean nothing; bench/run.py without --quick, alone, measures).
 if(KAIROS_BUILD_BENCH)
   add_test(NAME bench.quick
     COMMAND ${PYTHON3} ${KAIROS_SOURCE_DIR}/bench/run.py --bin ${CMAKE_BINARY_DIR}/bin
             --out ${CMAKE_CURRENT_BINARY_DIR}/bench-quick --quick --domain 21)
-  set_tests_properties(bench.quick PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS bench)
+  set_tests_properties(bench.quick PROPERTIES TIMEOUT 300 LABELS bench)
+  # kairos-floor's two-hop protocol runs to its end (an agent that dropped a
+  # neighbour's early cmd(k-1) deadlocked it at step 2) beside the three-hop one.
+  add_test(NAME bench.hop_floor_quick
+    COMMAND ${PYTHON3} ${KAIROS_SOURCE_DIR}/bench/hop_floor.py --bin ${CMAKE_BINARY_DIR}/bin
+            --out ${CMAKE_CURRENT_BINARY_DIR}/hop-floor-quick --rounds 1 --cases paper,ring5 --transports default
+            --steps 200 --domain 64)
+  set_tests_properties(bench.hop_floor_quick PROPERTIES TIMEOUT 120 LABELS bench)
 endif()

@@ -4,6 +4,13 @@
 // (plant -> agents -> neighbours -> plant) over the same transport profile,
 // but no control code, no validation, no integration, no telemetry. A run's
 // steps/s divided by the floor's is how close Kairos is to Fast DDS itself.
+//
+// --hops 2 is the floor of a protocol Kairos does not have (yet): no status
+// topic; agent i reads its neighbours' state/j and cmd/j and would build
+// their status from x_j(k) and u_cj(k-1) (FollowerController::status is a
+// pure function of those and the scenario), so a step is plant -> agents ->
+// plant. It measures what removing the status hop could buy
+// (bench/hop_floor.py; docs/benchmarks.md).
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -33,6 +40,14 @@ bool take_step(Reader<M>& r, long step, std::optional<M>& slot, bool* repeat = n
     else if (repeat && m.stamp().step() == step - 1) *repeat = true;
   }
   return slot.has_value();
+}
+
+// The newest step the reader has delivered so far (`newest`, updated).
+template <class M>
+long newest_step(Reader<M>& r, long& newest) {
+  M m;
+  while (r.take(m)) newest = std::max(newest, static_cast<long>(m.stamp().step()));
+  return newest;
 }
 
 int plant(const ProcessOptions& o, const Scenario& s, long steps) {
@@ -152,27 +167,42 @@ int ticker(const ProcessOptions& o, const Scenario& s, long steps, bool attacker
   }
 }
 
-int run_agent(const ProcessOptions& o, const Scenario& s, long steps, int id) {
+int run_agent(const ProcessOptions& o, const Scenario& s, long steps, int id, int hops) {
   Participant p(participant_options(o, "floor-agent-" + std::to_string(id), security::agent_identity(id)));
   const int index = id - 1;
   auto state = p.reader<msg::State, msg::StatePubSubType>(topics::plant_state(id), TopicKind::Stream);
+  const bool two_hops = hops == 2;
+  // Three hops: the neighbours' status. Two: their state (from the plant) and command.
   std::vector<std::unique_ptr<Reader<msg::Status>>> nbs;
-  for (int j : s.graph.neighbours(index))
-    nbs.push_back(p.reader<msg::Status, msg::StatusPubSubType>(topics::agent_status(j + 1), TopicKind::Stream));
+  std::vector<std::unique_ptr<Reader<msg::State>>> nb_states;
+  std::vector<std::unique_ptr<Reader<msg::Command>>> nb_cmds;
+  for (int j : s.graph.neighbours(index)) {
+    if (two_hops) {
+      nb_states.push_back(p.reader<msg::State, msg::StatePubSubType>(topics::plant_state(j + 1), TopicKind::Stream));
+      nb_cmds.push_back(p.reader<msg::Command, msg::CommandPubSubType>(topics::agent_command(j + 1), TopicKind::Stream));
+    } else {
+      nbs.push_back(p.reader<msg::Status, msg::StatusPubSubType>(topics::agent_status(j + 1), TopicKind::Stream));
+    }
+  }
   std::unique_ptr<Reader<msg::LeaderState>> leader;
   if (s.graph.b(index) > 0) leader = p.reader<msg::LeaderState, msg::LeaderStatePubSubType>(topics::leader_state(), TopicKind::Stream);
-  auto status = p.writer<msg::Status, msg::StatusPubSubType>(topics::agent_status(id), TopicKind::Stream);
-  int listeners = 0;
+  std::unique_ptr<Writer<msg::Status>> status;
+  if (!two_hops) status = p.writer<msg::Status, msg::StatusPubSubType>(topics::agent_status(id), TopicKind::Stream);
+  auto cmd = p.writer<msg::Command, msg::CommandPubSubType>(topics::agent_command(id), TopicKind::Stream);
+  int listeners = 0;  // the agents that read this one (status, or cmd beside the plant)
   for (int i = 0; i < s.followers_count(); ++i)
     if (s.graph.a(i, index) > 0) ++listeners;
+  auto all_matched = [](const auto& readers) {
+    return std::all_of(readers.begin(), readers.end(), [](const auto& r) { return r->matched() >= 1; });
+  };
   if (!p.wait_until(
           [&] {
-            for (auto& n : nbs) if (n->matched() < 1) return false;
-            return state->matched() >= 1 && (!leader || leader->matched() >= 1) && status->matched() >= listeners;
+            const bool out = two_hops ? cmd->matched() >= 1 + listeners : status->matched() >= listeners;
+            return all_matched(nbs) && all_matched(nb_states) && all_matched(nb_cmds) && state->matched() >= 1 &&
+                   (!leader || leader->matched() >= 1) && out;
           },
           after(o.startup_timeout_s), &stop_requested()))
     return kExitPeerTimeout;
-  auto cmd = p.writer<msg::Command, msg::CommandPubSubType>(topics::agent_command(id), TopicKind::Stream);
   msg::Status sm;
   sm.follower(static_cast<uint16_t>(id));
   sm.shifted_state(std::vector<double>(static_cast<std::size_t>(s.n), 0.0));
@@ -184,30 +214,37 @@ int run_agent(const ProcessOptions& o, const Scenario& s, long steps, int id) {
   cm.u(std::vector<double>(static_cast<std::size_t>(s.m), 0.0));
   cm.chi(std::vector<double>(static_cast<std::size_t>(s.n), 0.0));
   cm.weights(std::vector<double>(static_cast<std::size_t>(s.critic.size()), 0.0));
+  std::vector<long> newest_x(nb_states.size(), -1), newest_u(nb_cmds.size(), -1);
   for (long k = 0; k <= steps; ++k) {
     std::optional<msg::State> st;
     bool repeat = false;
     if (!p.wait_until(
             [&] {
               const bool here = take_step(*state, k, st, &repeat);
-              if (repeat && k > 0) status->write(sm), cmd->write(cm), repeat = false;
+              if (repeat && k > 0) {
+                if (status) status->write(sm);
+                cmd->write(cm), repeat = false;
+              }
               return here;
             },
             after(k == 0 ? o.startup_timeout_s : o.step_timeout_s), &stop_requested()))
       return kExitPeerTimeout;
-    sm.stamp(stamp(o.run_id, k, 0.0));
-    status->write(sm);
+    if (status) sm.stamp(stamp(o.run_id, k, 0.0)), status->write(sm);
     std::vector<std::optional<msg::Status>> got(nbs.size());
     std::optional<msg::LeaderState> got_l;
     auto complete = [&] {
       bool all = !leader || take_step(*leader, k, got_l);
       for (std::size_t q = 0; q < nbs.size(); ++q) all = take_step(*nbs[q], k, got[q]) && all;
+      // x_j(k) and u_cj(k-1) (written at the end of the neighbour's step k-1,
+      // maybe while this agent still waited for step k-1: kept, not dropped).
+      for (std::size_t q = 0; q < nb_states.size(); ++q) all = newest_step(*nb_states[q], newest_x[q]) >= k && all;
+      for (std::size_t q = 0; q < nb_cmds.size(); ++q) all = newest_step(*nb_cmds[q], newest_u[q]) >= k - 1 && all;
       return all;
     };
     const auto deadline = after(o.step_timeout_s);
     while (!p.wait_until(complete, std::min(deadline, Clock::now() + kRepeatAfter), &stop_requested())) {
       if (Clock::now() >= deadline || stop_requested()) return kExitPeerTimeout;
-      status->write(sm);
+      if (status) status->write(sm);
     }
     cm.stamp(stamp(o.run_id, k, 0.0));
     cmd->write(cm);
@@ -223,6 +260,7 @@ int main(int argc, char** argv) {
   std::string role;
   int id = 0;
   long steps = 1000;
+  int hops = 3;
   return process_main(
       "kairos-floor: the transport floor of a Kairos lockstep run (same processes, topics, sizes and step\n"
       "pattern, no control code). The plant prints one JSON line with steps/s and tick percentiles.",
@@ -231,6 +269,12 @@ int main(int argc, char** argv) {
         app.add_option("--role", role, "plant, leader, attacker or agent")->required()->check(CLI::IsMember({"plant", "leader", "attacker", "agent"}));
         app.add_option("--id", id, "agent id (role agent)");
         app.add_option("--steps", steps, "steps to run")->capture_default_str();
+        app.add_option("--hops", hops,
+                       "3: Kairos's protocol (state -> status -> cmd); 2: no status, agents read their neighbours' "
+                       "state and cmd (a protocol Kairos does not have; measures what it could buy). The same for "
+                       "every process of a run")
+            ->check(CLI::IsMember({2, 3}))
+            ->capture_default_str();
       },
       [&] {
         spdlog::set_pattern("[floor-" + role + "] %v");
@@ -238,6 +282,8 @@ int main(int argc, char** argv) {
         if (role == "plant") return plant(o, s, steps);
         if (role == "leader") return ticker<msg::LeaderState, msg::LeaderStatePubSubType>(o, s, steps, false);
         if (role == "attacker") return ticker<msg::Attack, msg::AttackPubSubType>(o, s, steps, true);
-        return run_agent(o, s, steps, id);
+        if (hops == 2 && !o.security_dir.empty())
+          throw UsageError("--hops 2 runs without DDS-Security: its permissions grant no agent another's state or cmd");
+        return run_agent(o, s, steps, id, hops);
       });
 }

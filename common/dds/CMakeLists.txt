@@ -18,7 +18,7 @@ add_library(kairos_dds
   src/type_objects.cpp
 )
 target_include_directories(kairos_dds PUBLIC include)
-target_link_libraries(kairos_dds PUBLIC kairos_security kairos_bus kairos_idl kairos_common CLI11::CLI11 PRIVATE kairos_warnings)
+target_link_libraries(kairos_dds PUBLIC kairos_security kairos_bus kairos_idl kairos_common CLI11::CLI11 PRIVATE kairos_warnings kairos_transport_code)
 target_compile_definitions(kairos_dds PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
 # process_main: the command line, the scenario, signals; once per process (kairos_cold_code).
 set_source_files_properties(src/process.cpp PROPERTIES COMPILE_OPTIONS "${KAIROS_COLD_OPTIONS}")
