@@ -11,7 +11,9 @@ kairos-leader in a lockstep run of the paper's baseline, started by hand:
 
 Then a recorder-only peer joins a run of kairos-launch (with kairos-leader)
 before it starts, and everything it recorded, leader states included, must
-equal that run's telemetry."""
+equal that run's telemetry, every stream whole from its first recorded step
+on (the run does not wait for it: a writer it matches late gives it only its
+last 64 samples before the match)."""
 import csv
 import json
 import math
@@ -50,8 +52,14 @@ def same(a, b):
     return (math.isnan(a) and math.isnan(b)) or a == b
 
 
-def check_recording(path, telemetry, followers, with_leader):
-    """Every recorded sample equals its telemetry row; every row has its samples."""
+def check_recording(path, telemetry, followers, with_leader, late_join=False):
+    """Every recorded sample equals its telemetry row; every row has its samples.
+    late_join: the recorder was not awaited by the run, so a writer it matched
+    after step 0 (under load, its discovery of an agent's cmd writer can lag
+    the plant's) gives only its last 64 samples before the match (TRANSIENT_LOCAL,
+    docs/interop.md): then each stream must be whole from its first recorded
+    step to the end, with no gap, and every stream must have been recorded.
+    Returns (samples seen, the latest first step of a stream)."""
     seen = set()
     with open(path) as f:
         for line_no, line in enumerate(f, 1):
@@ -83,10 +91,20 @@ def check_recording(path, telemetry, followers, with_leader):
     wanted += [("clock", 0, k) for k in range(len(telemetry) - 1)]
     if with_leader:
         wanted += [("leader", 0, k) for k in range(len(telemetry) - 1)]
+    first = {}
+    for topic, i, k in seen:
+        first[(topic, i)] = min(k, first.get((topic, i), k))
+    latest_first = 0
+    if late_join:
+        never = sorted({(topic, i) for topic, i, _ in wanted} - set(first))
+        if never:
+            fail(f"{path}: streams never recorded: {never}")
+        latest_first = max(first.values())
+        wanted = [(topic, i, k) for topic, i, k in wanted if k >= first[(topic, i)]]
     missing = [w for w in wanted if w not in seen]
     if missing:
         fail(f"{path}: {len(missing)} of {len(wanted)} samples never recorded, e.g. {missing[:5]}")
-    return len(seen)
+    return len(seen), latest_first
 
 
 a = args()
@@ -120,7 +138,7 @@ diff = compare_telemetry(os.path.join(sim_dir, "telemetry.csv"), os.path.join(ru
 if diff:
     fail("the run led by the Cyclone leader differs from kairos-sim: " + diff)
 telemetry = read_telemetry(os.path.join(run_dir, "telemetry.csv"))
-led = check_recording(recording, telemetry, N, with_leader=False)
+led, _ = check_recording(recording, telemetry, N, with_leader=False)
 
 # (a) again, beside kairos-leader: a recorder that only listens.
 run_id = new_run_id()
@@ -145,7 +163,8 @@ with open(os.path.join(a.work, "interop-listener.log"), "w") as log:
 assert_no_leftovers(run_id)
 if code != 0 or listened != 0:
     fail(f"kairos-launch exit {code}, listener exit {listened}: {launch_log[-2000:]}")
-heard = check_recording(recording, read_telemetry(os.path.join(out, "telemetry.csv")), N, with_leader=True)
-print(f"OK: the Cyclone leader's run equals kairos-sim ({len(telemetry)} rows); its {led} recorded samples and a "
-      f"listener's {heard} beside kairos-leader equal the telemetry, none missing; the listener ended "
-      f"{listener_lag:.1f} s after the run")
+heard, late = check_recording(recording, read_telemetry(os.path.join(out, "telemetry.csv")), N, with_leader=True,
+                              late_join=True)
+print(f"OK: the Cyclone leader's run equals kairos-sim ({len(telemetry)} rows); its {led} recorded samples, none "
+      f"missing, and a listener's {heard} beside kairos-leader (every stream whole from step {late} on at the latest) "
+      f"equal the telemetry; the listener ended {listener_lag:.1f} s after the run")

@@ -27,8 +27,14 @@ run_dir = os.path.join(a.work, "renewal")
 os.makedirs(run_dir, exist_ok=True)
 common = ["--scenario", os.path.join(a.scenarios, SCN), "--set", HORIZON, "--run-dir", run_dir, "--run-id", str(run_id),
           "--domain", str(a.domain), "--security", sec, "--startup-timeout", "30"]
+# Agents 2 and 4 wait for agent 3's status; with the default 5 s (+ stagger)
+# agent 2 gave up first and renewed too, and a Fast DDS 2.9 assertion
+# (StatelessWriter::matched_reader_add, c_Guid_Unknown) once aborted it in
+# that second renewal (CI, 2026-12-17). Only agent 3's renewal is under test:
+# the others wait 15 s before they would renew.
 commands = kairos_commands(a, run_dir, common, [("kairos-plant", []), ("kairos-leader", []), ("kairos-attacker", []),
-                                                 *[("kairos-agent", ["--id", str(i)]) for i in (1, 2, 4)],
+                                                 *[("kairos-agent", ["--id", str(i), "--renew-participant-after", "15"])
+                                                   for i in (1, 2, 4)],
                                                  ("kairos-agent", ["--id", "3", "--test-stall-participants", "1"])])
 logs = [path for path, _ in commands]
 t0 = time.time()
