@@ -12,10 +12,11 @@ add_library(kairos_common
   src/deadline.cpp
   src/summary.cpp
   src/files.cpp
+  src/background_file.cpp
 )
 target_include_directories(kairos_common PUBLIC include)
 target_link_libraries(kairos_common
-  PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json spdlog::spdlog
+  PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads
   PRIVATE kairos_warnings)
 target_compile_definitions(kairos_common PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
 # Code that runs once per process or per run (see kairos_cold_code): the

@@ -20,6 +20,7 @@ add_executable(kairos_unit_tests
   test_transient_plan.cpp
   test_ring_buffer.cpp
   test_recording.cpp
+  test_background_file.cpp
 )
 target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core kairos_security kairos_launch kairos_recording GTest::gtest_main kairos_warnings
                                                 kairos_cold_code)

@@ -33,6 +33,7 @@
 #include "kairos/agent/follower.hpp"
 #include "kairos/agent/policy.hpp"
 #include "kairos/agent/report.hpp"
+#include "kairos/background_file.hpp"
 #include "kairos/dds/inbox.hpp"
 #include "kairos/dds/messages.hpp"
 #include "kairos/dds/topics.hpp"
@@ -95,6 +96,7 @@ class AgentProcess {
     for (auto& n : neighbours_) inputs.push_back({&n, n.reader().topic()});
     if (leader_) inputs.push_back({leader_.get(), topics::leader_state()});
     protocol_.emplace(waiter_, step_timeouts(o), realtime_, dt, "agent " + std::to_string(id), *state_, std::move(inputs));
+    fs::create_directories(fs::path(checkpoint_path_).parent_path());
   }
 
   int run() {
@@ -109,12 +111,15 @@ class AgentProcess {
       if (!step(k)) return kExitInterrupted;  // in real time, k may jump to the newest state
     }
     write_checkpoint(steps);
+    flush_checkpoint();
     publish_report();
     long refused = state_->counters().total_rejected();
     for (const auto& n : neighbours_) refused += n.counters().total_rejected();
     if (leader_) refused += leader_->counters().total_rejected();
-    spdlog::info("finished at step {}: {} hand-over(s) accepted, {} sample(s) refused, {} step(s) skipped, {} checkpoint(s)", steps,
-                 controller_.handovers().accepted, refused, protocol_->steps_skipped(), checkpoints_written_);
+    spdlog::info("finished at step {}: {} hand-over(s) accepted, {} sample(s) refused, {} step(s) skipped, {} checkpoint(s) taken, {} written "
+                 "(at most one per {} ms)",
+                 steps, controller_.handovers().accepted, refused, protocol_->steps_skipped(), checkpoints_taken_, checkpoint_file_.written(),
+                 kCheckpointSpacing.count());
     return kExitOk;
   }
 
@@ -198,20 +203,35 @@ class AgentProcess {
   // The learned state and this incarnation's link counters: a restarted
   // agent carries them on, so refusals before a crash stay in the run's account
   // (up to the last checkpoint; what came between it and the kill is lost).
+  // The file is written on checkpoint_file_'s thread (background_file.hpp):
+  // the step goes on while the file system works.
   void write_checkpoint(long k) {
-    fs::create_directories(fs::path(checkpoint_path_).parent_path());
     auto j = controller_.checkpoint(k);
     j["bus"] = {{"links", links_json()}, {"steps_without_input", steps_without_input_}};
-    write_atomically(checkpoint_path_, j.dump() + "\n");
+    checkpoint_file_.submit(j.dump() + "\n");
     last_checkpoint_step_ = k;
-    ++checkpoints_written_;
+    ++checkpoints_taken_;
   }
 
+  // The last checkpoint on disk before the report says which step it holds.
+  void flush_checkpoint() {
+    constexpr auto kFlushTimeout = std::chrono::seconds(30);
+    if (!checkpoint_file_.flush(kFlushTimeout))
+      throw std::runtime_error("agent " + std::to_string(id_) + ": the checkpoint " + checkpoint_path_ + " was not written within 30 s");
+  }
+
+  // Due on a stored sample (a learned event) and every checkpoint period;
+  // made when the file can take it (at most every kCheckpointSpacing), so a
+  // burst of stored samples is one checkpoint of the newest state.
   void maybe_checkpoint(long k) {
     const long events = controller_.learned_events();
     if (events != last_events_ || k - last_checkpoint_step_ >= checkpoint_period_steps_) {
       last_events_ = events;
+      checkpoint_due_ = true;
+    }
+    if (checkpoint_due_ && checkpoint_file_.ready()) {
       write_checkpoint(k);
+      checkpoint_due_ = false;
     }
   }
 
@@ -327,7 +347,7 @@ class AgentProcess {
 
   nlohmann::json bus_report() {
     return {{"links", links_json()}, {"steps_without_input", steps_without_input_}, {"steps_skipped", protocol_->steps_skipped()},
-            {"checkpoints_written", checkpoints_written_}, {"participant_renewals", renewals_},
+            {"checkpoints_taken", checkpoints_taken_}, {"checkpoints_written", checkpoint_file_.written()}, {"participant_renewals", renewals_},
             {"checkpoint_last_step", last_checkpoint_step_}, {"resumed", resumed_.empty() ? nlohmann::json(nullptr) : resumed_}};
   }
 
@@ -370,8 +390,11 @@ class AgentProcess {
   std::optional<msg::Command> last_command_;
   std::vector<NeighbourStatus> nbs_;  ///< the neighbours' statuses of this step (a reused buffer)
   std::string checkpoint_path_;
+  static constexpr std::chrono::milliseconds kCheckpointSpacing{100};
+  BackgroundFile checkpoint_file_{checkpoint_path_, kCheckpointSpacing};  ///< after checkpoint_path_, which it is made from
   long checkpoint_period_steps_;
-  long last_checkpoint_step_ = -1, last_events_ = -1, checkpoints_written_ = 0, steps_without_input_ = 0;
+  long last_checkpoint_step_ = -1, last_events_ = -1, checkpoints_taken_ = 0, steps_without_input_ = 0;
+  bool checkpoint_due_ = false;  ///< learned since the last checkpoint, or its period passed
   nlohmann::json resumed_ = nlohmann::json::object();
 };
 
