@@ -186,4 +186,11 @@ if(KAIROS_BUILD_BENCH)
             --out ${CMAKE_CURRENT_BINARY_DIR}/hop-floor-quick --rounds 1 --cases paper,ring5 --transports default
             --steps 200 --domain 64)
   set_tests_properties(bench.hop_floor_quick PROPERTIES TIMEOUT 120 LABELS bench)
+  # kairos-floor's processes and Kairos's run together (same topics, types and
+  # stamps), so bench/mixed_floor.py can tell which side costs the gap.
+  add_test(NAME bench.mixed_floor_quick
+    COMMAND ${PYTHON3} ${KAIROS_SOURCE_DIR}/bench/mixed_floor.py --bin ${CMAKE_BINARY_DIR}/bin
+            --out ${CMAKE_CURRENT_BINARY_DIR}/mixed-floor-quick --rounds 1 --case paper --mixes FFF,KKK,FFK,KFF
+            --transport default --steps 200 --domain 65)
+  set_tests_properties(bench.mixed_floor_quick PROPERTIES TIMEOUT 180 LABELS bench)
 endif()

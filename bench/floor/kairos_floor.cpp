@@ -4,6 +4,9 @@
 // (plant -> agents -> neighbours -> plant) over the same transport profile,
 // but no control code, no validation, no integration, no telemetry. A run's
 // steps/s divided by the floor's is how close Kairos is to Fast DDS itself.
+// Its messages carry the stamps Kairos's checks expect (t = k dt), so a
+// floor process can stand in for a Kairos one: bench/mixed_floor.py runs,
+// e.g., Kairos's agents against the floor's plant to find which side costs.
 //
 // --hops 2 is the floor of a protocol Kairos does not have (yet): no status
 // topic; agent i reads its neighbours' state/j and cmd/j and would build
@@ -156,7 +159,7 @@ int ticker(const ProcessOptions& o, const Scenario& s, long steps, bool attacker
       return kExitPeerTimeout;
     if (stop) return kExitOk;
     for (int i = 0; i < count; ++i) {
-      m.stamp(stamp(o.run_id, k, 0.0));
+      m.stamp(stamp(o.run_id, k, static_cast<double>(k) * s.time.dt));
       if constexpr (std::is_same_v<M, msg::Attack>) m.follower(static_cast<uint16_t>(i + 1));
       out[static_cast<std::size_t>(i)]->write(m);
     }
@@ -229,7 +232,7 @@ int run_agent(const ProcessOptions& o, const Scenario& s, long steps, int id, in
             },
             after(k == 0 ? o.startup_timeout_s : o.step_timeout_s), &stop_requested()))
       return kExitPeerTimeout;
-    if (status) sm.stamp(stamp(o.run_id, k, 0.0)), status->write(sm);
+    if (status) sm.stamp(stamp(o.run_id, k, static_cast<double>(k) * s.time.dt)), status->write(sm);
     std::vector<std::optional<msg::Status>> got(nbs.size());
     std::optional<msg::LeaderState> got_l;
     auto complete = [&] {
@@ -246,7 +249,7 @@ int run_agent(const ProcessOptions& o, const Scenario& s, long steps, int id, in
       if (Clock::now() >= deadline || stop_requested()) return kExitPeerTimeout;
       if (status) status->write(sm);
     }
-    cm.stamp(stamp(o.run_id, k, 0.0));
+    cm.stamp(stamp(o.run_id, k, static_cast<double>(k) * s.time.dt));
     cmd->write(cm);
   }
   cmd->wait_acknowledged(std::chrono::seconds(2));
