@@ -390,7 +390,8 @@ class AgentProcess {
   std::optional<msg::Command> last_command_;
   std::vector<NeighbourStatus> nbs_;  ///< the neighbours' statuses of this step (a reused buffer)
   std::string checkpoint_path_;
-  static constexpr std::chrono::milliseconds kCheckpointSpacing{100};
+  // Wall time between checkpoints: 10 a second per agent still cost ring16 13-27 % of its lockstep steps/s (docs/benchmarks.md).
+  static constexpr std::chrono::milliseconds kCheckpointSpacing{500};
   BackgroundFile checkpoint_file_{checkpoint_path_, kCheckpointSpacing};  ///< after checkpoint_path_, which it is made from
   long checkpoint_period_steps_;
   long last_checkpoint_step_ = -1, last_events_ = -1, checkpoints_taken_ = 0, steps_without_input_ = 0;

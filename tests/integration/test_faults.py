@@ -55,7 +55,7 @@ if sd["silent_agents"] != ss["silent_agents"]:
 print(f"OK: faulty lockstep run equals kairos-sim; refused {reasons}; held {sd['messages']['held_steps']} reader-steps")
 
 # Checkpoints: the last one on disk holds the last step; files are written at
-# most every 0.1 s of wall time (docs/faults.md), one of the newest state.
+# most every 0.5 s of wall time (docs/faults.md), one of the newest state.
 for i, ag in enumerate(sd["agents"], start=1):
     bus = ag["bus"]
     with open(os.path.join(dist, "checkpoints", f"agent-{i}.json")) as f:
@@ -63,9 +63,9 @@ for i, ag in enumerate(sd["agents"], start=1):
     if on_disk["step"] != bus["checkpoint_last_step"] or bus["checkpoint_last_step"] != sd["steps"]:
         fail(f"agent {i}: checkpoint on disk of step {on_disk['step']}, last taken {bus['checkpoint_last_step']}, run of {sd['steps']} steps")
     wall = sd["steps"] / sd["steps_per_second"]
-    if not 1 <= bus["checkpoints_written"] <= bus["checkpoints_taken"] or bus["checkpoints_taken"] > wall / 0.1 + 3:
+    if not 1 <= bus["checkpoints_written"] <= bus["checkpoints_taken"] or bus["checkpoints_taken"] > wall / 0.5 + 3:
         fail(f"agent {i}: {bus['checkpoints_taken']} checkpoints taken, {bus['checkpoints_written']} written in {wall:.1f} s "
-             "(at most one per 0.1 s expected)")
+             "(at most one per 0.5 s expected)")
 print(f"OK: every agent's last checkpoint holds step {sd['steps']}; checkpoints taken "
       f"{[ag['bus']['checkpoints_taken'] for ag in sd['agents']]} in {sd['steps'] / sd['steps_per_second']:.1f} s")
 
