@@ -24,17 +24,7 @@ import tempfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 from hop_floor import scenario_of  # noqa: E402
-from run import kill_run, sh  # noqa: E402
-
-
-def followers_and_attacker(a, scenario):
-    out = os.path.join(a.out, "sim-probe")
-    sh([os.path.join(a.bin, "kairos-sim"), "--scenario", scenario, "--out", out, "--no-plots", "-q", "--set", "time.horizon=0.01"],
-       timeout=60)
-    with open(os.path.join(out, "summary.json")) as f:
-        n = len(json.load(f)["agents"])
-    with open(scenario) as f:
-        return n, "attacks:" in f.read()
+from run import kill_run, process_set  # noqa: E402
 
 
 def run_mix(a, mix, scenario, n, has_attacker, logs):
@@ -98,7 +88,7 @@ def main():
     a.out = a.out or tempfile.mkdtemp(prefix="kairos-mixed-floor-")
     os.makedirs(a.out, exist_ok=True)
     scenario = scenario_of(a.case, a.out)
-    n, has_attacker = followers_and_attacker(a, scenario)
+    n, has_attacker = process_set(a, scenario)
     rate = {m: [] for m in mixes}
     for r in range(a.rounds):
         for m in (mixes if r % 2 == 0 else mixes[::-1]):

@@ -96,15 +96,21 @@ def launch(a, scenario, out, extra, timeout, sample_rss=False):
     return json.load(open(os.path.join(out, "summary.json"))), samples
 
 
+def process_set(a, scenario):
+    """(followers, has an attacker) of SCENARIO, from a 0.01 s kairos-sim run."""
+    sh([os.path.join(a.bin, "kairos-sim"), "--scenario", scenario, "--out", os.path.join(a.out, "tmp-floor-sim"),
+        "--no-plots", "-q", "--set", "time.horizon=0.01"], timeout=60)
+    with open(os.path.join(a.out, "tmp-floor-sim", "summary.json")) as f:
+        n = len(json.load(f)["agents"])
+    with open(scenario) as f:
+        return n, "attacks:" in f.read()
+
+
 def floor(a, scenario, steps, transport, timeout, logs, extra=()):
     """Runs kairos-floor with the scenario's process set (EXTRA: more options for
     every process, e.g. --hops 2); returns the plant's JSON. Each process's
     stderr goes to LOGS/<role>.log."""
-    sh([os.path.join(a.bin, "kairos-sim"), "--scenario", scenario, "--out", os.path.join(a.out, "tmp-floor-sim"),
-        "--no-plots", "-q", "--set", "time.horizon=0.01"], timeout=60)
-    summary = json.load(open(os.path.join(a.out, "tmp-floor-sim", "summary.json")))
-    n = len(summary["agents"])
-    has_attacker = "attacks:" in open(scenario).read()
+    n, has_attacker = process_set(a, scenario)
     run_id = random.randrange(1, 2**62)
     common = ["--scenario", scenario, "--run-id", str(run_id), "--domain", str(a.domain), "--transport", transport,
               "--steps", str(steps), "--run-dir", a.out, *extra]

@@ -50,6 +50,7 @@ TEST(BackgroundFile, WritesTheNewestSubmission) {
   ASSERT_TRUE(f.flush(10s));
   EXPECT_EQ(read(d / "c.json"), numbered(49));
   EXPECT_GE(f.written(), 1);
+  EXPECT_EQ(f.submitted(), 50);
   EXPECT_EQ(f.written() + f.superseded(), 50);  // each submission either written or replaced
   EXPECT_FALSE(fs::exists(d / "c.json.tmp"));
   fs::remove_all(d);

@@ -118,7 +118,7 @@ class AgentProcess {
     if (leader_) refused += leader_->counters().total_rejected();
     spdlog::info("finished at step {}: {} hand-over(s) accepted, {} sample(s) refused, {} step(s) skipped, {} checkpoint(s) taken, {} written "
                  "(at most one per {} ms)",
-                 steps, controller_.handovers().accepted, refused, protocol_->steps_skipped(), checkpoints_taken_, checkpoint_file_.written(),
+                 steps, controller_.handovers().accepted, refused, protocol_->steps_skipped(), checkpoint_file_.submitted(), checkpoint_file_.written(),
                  kCheckpointSpacing.count());
     return kExitOk;
   }
@@ -210,14 +210,14 @@ class AgentProcess {
     j["bus"] = {{"links", links_json()}, {"steps_without_input", steps_without_input_}};
     checkpoint_file_.submit(j.dump() + "\n");
     last_checkpoint_step_ = k;
-    ++checkpoints_taken_;
   }
 
   // The last checkpoint on disk before the report says which step it holds.
   void flush_checkpoint() {
     constexpr auto kFlushTimeout = std::chrono::seconds(30);
     if (!checkpoint_file_.flush(kFlushTimeout))
-      throw std::runtime_error("agent " + std::to_string(id_) + ": the checkpoint " + checkpoint_path_ + " was not written within 30 s");
+      throw std::runtime_error("agent " + std::to_string(id_) + ": the checkpoint " + checkpoint_path_ + " was not written within " +
+                               std::to_string(kFlushTimeout.count()) + " s");
   }
 
   // Due on a stored sample (a learned event) and every checkpoint period;
@@ -347,7 +347,7 @@ class AgentProcess {
 
   nlohmann::json bus_report() {
     return {{"links", links_json()}, {"steps_without_input", steps_without_input_}, {"steps_skipped", protocol_->steps_skipped()},
-            {"checkpoints_taken", checkpoints_taken_}, {"checkpoints_written", checkpoint_file_.written()}, {"participant_renewals", renewals_},
+            {"checkpoints_taken", checkpoint_file_.submitted()}, {"checkpoints_written", checkpoint_file_.written()}, {"participant_renewals", renewals_},
             {"checkpoint_last_step", last_checkpoint_step_}, {"resumed", resumed_.empty() ? nlohmann::json(nullptr) : resumed_}};
   }
 
@@ -390,11 +390,11 @@ class AgentProcess {
   std::optional<msg::Command> last_command_;
   std::vector<NeighbourStatus> nbs_;  ///< the neighbours' statuses of this step (a reused buffer)
   std::string checkpoint_path_;
-  // Wall time between checkpoints: 10 a second per agent still cost ring16 13-27 % of its lockstep steps/s (docs/benchmarks.md).
+  // Wall time between checkpoints: ring16's lockstep ran 1.13-1.28x as fast with 0.5 s as with 0.1 s (docs/benchmarks.md).
   static constexpr std::chrono::milliseconds kCheckpointSpacing{500};
   BackgroundFile checkpoint_file_{checkpoint_path_, kCheckpointSpacing};  ///< after checkpoint_path_, which it is made from
   long checkpoint_period_steps_;
-  long last_checkpoint_step_ = -1, last_events_ = -1, checkpoints_taken_ = 0, steps_without_input_ = 0;
+  long last_checkpoint_step_ = -1, last_events_ = -1, steps_without_input_ = 0;
   bool checkpoint_due_ = false;  ///< learned since the last checkpoint, or its period passed
   nlohmann::json resumed_ = nlohmann::json::object();
 };

@@ -36,6 +36,7 @@ void BackgroundFile::submit(std::string text) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     rethrow_failure();
+    ++submitted_;
     if (waiting_) ++superseded_;
     waiting_ = std::move(text);
   }
@@ -56,6 +57,11 @@ bool BackgroundFile::flush(std::chrono::milliseconds timeout) {
 bool BackgroundFile::ready() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return !waiting_ && !writing_ && std::chrono::steady_clock::now() >= next_write_;
+}
+
+long BackgroundFile::submitted() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return submitted_;
 }
 
 long BackgroundFile::written() const {

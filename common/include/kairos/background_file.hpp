@@ -46,6 +46,7 @@ class BackgroundFile {
   bool ready() const;
 
   const std::string& path() const { return path_; }
+  long submitted() const;   ///< submissions so far
   long written() const;     ///< submissions written to the file
   long superseded() const;  ///< submissions replaced by a newer one before their write began
 
@@ -61,7 +62,7 @@ class BackgroundFile {
   std::optional<std::string> waiting_;
   bool writing_ = false, stopping_ = false, urgent_ = false;  ///< urgent_: a flush waits, skip the interval
   std::chrono::steady_clock::time_point next_write_{};  ///< the earliest start of the next write
-  long written_ = 0, superseded_ = 0;
+  long submitted_ = 0, written_ = 0, superseded_ = 0;
   std::exception_ptr failure_;
   std::thread thread_;  ///< last: it starts once the members above exist
 };
