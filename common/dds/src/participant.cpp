@@ -238,6 +238,17 @@ fdds::DataWriter* Participant::create_writer(const std::string& name, const std:
   // samples, and a reader acknowledges on a heartbeat: Fast DDS's default
   // period (3 s) stalled a replay for seconds; 20 ms keeps it moving.
   if (kind == TopicKind::Replay) q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 20000000);
+  // A Stream writer's history (keep last 64) is full from step 64 on, and
+  // Fast DDS 2.9 then adds a heartbeat to every sample it sends, which every
+  // reader answers with an ACKNACK: about 6 more deliveries a paper step
+  // beside its 26 samples. Without them the floor ran 1.24x as fast
+  // (docs/benchmarks.md). Readers acknowledge on a periodic heartbeat
+  // instead, every 50 ms; a lost sample is then found within 50 ms, before
+  // the step protocol's 100 ms repeat.
+  if (kind == TopicKind::Stream) {
+    q.reliable_writer_qos().disable_heartbeat_piggyback = true;
+    q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 50000000);
+  }
   auto* w = publisher_->create_datawriter(topic(name, type), q, &signal_);
   if (!w) throw TransportError("cannot create a writer on " + name + " (not permitted, or bad QoS)");
   return w;
