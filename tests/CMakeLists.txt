@@ -102,6 +102,11 @@ add_test(NAME it.lockstep_equals_sim.baseline
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 12 --scenario paper-baseline.yaml)
 add_test(NAME it.lockstep_equals_sim.baseline_udp
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 46 --scenario paper-baseline.yaml --transport udp)
+# Over a namespace's loopback that drops 1 % of the UDP datagrams (DDS-level
+# loss, which the bus fault model does not make): still equal, value for value.
+add_test(NAME it.lockstep_equals_sim.lossy_udp
+  COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 47 --scenario paper-baseline.yaml --transport udp
+          --drop 0.01 --horizon 8)
 add_test(NAME it.lockstep_equals_sim.directed_ring5
   COMMAND ${PYTHON3} ${IT}/test_lockstep_equals_sim.py ${IT_ARGS} --domain 13 --scenario directed-ring5.yaml)
 # 20 s of the paper's 60 (up to T_p = 20 s): a secure lockstep run is 0.4x as fast
@@ -164,7 +169,7 @@ endif()
 set_tests_properties(
   it.lockstep_equals_sim.paper.s0.5 it.lockstep_equals_sim.paper.s1 it.lockstep_equals_sim.paper.s1.5
   it.lockstep_equals_sim.paper.s2 it.lockstep_equals_sim.paper.s2.5 it.lockstep_equals_sim.baseline it.lockstep_equals_sim.learned it.lockstep_equals_sim.planned
-  it.lockstep_equals_sim.baseline_udp it.lockstep_equals_sim.directed_ring5 it.lockstep_equals_sim.paper_secure it.security
+  it.lockstep_equals_sim.baseline_udp it.lockstep_equals_sim.lossy_udp it.lockstep_equals_sim.directed_ring5 it.lockstep_equals_sim.paper_secure it.security
   it.discovery_graph.paper
   it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo it.lost_sample_recovery it.participant_renewal it.faults it.netns
   PROPERTIES TIMEOUT 300 LABELS integration)

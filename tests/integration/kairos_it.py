@@ -123,12 +123,13 @@ def kill_agent_by_hand(run_id, out, i, wait, settle=3.0):
 
 
 class Launch:
-    """kairos-launch in the background, killed (with its children) on exit."""
+    """kairos-launch in the background, killed (with its children) on exit.
+    PREFIX goes before it (e.g. ip netns exec NAME)."""
 
-    def __init__(self, a, scenario, out, run_id, extra=()):
+    def __init__(self, a, scenario, out, run_id, extra=(), prefix=()):
         self.run_id = run_id
         self.out = out
-        cmd = [os.path.join(a.bin, "kairos-launch"), "--scenario", os.path.join(a.scenarios, scenario),
+        cmd = [*prefix, os.path.join(a.bin, "kairos-launch"), "--scenario", os.path.join(a.scenarios, scenario),
                "--out", out, "--run-id", str(run_id), "--domain", str(a.domain), "--no-plots", *extra]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
