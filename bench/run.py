@@ -219,7 +219,12 @@ def main():
     p.add_argument("--long", action="store_true", help="also a 10-minute real-time run for memory growth")
     p.add_argument("--domain", type=int, default=60)
     p.add_argument("--skip", default="", help="comma-separated parts to skip: micro,floor,realtime,security")
+    p.add_argument("--rounds", type=int, default=1,
+                   help="floor: rounds per case, the floor and Kairos alternating which goes first; the table gives "
+                        "medians and the range of the per-round ratios (one run moves a case by about 0.15 on a 2-core host)")
     a = p.parse_args()
+    if a.rounds < 1:
+        p.error("--rounds must be at least 1")
     os.makedirs(a.out, exist_ok=True)
     skip = set(filter(None, a.skip.split(",")))
     result = {"quick": a.quick, "machine": {"cores": os.cpu_count()}, "started": time.strftime("%Y-%m-%d %H:%M:%S")}
@@ -242,31 +247,52 @@ def main():
         for name, path, n in cases:
             steps = 200 if a.quick else max(300, 6000 // n)
             for tr in transports:
-                print(f"lockstep {name} {tr}: {steps} steps ...", flush=True)
+                print(f"lockstep {name} {tr}: {steps} steps, {a.rounds} round(s) ...", flush=True)
                 # A failed pair (a Fast DDS abort under load, seen at 35 processes) is run again, up to 3
-                # attempts, and counted; a case that fails 3 times is recorded with its error.
-                errors = []
-                for attempt in range(3):
-                    try:
-                        fl = floor(a, path, steps, tr, timeout=600,
-                                   logs=os.path.join(a.out, "floor-logs", f"{name}-{tr}-attempt-{attempt + 1}"))
-                        ks, _ = launch(a, path, os.path.join(a.out, f"run-{name}-{tr}"),
-                                       ["--transport", tr, "--set", f"time.horizon={steps * 0.01:g}"], timeout=900)
+                # attempts, and counted; a case that fails 3 times is recorded with its error. With
+                # several rounds, the floor and Kairos alternate which goes first.
+                errors, floors, kairos = [], [], []
+                for r in range(a.rounds):
+                    for attempt in range(3):
+                        try:
+                            def run_floor():
+                                return floor(a, path, steps, tr, timeout=600, logs=os.path.join(
+                                    a.out, "floor-logs", f"{name}-{tr}-round-{r + 1}-attempt-{attempt + 1}"))
+
+                            def run_kairos():
+                                return launch(a, path, os.path.join(a.out, f"run-{name}-{tr}"),
+                                              ["--transport", tr, "--set", f"time.horizon={steps * 0.01:g}"], timeout=900)[0]
+                            if r % 2 == 0:
+                                fl = run_floor()
+                                ks = run_kairos()
+                            else:
+                                ks = run_kairos()
+                                fl = run_floor()
+                            floors.append(fl), kairos.append(ks)
+                            break
+                        except RuntimeError as e:
+                            errors.append(str(e)[:600])
+                            print(f"  attempt {attempt + 1} failed: {str(e).splitlines()[0]}", flush=True)
+                    if len(floors) <= r:
                         break
-                    except RuntimeError as e:
-                        errors.append(str(e)[:600])
-                        print(f"  attempt {attempt + 1} failed: {str(e).splitlines()[0]}", flush=True)
-                if len(errors) == 3:
+                if len(floors) < a.rounds:
                     rows.append({"case": name, "followers": n, "transport": tr, "steps": steps, "failed": errors})
                     continue
+                fs = [f["steps_per_second"] for f in floors]
+                kss = [k["steps_per_second"] for k in kairos]
+                fl = sorted(floors, key=lambda f: f["steps_per_second"])[len(floors) // 2]  # the median round's ticks
                 rows.append({"case": name, "followers": n, "processes": fl["processes"], "transport": tr, "steps": steps,
-                             "failed_attempts": errors,
-                             "floor_steps_per_s": fl["steps_per_second"], "floor_tick_ms_p50": fl["tick_ms_p50"],
+                             "failed_attempts": errors, "rounds": a.rounds,
+                             "floor_steps_per_s": median(fs), "floor_steps_per_s_rounds": fs,
+                             "floor_tick_ms_p50": fl["tick_ms_p50"],
                              "floor_tick_ms_p99": fl["tick_ms_p99"], "floor_discovery_s": fl["discovery_s"],
-                             "kairos_steps_per_s": ks["steps_per_second"],
-                             "ratio": ks["steps_per_second"] / fl["steps_per_second"],
-                             "kairos_first_step_s": ks.get("launch_to_first_step_s"),
-                             "kairos_repeats": ks.get("messages", {}).get("step_repeats")})
+                             "kairos_steps_per_s": median(kss), "kairos_steps_per_s_rounds": kss,
+                             "ratio": median(kss) / median(fs),
+                             "ratio_rounds": [k / f for k, f in zip(kss, fs)],
+                             "kairos_first_step_s": kairos[-1].get("launch_to_first_step_s"),
+                             "kairos_repeats": kairos[-1].get("messages", {}).get("step_repeats")})
+                result["lockstep"] = rows  # what is measured so far survives a crash or an interrupt
+                json.dump(result, open(os.path.join(a.out, "bench.json"), "w"), indent=2)
         result["lockstep"] = rows
 
     if "realtime" not in skip:
@@ -330,15 +356,21 @@ def markdown(r):
             L.append(f"| {k} | {v['real_time']:.3f} {v['unit']} |")
         L.append("")
     if "lockstep" in r:
-        L += ["| case | followers | processes | transport | floor steps/s | Kairos steps/s | Kairos / floor | floor tick p50/p99 [ms] | first step [s] |",
-              "|---|---|---|---|---|---|---|---|---|"]
+        rounds = max((x.get("rounds", 1) for x in r["lockstep"]), default=1)
+        if rounds > 1:
+            L += [f"Medians of {rounds} rounds per case (the floor and Kairos alternating which goes first); "
+                  "the ratio is of the medians, beside the range of the per-round ratios.", ""]
+        L += ["| case | followers | processes | transport | floor steps/s | Kairos steps/s | Kairos / floor | "
+              "per-round ratios | floor tick p50/p99 [ms] | first step [s] |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
         for x in r["lockstep"]:
             if "failed" in x:
-                L.append(f"| {x['case']} | {x['followers']} | | {x['transport']} | FAILED 3 times: {x['failed'][-1].splitlines()[0]} | | | | |")
+                L.append(f"| {x['case']} | {x['followers']} | | {x['transport']} | FAILED 3 times: {x['failed'][-1].splitlines()[0]} | | | | | |")
                 continue
+            rr = x.get("ratio_rounds", [x["ratio"]])
             L.append(f"| {x['case']} | {x['followers']} | {x['processes']} | {x['transport']} | {x['floor_steps_per_s']:.0f} | "
-                     f"{x['kairos_steps_per_s']:.0f} | {x['ratio']:.2f} | {x['floor_tick_ms_p50']:.2f} / {x['floor_tick_ms_p99']:.2f} | "
-                     f"{x['kairos_first_step_s']:.2f} |")
+                     f"{x['kairos_steps_per_s']:.0f} | {x['ratio']:.2f} | {min(rr):.2f}–{max(rr):.2f} | "
+                     f"{x['floor_tick_ms_p50']:.2f} / {x['floor_tick_ms_p99']:.2f} | {x['kairos_first_step_s']:.2f} |")
         retried = [f"{x['case']} {x['transport']} ({len(x['failed_attempts'])})" for x in r["lockstep"] if x.get("failed_attempts")]
         if retried:
             L += ["", "Retried after a failed attempt (count): " + ", ".join(retried) + "; errors in bench.json."]

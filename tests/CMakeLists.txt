@@ -123,6 +123,7 @@ add_test(NAME it.process_faults COMMAND ${PYTHON3} ${IT}/test_process_faults.py 
 add_test(NAME it.concurrent_runs COMMAND ${PYTHON3} ${IT}/test_concurrent_runs.py ${IT_ARGS} --domain 17)
 add_test(NAME it.echo COMMAND ${PYTHON3} ${IT}/test_echo.py ${IT_ARGS} --domain 18)
 add_test(NAME it.lost_sample_recovery COMMAND ${PYTHON3} ${IT}/test_lost_sample_recovery.py ${IT_ARGS} --domain 20)
+add_test(NAME it.unacknowledged_teardown COMMAND ${PYTHON3} ${IT}/test_unacknowledged_teardown.py ${IT_ARGS} --domain 48)
 # A stalled secure startup: an agent renews its participant (one attempt, no launcher).
 add_test(NAME it.participant_renewal COMMAND ${PYTHON3} ${IT}/test_participant_renewal.py ${IT_ARGS} --domain 33)
 # 30 s of the paper's 60: past the deadline (T_p = 20 s), and it runs serially (CI time).
@@ -171,7 +172,7 @@ set_tests_properties(
   it.lockstep_equals_sim.paper.s2 it.lockstep_equals_sim.paper.s2.5 it.lockstep_equals_sim.baseline it.lockstep_equals_sim.learned it.lockstep_equals_sim.planned
   it.lockstep_equals_sim.baseline_udp it.lockstep_equals_sim.lossy_udp it.lockstep_equals_sim.directed_ring5 it.lockstep_equals_sim.paper_secure it.security
   it.discovery_graph.paper
-  it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo it.lost_sample_recovery it.participant_renewal it.faults it.netns
+  it.discovery_graph.directed_ring5 it.process_faults it.concurrent_runs it.echo it.lost_sample_recovery it.unacknowledged_teardown it.participant_renewal it.faults it.netns
   PROPERTIES TIMEOUT 300 LABELS integration)
 # Timing-sensitive: alone on the machine.
 set_tests_properties(it.realtime_100hz it.crash_realtime it.realtime_under_load PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS integration)

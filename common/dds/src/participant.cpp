@@ -11,6 +11,7 @@
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
@@ -127,12 +128,31 @@ Participant::Participant(const ParticipantOptions& o) : options_(o) {
 
 namespace {
 std::atomic<int> g_quietly_left{0};
+std::atomic<int> g_writers_kept{0};
 }  // namespace
 
 int quietly_left_participants() { return g_quietly_left.load(); }
+int participants_left_with_writers() { return g_writers_kept.load(); }
 
 Participant::~Participant() {
   if (!participant_) return;
+  if (options_.leave_quietly && !all_writers_acknowledged()) {
+    // A writer that some matched reader has not acknowledged keeps its
+    // periodic heartbeat running, and Fast DDS 2.9 deletes a writer by
+    // releasing its history's samples one lock at a time while that
+    // heartbeat may still fire between two of them: it then walks a
+    // history of released samples and spins for good (seen once in a
+    // benchmark's 90 floor runs, with a Stream heartbeat every 50 ms). So
+    // the writers stay, with the participant, until the process ends; the
+    // readers go, so peers still see them unmatched at once.
+    spdlog::info("{}: leaving with its writers kept: a reader has not acknowledged everything (docs/runtime.md)",
+                 options_.name);
+    subscriber_->delete_contained_entities();
+    participant_->set_listener(nullptr);
+    ++g_quietly_left;
+    ++g_writers_kept;
+    return;
+  }
   participant_->delete_contained_entities();
   if (options_.leave_quietly) {
     // No dispose: the DDS participant stays until the process ends (participant.hpp).
@@ -260,6 +280,18 @@ fdds::DataReader* Participant::create_reader(const std::string& name, const std:
   auto* r = subscriber_->create_datareader(topic(name, type), q, &signal_);
   if (!r) throw TransportError("cannot create a reader on " + name + " (not permitted, or bad QoS)");
   return r;
+}
+
+bool Participant::all_writers_acknowledged() {
+  // Each writer asked on its own: the publisher's wait_for_acknowledgments
+  // subtracts each writer's time from the timeout and, given none, reports
+  // a timeout after the first writer whatever the others' state.
+  std::vector<fdds::DataWriter*> writers;
+  if (!publisher_ || !publisher_->get_datawriters(writers)) return true;
+  return std::all_of(writers.begin(), writers.end(), [](fdds::DataWriter* w) {
+    return w->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 0)) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  });
 }
 
 bool Participant::wait_acknowledged(std::chrono::milliseconds timeout) {

@@ -89,8 +89,9 @@ struct ParticipantOptions {
   bool leave_quietly = false;
 };
 
-/// Fast DDS's reliable-writer heartbeat period (its default, kept for every
-/// topic but replays): the longest a lost last sample waits for its repair.
+/// Fast DDS's reliable-writer heartbeat period (its default, kept for the
+/// Latest and Report topics; Stream writers send one every 50 ms, replays
+/// every 20 ms): the longest a lost last sample waits for its repair.
 inline constexpr std::chrono::milliseconds kHeartbeatPeriod{3000};
 
 /// How long a run process waits at its end for every reader to acknowledge
@@ -106,6 +107,9 @@ inline eprosima::fastrtps::Duration_t to_dds_duration(std::chrono::milliseconds 
 
 /// How many participants left quietly and are still open (see leave_quietly).
 int quietly_left_participants();
+/// Of those, how many kept their writers: some reader had not acknowledged
+/// everything when the participant was destroyed (~Participant says why).
+int participants_left_with_writers();
 
 /// The transport failed (a participant, topic or endpoint could not be
 /// created): what() says which and why.
@@ -252,6 +256,8 @@ class Participant {
   /// lost on the wire is re-sent only after the writer's next periodic
   /// heartbeat, up to kHeartbeatPeriod later.
   bool wait_acknowledged(std::chrono::milliseconds timeout);
+  /// True when every matched reader acknowledged everything written (no wait).
+  bool all_writers_acknowledged();
 
   eprosima::fastdds::dds::DomainParticipant* native() { return participant_; }
   const ParticipantOptions& options() const { return options_; }
