@@ -143,7 +143,10 @@ def floor(a, scenario, steps, transport, timeout, logs, extra=()):
     bad = [(" ".join(r), p.returncode) for r, p in zip([["plant"]] + roles, procs) if p.returncode != 0]
     if bad:
         raise RuntimeError(f"kairos-floor exited badly: {bad} (stderr in {logs})")
-    res = json.loads(out.strip().splitlines()[-1])
+    lines = [x for x in out.strip().splitlines() if x.startswith("{")]  # its log lines go to stdout too
+    if not lines:
+        raise RuntimeError(f"kairos-floor's plant printed no result (stderr in {logs}): {out[-600:]}")
+    res = json.loads(lines[-1])
     res["processes"] = len(procs)
     return res
 
@@ -219,6 +222,7 @@ def main():
     p.add_argument("--long", action="store_true", help="also a 10-minute real-time run for memory growth")
     p.add_argument("--domain", type=int, default=60)
     p.add_argument("--skip", default="", help="comma-separated parts to skip: micro,floor,realtime,security")
+    p.add_argument("--cases", default="", help="floor: only these comma-separated cases (paper, ring4, random8, ...)")
     p.add_argument("--rounds", type=int, default=1,
                    help="floor: rounds per case, the floor and Kairos alternating which goes first; the table gives "
                         "medians and the range of the per-round ratios (one run moves a case by about 0.15 on a 2-core host)")
@@ -244,7 +248,13 @@ def main():
                 cases.append((f"{g}{n}", path, n))
         transports = ["default"] if a.quick else ["shm", "udp"]
         rows = []
+        wanted = set(filter(None, a.cases.split(",")))
+        unknown = wanted - {name for name, _, _ in cases}
+        if unknown:
+            p.error(f"--cases: no case {', '.join(sorted(unknown))} (there are {', '.join(c[0] for c in cases)})")
         for name, path, n in cases:
+            if wanted and name not in wanted:
+                continue
             steps = 200 if a.quick else max(300, 6000 // n)
             for tr in transports:
                 print(f"lockstep {name} {tr}: {steps} steps, {a.rounds} round(s) ...", flush=True)

@@ -118,7 +118,9 @@ int plant(const ProcessOptions& o, const Scenario& s, long steps) {
   const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
   c.action(msg::CLOCK_STOP);
   clock->write(c);
-  p.wait_acknowledged(kEndOfRunAcknowledgment);  // as Kairos's plant (acknowledge_before_leaving)
+  // No wait for acknowledgment: staying on while the agents' participants
+  // expire (they leave quietly) met Fast DDS 2.9's teardown deadlock
+  // (docs/benchmarks.md); ~Participant keeps unacknowledged writers.
   std::sort(tick_ms.begin(), tick_ms.end());
   nlohmann::json j{{"steps", steps},
                    {"seconds", secs},
