@@ -24,7 +24,7 @@ import tempfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 from hop_floor import scenario_of  # noqa: E402
-from run import kill_run, process_set  # noqa: E402
+from run import kill_run, plant_result, process_set  # noqa: E402
 
 
 def run_mix(a, mix, scenario, n, has_attacker, logs):
@@ -55,7 +55,7 @@ def run_mix(a, mix, scenario, n, has_attacker, logs):
         if mix[0] == "K":
             with open(os.path.join(logs, "summary.json")) as f:
                 return json.load(f)["steps_per_second"]
-        return json.loads(stdout.strip().splitlines()[-1])["steps_per_second"]
+        return plant_result(stdout, logs)["steps_per_second"]
     except subprocess.TimeoutExpired as e:
         raise RuntimeError(f"{mix}: no result within {a.timeout} s (logs in {logs})") from e
     finally:

@@ -106,6 +106,15 @@ def process_set(a, scenario):
         return n, "attacks:" in f.read()
 
 
+def plant_result(stdout, logs):
+    """The JSON line kairos-floor's plant prints at its end: the last line
+    that is one (its log lines, e.g. on leaving, go to stdout too)."""
+    lines = [x for x in stdout.strip().splitlines() if x.startswith("{")]
+    if not lines:
+        raise RuntimeError(f"kairos-floor's plant printed no result (logs in {logs}): {stdout[-600:]}")
+    return json.loads(lines[-1])
+
+
 def floor(a, scenario, steps, transport, timeout, logs, extra=()):
     """Runs kairos-floor with the scenario's process set (EXTRA: more options for
     every process, e.g. --hops 2); returns the plant's JSON. Each process's
@@ -143,10 +152,7 @@ def floor(a, scenario, steps, transport, timeout, logs, extra=()):
     bad = [(" ".join(r), p.returncode) for r, p in zip([["plant"]] + roles, procs) if p.returncode != 0]
     if bad:
         raise RuntimeError(f"kairos-floor exited badly: {bad} (stderr in {logs})")
-    lines = [x for x in out.strip().splitlines() if x.startswith("{")]  # its log lines go to stdout too
-    if not lines:
-        raise RuntimeError(f"kairos-floor's plant printed no result (stderr in {logs}): {out[-600:]}")
-    res = json.loads(lines[-1])
+    res = plant_result(out, logs)
     res["processes"] = len(procs)
     return res
 
