@@ -128,11 +128,9 @@ Participant::Participant(const ParticipantOptions& o) : options_(o) {
 
 namespace {
 std::atomic<int> g_quietly_left{0};
-std::atomic<int> g_writers_kept{0};
 }  // namespace
 
 int quietly_left_participants() { return g_quietly_left.load(); }
-int participants_left_with_writers() { return g_writers_kept.load(); }
 
 Participant::~Participant() {
   if (!participant_) return;
@@ -150,7 +148,6 @@ Participant::~Participant() {
     subscriber_->delete_contained_entities();
     participant_->set_listener(nullptr);
     ++g_quietly_left;
-    ++g_writers_kept;
     return;
   }
   participant_->delete_contained_entities();

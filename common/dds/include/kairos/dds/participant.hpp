@@ -107,9 +107,6 @@ inline eprosima::fastrtps::Duration_t to_dds_duration(std::chrono::milliseconds 
 
 /// How many participants left quietly and are still open (see leave_quietly).
 int quietly_left_participants();
-/// Of those, how many kept their writers: some reader had not acknowledged
-/// everything when the participant was destroyed (~Participant says why).
-int participants_left_with_writers();
 
 /// The transport failed (a participant, topic or endpoint could not be
 /// created): what() says which and why.
