@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Kairos benchmark suite. Writes OUT/bench.json and OUT/bench.md.
 
-    run.py --bin BUILD/bin --out DIR [--quick] [--long]
+    run.py --bin BUILD/bin --out DIR [--quick] [--long] [--skip PARTS]
+           [--rounds N] [--cases paper,ring8,...]
 
   micro     Google Benchmark: one agent step (learning, replay stack of 80),
             one plant step, scenario load, 60 s kairos-sim runs
@@ -268,22 +269,25 @@ def main():
                 # attempts, and counted; a case that fails 3 times is recorded with its error. With
                 # several rounds, the floor and Kairos alternate which goes first.
                 errors, floors, kairos = [], [], []
+
+                def pair(r, attempt):
+                    """One round: (floor's result, Kairos's summary), the floor first in even rounds."""
+                    def run_floor():
+                        return floor(a, path, steps, tr, timeout=600, logs=os.path.join(
+                            a.out, "floor-logs", f"{name}-{tr}-round-{r + 1}-attempt-{attempt + 1}"))
+
+                    def run_kairos():
+                        return launch(a, path, os.path.join(a.out, f"run-{name}-{tr}"),
+                                      ["--transport", tr, "--set", f"time.horizon={steps * 0.01:g}"], timeout=900)[0]
+                    if r % 2 == 0:
+                        fl = run_floor()
+                        return fl, run_kairos()
+                    ks = run_kairos()
+                    return run_floor(), ks
                 for r in range(a.rounds):
                     for attempt in range(3):
                         try:
-                            def run_floor():
-                                return floor(a, path, steps, tr, timeout=600, logs=os.path.join(
-                                    a.out, "floor-logs", f"{name}-{tr}-round-{r + 1}-attempt-{attempt + 1}"))
-
-                            def run_kairos():
-                                return launch(a, path, os.path.join(a.out, f"run-{name}-{tr}"),
-                                              ["--transport", tr, "--set", f"time.horizon={steps * 0.01:g}"], timeout=900)[0]
-                            if r % 2 == 0:
-                                fl = run_floor()
-                                ks = run_kairos()
-                            else:
-                                ks = run_kairos()
-                                fl = run_floor()
+                            fl, ks = pair(r, attempt)
                             floors.append(fl), kairos.append(ks)
                             break
                         except RuntimeError as e:

@@ -139,8 +139,8 @@ Participant::~Participant() {
     // periodic heartbeat running, and Fast DDS 2.9 deletes a writer by
     // releasing its history's samples one lock at a time while that
     // heartbeat may still fire between two of them: it then walks a
-    // history of released samples and spins for good (seen once in a
-    // benchmark's 90 floor runs, with a Stream heartbeat every 50 ms). So
+    // history of released samples and spins for good (seen once, in the
+    // 50th floor run of a benchmark, with a Stream heartbeat every 50 ms). So
     // the writers stay, with the participant, until the process ends; the
     // readers go, so peers still see them unmatched at once.
     spdlog::info("{}: leaving with its writers kept: a reader has not acknowledged everything (docs/runtime.md)",
