@@ -30,10 +30,13 @@ common = ["--scenario", os.path.join(a.scenarios, SCN), "--set", HORIZON, "--run
 # Agents 2 and 4 wait for agent 3's status; with the default 5 s (+ stagger)
 # agent 2 gave up first and renewed too, and a Fast DDS 2.9 assertion
 # (StatelessWriter::matched_reader_add, c_Guid_Unknown) once aborted it in
-# that second renewal (CI, 2026-12-17). Only agent 3's renewal is under test:
-# the others wait 15 s before they would renew.
+# that second renewal (CI, 2026-12-17). So the others renew later, after
+# 12 s (+ stagger): agent 3 has matched by then (6.3 s in CI), and a pair
+# that Fast DDS leaves unauthenticated on its own (the plant and agent 4,
+# CI, 2026-12-17, when they never renewed) is still renewed once, with at
+# least 15 s left for the new participant.
 commands = kairos_commands(a, run_dir, common, [("kairos-plant", []), ("kairos-leader", []), ("kairos-attacker", []),
-                                                 *[("kairos-agent", ["--id", str(i), "--renew-participant-after", "15"])
+                                                 *[("kairos-agent", ["--id", str(i), "--renew-participant-after", "12"])
                                                    for i in (1, 2, 4)],
                                                  ("kairos-agent", ["--id", "3", "--test-stall-participants", "1"])])
 logs = [path for path, _ in commands]
