@@ -1,12 +1,17 @@
 // The step protocol (kairos/dds/step_protocol.hpp) driven by fake inputs on a
-// simulated clock: no DDS, no real waiting. Each case is one the integration
+// simulated clock: no DDS, no real waiting (but for finished_within, at the end). Each case is one the integration
 // tests cover with processes (lost sample, repeat, partition and rejoin,
 // dead writer, scheduled restart, timeout naming the missing peer).
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <future>
 #include <map>
+#include <memory>
 #include <set>
+#include <stdexcept>
+#include <thread>
 
 #include "kairos/dds/step_protocol.hpp"
 
@@ -427,6 +432,28 @@ TEST(RealTime, APeriodOverrunRestartsTheScheduleInsteadOfCatchingUp) {
   period.next();
   EXPECT_EQ(period.overruns(), 1);
   EXPECT_EQ(period.deadline(), w.now() + 10ms);
+}
+
+// The bound on a teardown Fast DDS can deadlock (~Participant): a work that
+// never ends is given up after its budget, a quick one is waited for, and
+// what it throws comes back.
+TEST(FinishedWithin, AWorkThatNeverEndsIsGivenUpAfterItsBudget) {
+  auto never = std::make_shared<std::promise<void>>();  // never set: the thread stays blocked, detached
+  const auto start = Clock::now();
+  EXPECT_FALSE(finished_within(100ms, [never] { never->get_future().wait(); }));
+  const auto waited = Clock::now() - start;
+  EXPECT_GE(waited, 100ms);
+  EXPECT_LT(waited, 5s);
+}
+
+TEST(FinishedWithin, AQuickWorkIsWaitedForAndItsErrorPassedOn) {
+  auto ran = std::make_shared<std::atomic<bool>>(false);
+  EXPECT_TRUE(finished_within(10s, [ran] {
+    std::this_thread::sleep_for(20ms);
+    *ran = true;
+  }));
+  EXPECT_TRUE(*ran);
+  EXPECT_THROW(finished_within(10s, [] { throw std::runtime_error("deletion failed"); }), std::runtime_error);
 }
 
 }  // namespace

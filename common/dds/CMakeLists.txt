@@ -2,7 +2,7 @@
 # end of a link under the fault model and the step protocol. No participant:
 # kairos-sim links it so that it checks and faults samples exactly as the
 # processes do, and the unit tests drive the step protocol with fakes.
-add_library(kairos_bus src/messages.cpp src/step_protocol.cpp)
+add_library(kairos_bus src/messages.cpp src/step_protocol.cpp src/wait.cpp)
 target_include_directories(kairos_bus PUBLIC include)
 target_link_libraries(kairos_bus PUBLIC kairos_idl kairos_common PRIVATE kairos_warnings)
 

@@ -27,10 +27,10 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 void register_type_objects();  // type_objects.cpp
 
-void Signal::on_data_available(fdds::DataReader*) { p_.notify(); }
-void Signal::on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus&) { p_.notify(); }
-void Signal::on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus&) { p_.notify(); }
-void Signal::on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus&) { p_.notify(); }
+void Signal::on_data_available(fdds::DataReader*) { notify(); }
+void Signal::on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus&) { notify(); }
+void Signal::on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus&) { notify(); }
+void Signal::on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus&) { notify(); }
 
 std::string profiles_file_for(const std::string& transport) {
   namespace fs = std::filesystem;
@@ -134,30 +134,44 @@ int quietly_left_participants() { return g_quietly_left.load(); }
 
 Participant::~Participant() {
   if (!participant_) return;
-  if (options_.leave_quietly && !all_writers_acknowledged()) {
-    // A writer that some matched reader has not acknowledged keeps its
-    // periodic heartbeat running, and Fast DDS 2.9 deletes a writer by
-    // releasing its history's samples one lock at a time while that
-    // heartbeat may still fire between two of them: it then walks a
-    // history of released samples and spins for good (seen once, in the
-    // 50th floor run of a benchmark, with a Stream heartbeat every 50 ms). So
-    // the writers stay, with the participant, until the process ends; the
-    // readers go, so peers still see them unmatched at once.
+  if (!options_.leave_quietly) {
+    participant_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+    return;
+  }
+  // A writer that some matched reader has not acknowledged keeps its
+  // periodic heartbeat running, and Fast DDS 2.9 deletes a writer by
+  // releasing its history's samples one lock at a time while that heartbeat
+  // may still fire between two of them: it then walks a history of released
+  // samples and spins for good (seen once, in the 50th floor run of a
+  // benchmark, with a Stream heartbeat every 50 ms). So such writers stay,
+  // with the participant, until the process ends; the readers go, so peers
+  // still see them unmatched at once.
+  const bool keep_writers = !all_writers_acknowledged();
+  if (keep_writers)
     spdlog::info("{}: leaving with its writers kept: a reader has not acknowledged everything (docs/runtime.md)",
                  options_.name);
-    subscriber_->delete_contained_entities();
-    participant_->set_listener(nullptr);
-    ++g_quietly_left;
-    return;
-  }
-  participant_->delete_contained_entities();
-  if (options_.leave_quietly) {
-    // No dispose: the DDS participant stays until the process ends (participant.hpp).
-    participant_->set_listener(nullptr);
-    ++g_quietly_left;
-    return;
-  }
-  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  // Deleting endpoints can also deadlock in Fast DDS 2.9 (its event thread
+  // checking a peer's lease against a receive thread removing a departed
+  // peer's endpoint, docs/runtime.md): bounded, so that the process still ends.
+  auto* const participant = participant_;
+  auto* const subscriber = subscriber_;
+  const bool deleted = finished_within(kTeardownBudget, [participant, subscriber, keep_writers] {
+    if (keep_writers) subscriber->delete_contained_entities();
+    else participant->delete_contained_entities();
+  });
+  if (!deleted)
+    spdlog::error("{}: deleting its DDS endpoints did not end within {} s (a Fast DDS 2.9 deadlock, docs/runtime.md); "
+                  "the process ends without waiting for it",
+                  options_.name, std::chrono::duration<double>(kTeardownBudget).count());
+  // No dispose: the DDS participant stays until the process ends
+  // (participant.hpp), and so does the listener of what it kept. Its own
+  // listener (the caller's discovery listener) goes, within a bound too: the
+  // call waits for a callback in progress.
+  if (participant_->set_listener(nullptr, std::chrono::seconds(1)) != ReturnCode_t::RETCODE_OK)
+    spdlog::warn("{}: its discovery listener could not be removed within 1 s", options_.name);
+  signal_.release();  // NOLINT(bugprone-unused-return-value): left allocated on purpose (Signal)
+  ++g_quietly_left;
 }
 
 namespace {
@@ -266,7 +280,7 @@ fdds::DataWriter* Participant::create_writer(const std::string& name, const std:
     q.reliable_writer_qos().disable_heartbeat_piggyback = true;
     q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 50000000);
   }
-  auto* w = publisher_->create_datawriter(topic(name, type), q, &signal_);
+  auto* w = publisher_->create_datawriter(topic(name, type), q, signal_.get());
   if (!w) throw TransportError("cannot create a writer on " + name + " (not permitted, or bad QoS)");
   return w;
 }
@@ -274,7 +288,7 @@ fdds::DataWriter* Participant::create_writer(const std::string& name, const std:
 fdds::DataReader* Participant::create_reader(const std::string& name, const std::string& type, TopicKind kind) {
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
   apply(q, kind);
-  auto* r = subscriber_->create_datareader(topic(name, type), q, &signal_);
+  auto* r = subscriber_->create_datareader(topic(name, type), q, signal_.get());
   if (!r) throw TransportError("cannot create a reader on " + name + " (not permitted, or bad QoS)");
   return r;
 }
@@ -296,7 +310,7 @@ bool Participant::wait_acknowledged(std::chrono::milliseconds timeout) {
          eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
 }
 
-void Participant::notify() {
+void Signal::notify() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     ++generation_;
@@ -304,8 +318,7 @@ void Participant::notify() {
   cv_.notify_all();
 }
 
-bool Participant::wait_until(const std::function<bool()>& ready, Clock::time_point deadline,
-                             const std::atomic<bool>* stop) {
+bool Signal::wait_until(const std::function<bool()>& ready, Clock::time_point deadline, const std::atomic<bool>* stop) {
   for (;;) {
     unsigned long seen;
     {
@@ -320,6 +333,11 @@ bool Participant::wait_until(const std::function<bool()>& ready, Clock::time_poi
     cv_.wait_until(lock, std::min(deadline, now + std::chrono::milliseconds(20)),
                    [&] { return generation_ != seen; });
   }
+}
+
+bool Participant::wait_until(const std::function<bool()>& ready, Clock::time_point deadline,
+                             const std::atomic<bool>* stop) {
+  return signal_->wait_until(ready, deadline, stop);
 }
 
 }  // namespace kairos::dds

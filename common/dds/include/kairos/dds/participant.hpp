@@ -82,8 +82,10 @@ struct ParticipantOptions {
   /// PDP::check_remote_participant_liveliness, docs/runtime.md); a
   /// participant that is never disposed is removed by its peers' lease
   /// timers, on the timer's own thread, which cannot race. The destructor
-  /// then deletes the readers and writers (peers see them unmatched at once)
-  /// and keeps the empty DDS participant until the process ends: the
+  /// then deletes the readers and writers (peers see them unmatched at once;
+  /// writers a reader has not acknowledged are kept; the deletion waited
+  /// for at most kTeardownBudget, as Fast DDS can deadlock in it) and keeps
+  /// the DDS participant until the process ends: the
   /// process must end with end_process() (process.hpp), before static
   /// destructors would dispose it. The run's processes set this.
   bool leave_quietly = false;
@@ -98,6 +100,10 @@ inline constexpr std::chrono::milliseconds kHeartbeatPeriod{3000};
 /// what its writers wrote: one heartbeat period, for the repair of a lost
 /// last sample, and a second (acknowledge_before_leaving, process.hpp).
 inline constexpr std::chrono::milliseconds kEndOfRunAcknowledgment = kHeartbeatPeriod + std::chrono::milliseconds(1000);
+
+/// How long a quietly leaving participant waits for Fast DDS to delete its
+/// readers and writers (~Participant) before the process goes on without it.
+inline constexpr std::chrono::milliseconds kTeardownBudget{10000};
 
 /// A non-negative timeout as Fast DDS's Duration_t (seconds, nanoseconds).
 inline eprosima::fastrtps::Duration_t to_dds_duration(std::chrono::milliseconds timeout) {
@@ -115,13 +121,14 @@ class TransportError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-class Participant;
-
-/// Wakes the participant's waiters when data arrives or a match changes.
+/// Wakes the participant's waiters when data arrives or a match changes:
+/// the listener of every reader and writer, and what Participant::wait_until
+/// waits on. The participant owns it, except when it leaves quietly: then the
+/// readers and writers it keeps (or whose deletion Fast DDS blocked) may
+/// still call it, so it is left allocated until the process ends.
 class Signal : public eprosima::fastdds::dds::DataReaderListener,
                public eprosima::fastdds::dds::DataWriterListener {
  public:
-  explicit Signal(Participant& p) : p_(p) {}
   void on_data_available(eprosima::fastdds::dds::DataReader*) override;
   void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
                                const eprosima::fastdds::dds::SubscriptionMatchedStatus&) override;
@@ -130,8 +137,14 @@ class Signal : public eprosima::fastdds::dds::DataReaderListener,
   void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
                              const eprosima::fastdds::dds::LivelinessChangedStatus&) override;
 
+  void notify();
+  /// As Participant::wait_until.
+  bool wait_until(const std::function<bool()>& ready, Clock::time_point deadline, const std::atomic<bool>* stop);
+
  private:
-  Participant& p_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  unsigned long generation_ = 0;
 };
 
 template <class T>
@@ -243,9 +256,6 @@ class Participant {
   bool wait_until(const std::function<bool()>& ready, Clock::time_point deadline,
                   const std::atomic<bool>* stop = nullptr);
 
-  /// Called by the listeners.
-  void notify();
-
   /// Waits until every reliable reader matched to any of this participant's
   /// writers acknowledged everything written, or the timeout passes; true
   /// when all did. Call it before leaving: deleting a writer drops what a
@@ -281,10 +291,7 @@ class Participant {
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
   std::map<std::string, bool> registered_;
-  Signal signal_{*this};
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  unsigned long generation_ = 0;
+  std::unique_ptr<Signal> signal_ = std::make_unique<Signal>();
 };
 
 /// The XML profiles file for a transport name (default, udp, discovery-client)

@@ -35,4 +35,12 @@ class StepWaiter {
   Clock::time_point after(double seconds) const { return dds::after(now(), seconds); }
 };
 
+/// Runs `work` on a thread of its own and waits up to `budget` for it to
+/// end: true when it did. When it did not, its thread is left running,
+/// detached, so `work` must hold by value everything it touches. For a
+/// teardown that a library can deadlock (~Participant: Fast DDS 2.9 can
+/// block an entity's deletion for good, docs/runtime.md): the caller goes
+/// on, and the process ends with end_process (process.hpp).
+bool finished_within(std::chrono::milliseconds budget, std::function<void()> work);
+
 }  // namespace kairos::dds
