@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "kairos/trig.hpp"
+
 namespace kairos {
 
 SmallVec input_diagonal(const InputModelSpec& spec, int index, const SmallVec& x) {
@@ -11,7 +13,7 @@ SmallVec input_diagonal(const InputModelSpec& spec, int index, const SmallVec& x
   for (Eigen::Index l = 0; l < m; ++l) {
     const double arg = spec.frequency(l) * x(l) + spec.phase_step(l) * index;
     const double trig =
-        spec.trig[static_cast<std::size_t>(l)] == SinusoidTerm::Kind::Sin ? std::sin(arg) : std::cos(arg);
+        spec.trig[static_cast<std::size_t>(l)] == SinusoidTerm::Kind::Sin ? trig::sin(arg) : trig::cos(arg);
     g(l) = spec.base(l) + spec.amplitude(l) * trig;
   }
   return g;

@@ -4,6 +4,7 @@
 
 #include "kairos/input_model.hpp"
 #include "kairos/rk4.hpp"
+#include "kairos/trig.hpp"
 
 namespace kairos::plant {
 
@@ -28,9 +29,9 @@ SmallVec drift(const DriftSpec& d, const SmallVec& x, const SmallVec& forcing) {
   f.head(2) = x.tail(2);  // p' = v
   const double px = x(0), py = x(1), vx = x(2), vy = x(3);
   const double c = d.coupling_gain * vx * vy / (1.0 + d.coupling_softening * (vx * vx + vy * vy));
-  f(2) = -d.damping(0) * vx + d.sin_gain(0) * std::sin(d.sin_freq(0) * px) + d.cross_gain * std::sin(py * vx / d.cross_scale) +
+  f(2) = -d.damping(0) * vx + d.sin_gain(0) * trig::sin(d.sin_freq(0) * px) + d.cross_gain * trig::sin(py * vx / d.cross_scale) +
          forcing(0) + c;
-  f(3) = -d.damping(1) * vy + d.sin_gain(1) * std::sin(d.sin_freq(1) * py) + d.cross_gain * std::sin(px * vy / d.cross_scale) +
+  f(3) = -d.damping(1) * vy + d.sin_gain(1) * trig::sin(d.sin_freq(1) * py) + d.cross_gain * trig::sin(px * vy / d.cross_scale) +
          forcing(1) - c;
   return f;
 }

@@ -97,8 +97,11 @@ print(f"OK: NaN status of follower 2 refused {got} times ({readers_of_2} readers
 run_id = new_run_id()
 out = os.path.join(a.work, "kill-restart")
 # NaN in agent 2's state for 0.3 s, long before the kill: 30 refusals that
-# only its checkpoint can carry into the run's account.
-kill = ("faults.events=[{kind: kill, process: agent, agent: 2, at: 4, restart_after: 1},"
+# only its checkpoint can carry into the run's account. The kill at 10 s:
+# checkpoints are at most 0.5 s of wall time apart, and with the kill at 4 s
+# a run faster than 800 steps/s (a quiet host, 2026-12-17) reached it with
+# only the step-0 checkpoint written, which holds no learned window.
+kill = ("faults.events=[{kind: kill, process: agent, agent: 2, at: 10, restart_after: 1},"
         "{kind: corrupt, topic: state, source: 2, start: 1, duration: 0.3, value: nan}]")
 segments_before = datasharing_segments()
 with Launch(a, "paper-learned.yaml", out, run_id, ["--scale", "0.5", "--set", kill]) as l:
