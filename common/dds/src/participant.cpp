@@ -239,6 +239,10 @@ void apply(Q& q, TopicKind kind) {
     case TopicKind::Report:
       q.history().depth = 1;
       q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+      // One sample at a time, of up to 32 KiB: Fast DDS 2.9 otherwise
+      // allocates (and zeroes) 100 of them per endpoint when it is enabled,
+      // which was 3 % of the plant's CPU in a whole lockstep run.
+      q.resource_limits().allocated_samples = 1;
       break;
     case TopicKind::Observe:
       q.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
