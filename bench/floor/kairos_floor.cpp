@@ -120,7 +120,8 @@ int plant(const ProcessOptions& o, const Scenario& s, long steps) {
   clock->write(c);
   // No wait for acknowledgment: staying on while the agents' participants
   // expire (they leave quietly) met Fast DDS 2.9's teardown deadlock
-  // (docs/benchmarks.md); ~Participant keeps unacknowledged writers.
+  // (docs/benchmarks.md); ~Participant keeps unacknowledged writers and
+  // bounds the deletion of the rest (kTeardownBudget).
   std::sort(tick_ms.begin(), tick_ms.end());
   nlohmann::json j{{"steps", steps},
                    {"seconds", secs},
