@@ -173,6 +173,34 @@ TEST(Scenario, OverridesApplyAndScaleInitialErrors) {
   EXPECT_THROW(parse_override("no-equals-sign"), UsageError);
 }
 
+// Without overrides the resolved text is the file's own, comments and all;
+// an override, or a recorded attack named relative to the file, emits the
+// tree again (the recording's name made absolute, so the run directory finds it).
+TEST(Scenario, TheResolvedTextIsTheFileUnlessSomethingChangedIt) {
+  std::ifstream in(kBaseline);
+  std::stringstream file;
+  file << in.rdbuf();
+  const std::string r = resolved_scenario_yaml(kBaseline, {});
+  ASSERT_EQ(r.substr(0, r.find('\n') + 1), "# Resolved from " + kBaseline + " with 0 override(s); fields not written take their documented defaults.\n");
+  EXPECT_EQ(r.substr(r.find('\n') + 1), file.str());
+  EXPECT_EQ(load_resolved_scenario(kBaseline, {}).yaml, r);
+  const std::string changed = resolved_scenario_yaml(kBaseline, {parse_override("time.horizon=3")});
+  EXPECT_EQ(changed.find("# Kairos scenario"), std::string::npos);  // emitted: no comments
+  EXPECT_NE(changed.find("horizon: 3"), std::string::npos);
+
+  const auto dir = std::filesystem::path(::testing::TempDir()) / ("kairos-resolved-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto path = (dir / "s.yaml").string();
+  std::ofstream(path) << "# a comment\nattacks:\n  - {file: rec/a.jsonl}\n  - {file: /abs/b.jsonl}\n";
+  const std::string rel = resolved_scenario_yaml(path, {});
+  EXPECT_EQ(rel.find("# a comment"), std::string::npos);
+  EXPECT_NE(rel.find((dir / "rec/a.jsonl").lexically_normal().string()), std::string::npos) << rel;
+  EXPECT_NE(rel.find("/abs/b.jsonl"), std::string::npos) << rel;
+  std::ofstream(path) << "# a comment\nattacks:\n  - {file: /abs/b.jsonl}\n  - {kind: x}\n";
+  EXPECT_NE(resolved_scenario_yaml(path, {}).find("# a comment"), std::string::npos);  // nothing relative: verbatim
+  std::filesystem::remove_all(dir);
+}
+
 // kairos-sim loads its scenario and the resolved text it writes from one
 // parse; each must equal what the two separate loaders give.
 TEST(Scenario, TheOneParseLoaderEqualsTheTwoLoaders) {

@@ -89,6 +89,33 @@ TEST(TelemetryWriter, EveryRowInOrderAsTheSynchronousFormatWroteIt) {
   std::remove(path.c_str());
 }
 
+// A record that does not fit the header is refused where it is written, and
+// the rows around it are written as they came.
+TEST(TelemetryWriter, ARecordThatDoesNotFitTheHeaderIsRefused) {
+  const std::string path = ::testing::TempDir() + "/kairos-telemetry-width-" + std::to_string(::getpid()) + ".csv";
+  {
+    TelemetryWriter w(path, 2, 2, 1, 3);
+    w.write(record_of(0, 2));
+    StepRecord wrong = record_of(1, 2);
+    wrong.followers[1].chi = Vec::Zero(3);
+    EXPECT_THROW(w.write(wrong), std::logic_error);
+    wrong = record_of(1, 2);
+    wrong.followers[0].weights = Vec::Zero(2);
+    EXPECT_THROW(w.write(wrong), std::logic_error);
+    wrong = record_of(1, 2);
+    wrong.leader = Vec::Zero(1);
+    EXPECT_THROW(w.write(wrong), std::logic_error);
+    EXPECT_THROW(w.write(record_of(1, 3)), std::logic_error);
+    w.write(record_of(1, 2));
+    w.close();
+  }
+  const auto lines = lines_of(path);
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[1], row_text(record_of(0, 2)));
+  EXPECT_EQ(lines[2], row_text(record_of(1, 2)));
+  std::remove(path.c_str());
+}
+
 TEST(TelemetryWriter, AFailedWriteIsThrownNotLost) {
   if (!std::ifstream("/dev/full")) GTEST_SKIP() << "no /dev/full";
   TelemetryWriter w("/dev/full", 1, 2, 1, 3);

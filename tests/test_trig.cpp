@@ -56,5 +56,20 @@ TEST(Trig, PastTheRangeLimitItIsLibm) {
   EXPECT_TRUE(std::isnan(trig::cos(std::numeric_limits<double>::quiet_NaN())));
 }
 
+TEST(Trig, SincosIsSinAndCos) {
+  std::mt19937_64 gen(11);
+  std::uniform_real_distribution<double> arg(-2e5, 2e5);  // on both sides of the range limit
+  for (int i = 0; i < 100000; ++i) {
+    const double x = i < 50000 ? arg(gen) / 1e4 : arg(gen);
+    double s, c;
+    trig::sincos(x, s, c);
+    ASSERT_EQ(s, trig::sin(x)) << x;
+    ASSERT_EQ(c, trig::cos(x)) << x;
+  }
+  double s, c;
+  trig::sincos(std::numeric_limits<double>::quiet_NaN(), s, c);
+  EXPECT_TRUE(std::isnan(s) && std::isnan(c));
+}
+
 }  // namespace
 }  // namespace kairos

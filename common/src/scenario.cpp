@@ -1160,6 +1160,11 @@ const Override* override_of(const std::string& field_text, const std::vector<Ove
 
 namespace {
 std::string emit_resolved(YAML::Node tree, const std::string& path, std::size_t overrides);
+bool names_a_relative_file(const YAML::Node& tree);
+std::string resolved_header(const std::string& path, std::size_t overrides);
+std::string verbatim_resolved(const std::string& path, const std::string& text) {
+  return resolved_header(path, 0) + text + (text.ends_with('\n') ? "" : "\n");
+}
 
 /// parse(), with an error in a value that came from --set blamed on it.
 Scenario parse_blaming_overrides(const YAML::Node& root, const std::string& source, const std::vector<Override>& overrides) {
@@ -1186,15 +1191,23 @@ Scenario load_scenario(const std::string& path, const std::vector<Override>& ove
   return load_scenario_text(read_file(path), path, overrides);
 }
 
+// With no --set and no recorded attack named relative to the file, the
+// resolved scenario is the file itself (its comments kept): emitting the tree
+// again was half of a short kairos-sim run's scenario load (docs/benchmarks.md).
 ResolvedScenario load_resolved_scenario(const std::string& path, const std::vector<Override>& overrides) {
-  const YAML::Node root = load_tree(read_file(path), path, overrides);
-  const YAML::Node copy = YAML::Clone(root);  // as it was before parse() read it
+  const std::string text = read_file(path);
+  const YAML::Node root = load_tree(text, path, overrides);
+  const bool verbatim = overrides.empty() && !names_a_relative_file(root);
+  const YAML::Node copy = verbatim ? YAML::Node() : YAML::Clone(root);  // as it was before parse() read it
   Scenario scenario = parse_blaming_overrides(root, path, overrides);  // its errors first
-  return {std::move(scenario), emit_resolved(copy, path, overrides.size())};
+  return {std::move(scenario), verbatim ? verbatim_resolved(path, text) : emit_resolved(copy, path, overrides.size())};
 }
 
 std::string resolved_scenario_yaml(const std::string& path, const std::vector<Override>& overrides) {
-  return emit_resolved(load_tree(read_file(path), path, overrides, false), path, overrides.size());
+  const std::string text = read_file(path);
+  const YAML::Node root = load_tree(text, path, overrides, false);
+  if (overrides.empty() && !names_a_relative_file(root)) return verbatim_resolved(path, text);
+  return emit_resolved(root, path, overrides.size());
 }
 
 std::vector<std::string> resolved_scenario_yaml_per_seed(const std::string& path, const std::vector<Override>& overrides,
@@ -1212,6 +1225,23 @@ std::vector<std::string> resolved_scenario_yaml_per_seed(const std::string& path
 }
 
 namespace {
+bool names_a_relative_file(const YAML::Node& tree) {
+  if (!tree.IsMap()) return false;
+  const YAML::Node attacks = tree["attacks"];  // const: a missing key is an undefined node, not an error
+  if (!attacks || !attacks.IsSequence()) return false;
+  for (const auto& a : attacks) {
+    if (!a.IsMap()) continue;
+    const YAML::Node f = a["file"];
+    if (f && f.IsScalar() && !f.Scalar().empty() && f.Scalar()[0] != '/') return true;
+  }
+  return false;
+}
+
+std::string resolved_header(const std::string& path, std::size_t overrides) {
+  return std::string("# Resolved from ") + path + " with " + std::to_string(overrides) +
+         " override(s); fields not written take their documented defaults.\n";
+}
+
 std::string emit_resolved(YAML::Node tree, const std::string& path, std::size_t overrides) {
   // A recorded run named relative to the scenario stays findable from the run directory.
   const auto slash = path.find_last_of('/');
@@ -1224,8 +1254,7 @@ std::string emit_resolved(YAML::Node tree, const std::string& path, std::size_t 
       }
   YAML::Emitter out;
   out << tree;
-  return std::string("# Resolved from ") + path + " with " + std::to_string(overrides) +
-         " override(s); fields not written take their documented defaults.\n" + out.c_str() + "\n";
+  return resolved_header(path, overrides) + out.c_str() + "\n";
 }
 }  // namespace
 

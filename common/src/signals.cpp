@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "kairos/trig.hpp"
+
 namespace kairos {
 
 SmallVec DecayingSinusoids::value(double t) const {
@@ -12,7 +14,7 @@ SmallVec DecayingSinusoids::value(double t) const {
     double s = 0.0;
     for (const auto& term : channels[static_cast<std::size_t>(c)]) {
       const double arg = term.frequency * t + term.phase;
-      s += term.amplitude * (term.kind == SinusoidTerm::Kind::Sin ? std::sin(arg) : std::cos(arg));
+      s += term.amplitude * (term.kind == SinusoidTerm::Kind::Sin ? trig::sin(arg) : trig::cos(arg));
     }
     out(c) = envelope * s;
   }
@@ -50,7 +52,7 @@ void SinusoidsOverStep::evaluate(double t, SmallVec& at_t, SmallVec& at_half, Sm
       const auto& term = terms[q];
       const auto& r = rotations[q];
       double sin0, cos0;
-      ::sincos(term.frequency * t + term.phase, &sin0, &cos0);
+      trig::sincos(term.frequency * t + term.phase, sin0, cos0);
       const double sin1 = sin0 * r.cos_half + cos0 * r.sin_half, cos1 = cos0 * r.cos_half - sin0 * r.sin_half;
       const double sin2 = sin1 * r.cos_half + cos1 * r.sin_half, cos2 = cos1 * r.cos_half - sin1 * r.sin_half;
       const bool is_sin = term.kind == SinusoidTerm::Kind::Sin;

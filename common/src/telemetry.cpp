@@ -69,72 +69,133 @@ void append_number(std::string& out, double v) {
 
 namespace {
 
-// One row's numbers as written: values, and which of them are counts
-// (printed as integers, like std::to_string). A row is sized once to the
-// header's width and filled in place (recycled rows keep their storage).
-struct Row {
-  std::vector<double> values;
-  std::vector<unsigned char> count;
-  std::size_t size = 0;  ///< entries filled
-  void start(std::size_t columns) {
-    values.resize(columns), count.resize(columns);
-    size = 0;
-  }
-  void add(double v, bool is_count = false) {
-    if (size == values.size()) throw std::logic_error("telemetry: a row with more values than the header has columns");
-    values[size] = v, count[size] = is_count ? 1 : 0;
-    ++size;
-  }
-  void add(const Vec& v) {  // a vector's entries, none a count
-    for (Eigen::Index c = 0; c < v.size(); ++c) add(v(c));
-  }
-};
-
 // The text of a column's number, kept from the row before: in most runs many
 // columns (a fixed critic's weights, counts, a zero attack) repeat row after
 // row, and the shortest-form conversion is the writer's whole cost.
 struct Cell {
   std::uint64_t bits = 0;
-  bool is_count = false, valid = false;
+  bool valid = false;
   unsigned char length = 0;
   char text[32];
 };
 
-void format_cell(Cell& c, double v, bool is_count) {
+void format_cell(Cell& c, double v) {
   std::uint64_t bits;
   std::memcpy(&bits, &v, sizeof bits);
-  if (c.valid && c.bits == bits && c.is_count == is_count) return;
+  if (c.valid && c.bits == bits) return;
   char* end;
-  if (is_count) end = std::to_chars(c.text, c.text + sizeof c.text, static_cast<long>(v)).ptr;
-  else if (std::isnan(v)) end = std::copy_n("nan", 3, c.text);
+  if (std::isnan(v)) end = std::copy_n("nan", 3, c.text);
   else end = std::to_chars(c.text, c.text + sizeof c.text, v).ptr;
   c.length = static_cast<unsigned char>(end - c.text);
-  c.bits = bits, c.is_count = is_count, c.valid = true;
+  c.bits = bits, c.valid = true;
+}
+
+void format_count(Cell& c, long v) {  // a count, as std::to_string prints it
+  const auto bits = static_cast<std::uint64_t>(v);
+  if (c.valid && c.bits == bits) return;
+  c.length = static_cast<unsigned char>(std::to_chars(c.text, c.text + sizeof c.text, v).ptr - c.text);
+  c.bits = bits, c.valid = true;
+}
+
+// A record as a flat row of numbers in telemetry_header's order (t, x0,
+// then per follower x, u_c, u_a, omega, chi, W, residual, sigma, hand-overs,
+// cost): what write() copies on the caller's thread and the writer's thread
+// formats.
+struct RowLayout {
+  int followers, n, m, basis;
+  std::size_t width() const {
+    return 1 + static_cast<std::size_t>(n) + static_cast<std::size_t>(followers) * per_follower();
+  }
+  std::size_t per_follower() const { return static_cast<std::size_t>(2 * n + 3 * m + basis + 4); }
+
+  void pack(const StepRecord& r, std::vector<double>& row) const {
+    row.resize(width());
+    double* p = row.data();
+    auto put = [&p](const Vec& v) { p = std::copy(v.data(), v.data() + v.size(), p); };
+    *p++ = r.t;
+    put(r.leader);
+    for (const auto& f : r.followers) {
+      put(f.x), put(f.command), put(f.attack), put(f.disturbance), put(f.chi), put(f.weights);
+      *p++ = f.residual, *p++ = f.sigma_min, *p++ = static_cast<double>(f.handovers), *p++ = f.cost;
+    }
+  }
+  /// Per column: true for the hand-over counts (printed as integers).
+  std::vector<bool> counts() const {
+    std::vector<bool> c(width(), false);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(followers); ++i)
+      c[1 + static_cast<std::size_t>(n) + i * per_follower() + per_follower() - 2] = true;
+    return c;
+  }
+};
+
+// One row of text from a packed row.
+class RowFormatter {
+ public:
+  explicit RowFormatter(const RowLayout& layout) : counts_(layout.counts()), cells_(layout.width()) {}
+  const std::string& format(const std::vector<double>& values) {
+    line_.clear();
+    for (std::size_t c = 0; c < values.size(); ++c) {
+      Cell& cell = cells_[c];
+      if (counts_[c]) format_count(cell, static_cast<long>(values[c]));
+      else format_cell(cell, values[c]);
+      if (c > 0) line_ += ',';
+      line_.append(cell.text, cell.length);
+    }
+    line_ += '\n';
+    return line_;
+  }
+
+ private:
+  std::vector<bool> counts_;
+  std::vector<Cell> cells_;
+  std::string line_;
+};
+
+// "what has n entries, expected e" for a record that does not fit the header.
+void require_width(const Vec& v, int expected, const char* what, std::size_t follower) {
+  if (v.size() != expected)
+    throw std::logic_error("telemetry: follower " + std::to_string(follower + 1) + "'s " + what + " has " +
+                           std::to_string(v.size()) + " entries, the header " + std::to_string(expected));
 }
 
 }  // namespace
 
 struct TelemetryWriter::Queue {
   static constexpr std::size_t kMaxQueued = 4096, kBatch = 64;
+  struct Row {
+    std::vector<double> values;  ///< RowLayout's order
+  };
   std::mutex mutex;
   std::condition_variable changed;
-  std::deque<Row> rows;      ///< waiting to be written
-  std::vector<Row> free;     ///< written, their storage kept for the next
-  std::size_t columns = 0;   ///< the header's width: every row is sized to it
+  std::deque<Row> records;  ///< handed to the thread, waiting to be written
+  std::vector<Row> free;    ///< written, their storage kept for the next
   bool stop = false;
   long flush_requests = 0, flushes_done = 0;
   std::exception_ptr error;
   std::thread worker;
+  // The caller's side, touched by write() and flush() only: rows are handed
+  // over a batch at a time, so a step takes no lock (one in kBatch does).
+  std::vector<Row> pending, spare;
+
+  /// Moves the pending rows to the thread (waiting while kMaxQueued are
+  /// queued) and takes back the written ones; throws a recorded error.
+  void hand_over(std::unique_lock<std::mutex>& lock) {
+    if (error) std::rethrow_exception(error);
+    changed.wait(lock, [&] { return records.size() < kMaxQueued || error; });
+    if (error) std::rethrow_exception(error);
+    for (auto& r : pending) records.push_back(std::move(r));
+    pending.clear();
+    if (spare.empty()) std::swap(spare, free);
+    changed.notify_all();
+  }
 };
 
 TelemetryWriter::TelemetryWriter(const std::string& path, int followers, int n, int m, int basis)
-    : path_(path), queue_(std::make_unique<Queue>()) {
+    : path_(path), followers_(followers), n_(n), m_(m), basis_(basis), queue_(std::make_unique<Queue>()) {
   file_ = std::fopen(path.c_str(), "w");
   if (!file_) throw std::runtime_error("cannot write telemetry to " + path);
   std::string header;
-  const auto columns = telemetry_header(followers, n, m, basis);
-  queue_->columns = columns.size();
-  for (const auto& c : columns) header += (header.empty() ? "" : ",") + c;
+  for (const auto& c : telemetry_header(followers, n, m, basis)) header += (header.empty() ? "" : ",") + c;
   header += '\n';
   std::fputs(header.c_str(), file_);
   // In a SCHED_FIFO process (--realtime-priority) the thread inherits the
@@ -147,38 +208,30 @@ TelemetryWriter::TelemetryWriter(const std::string& path, int followers, int n, 
 }
 
 // The writer's thread: woken for a batch of rows, a flush or the end, it
-// writes every queued row, then flushes when asked.
+// takes every queued row at once and writes each, then flushes when asked.
 void TelemetryWriter::write_rows() {
   Queue& q = *queue_;
-  std::vector<Cell> cells;
-  std::string line;
+  RowFormatter formatter(RowLayout{followers_, n_, m_, basis_});
+  std::deque<Queue::Row> batch;
   long rows = 0;
-  Row row;
   std::unique_lock lock(q.mutex);
   for (;;) {
-    q.changed.wait(lock, [&] { return q.stop || q.rows.size() >= Queue::kBatch || q.flush_requests > q.flushes_done; });
-    while (!q.rows.empty()) {
-      std::swap(row, q.rows.front());
-      q.rows.pop_front();
-      if (q.rows.size() + 1 == Queue::kMaxQueued) q.changed.notify_all();  // room in a full queue
-      const bool failed = q.error != nullptr;
+    q.changed.wait(lock, [&] { return q.stop || q.records.size() >= Queue::kBatch || q.flush_requests > q.flushes_done; });
+    while (!q.records.empty()) {
+      std::swap(batch, q.records);
+      q.changed.notify_all();  // room in the queue
+      bool ok = q.error == nullptr;
       lock.unlock();
-      bool ok = true;
-      if (!failed) {
-        if (cells.size() < row.size) cells.resize(row.size);
-        line.clear();
-        for (std::size_t c = 0; c < row.size; ++c) {
-          format_cell(cells[c], row.values[c], row.count[c] != 0);
-          if (c > 0) line += ',';
-          line.append(cells[c].text, cells[c].length);
-        }
-        line += '\n';
-        ok = std::fputs(line.c_str(), file_) >= 0;
+      for (const auto& row : batch) {
+        if (!ok) break;
+        ok = std::fputs(formatter.format(row.values).c_str(), file_) >= 0;
         if (ok && ++rows % 500 == 0) ok = std::fflush(file_) == 0;
       }
       lock.lock();
       if (!ok && !q.error) q.error = std::make_exception_ptr(std::runtime_error("write failed: " + path_));
-      if (q.free.size() < Queue::kMaxQueued) q.free.push_back(std::move(row));
+      for (auto& r : batch)
+        if (q.free.size() < Queue::kMaxQueued) q.free.push_back(std::move(r));
+      batch.clear();
     }
     if (q.flush_requests > q.flushes_done) {
       const long asked = q.flush_requests;
@@ -203,40 +256,33 @@ TelemetryWriter::~TelemetryWriter() {
 }
 
 void TelemetryWriter::write(const StepRecord& r) {
-  Queue& q = *queue_;
-  std::unique_lock lock(q.mutex);
-  if (q.error) std::rethrow_exception(q.error);
-  if (!file_) throw std::runtime_error("telemetry " + path_ + " is closed");
-  q.changed.wait(lock, [&] { return q.rows.size() < Queue::kMaxQueued || q.error; });
-  if (q.error) std::rethrow_exception(q.error);
-  Row row;
-  if (!q.free.empty()) row = std::move(q.free.back()), q.free.pop_back();
-  lock.unlock();
-  row.start(q.columns);
-  row.add(r.t);
-  row.add(r.leader);
-  for (const auto& f : r.followers) {
-    row.add(f.x);
-    row.add(f.command);
-    row.add(f.attack);
-    row.add(f.disturbance);
-    row.add(f.chi);
-    row.add(f.weights);
-    row.add(f.residual);
-    row.add(f.sigma_min);
-    row.add(static_cast<double>(f.handovers), true);
-    row.add(f.cost);
+  if (static_cast<int>(r.followers.size()) != followers_)
+    throw std::logic_error("telemetry: a record of " + std::to_string(r.followers.size()) + " followers, the header " +
+                           std::to_string(followers_));
+  if (r.leader.size() != n_) throw std::logic_error("telemetry: the leader's state does not fit the header");
+  for (std::size_t i = 0; i < r.followers.size(); ++i) {
+    const auto& f = r.followers[i];
+    require_width(f.x, n_, "x", i), require_width(f.command, m_, "command", i), require_width(f.attack, m_, "attack", i);
+    require_width(f.disturbance, m_, "disturbance", i), require_width(f.chi, n_, "chi", i);
+    require_width(f.weights, basis_, "weights", i);
   }
-  lock.lock();
-  q.rows.push_back(std::move(row));
+  if (!file_) throw std::runtime_error("telemetry " + path_ + " is closed");
+  Queue& q = *queue_;
+  Queue::Row row;
+  if (!q.spare.empty()) row = std::move(q.spare.back()), q.spare.pop_back();
+  RowLayout{followers_, n_, m_, basis_}.pack(r, row.values);  // a recycled row keeps its storage
+  q.pending.push_back(std::move(row));
+  if (q.pending.size() < Queue::kBatch) return;
   // The thread is woken for batches: a wake-up per row would cost more than the row.
-  if (q.rows.size() == Queue::kBatch || q.rows.size() >= Queue::kMaxQueued) q.changed.notify_all();
+  std::unique_lock lock(q.mutex);
+  q.hand_over(lock);
 }
 
 void TelemetryWriter::flush() {
   Queue& q = *queue_;
   std::unique_lock lock(q.mutex);
   if (file_ && q.worker.joinable()) {
+    q.hand_over(lock);
     const long ticket = ++q.flush_requests;
     q.changed.notify_all();
     q.changed.wait(lock, [&] { return q.flushes_done >= ticket; });

@@ -19,8 +19,8 @@ SmallVec drift(const DriftSpec& d, int index, double t, const SmallVec& x) {
   // paper_planar (Section VI)
   const double theta = d.phase_step * index;
   SmallVec forcing(2);
-  forcing << d.forcing_amplitude * std::cos(d.forcing_frequency(0) * t + theta),
-      d.forcing_amplitude * std::sin(d.forcing_frequency(1) * t + theta);
+  forcing << d.forcing_amplitude * trig::cos(d.forcing_frequency(0) * t + theta),
+      d.forcing_amplitude * trig::sin(d.forcing_frequency(1) * t + theta);
   return drift(d, x, forcing);
 }
 

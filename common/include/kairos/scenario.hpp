@@ -306,7 +306,10 @@ Scenario load_scenario_text(const std::string& yaml, const std::string& source,
                             const std::vector<Override>& overrides = {});
 
 /// The YAML text after overrides, as loaded (written to a run directory as
-/// the resolved scenario, so that a run can be repeated exactly).
+/// the resolved scenario, so that a run can be repeated exactly): with no
+/// override and no recorded attack named relative to the file, the file's own
+/// text, comments and all; otherwise the tree emitted again, with such files
+/// made absolute. Either way under a first line naming the file.
 std::string resolved_scenario_yaml(const std::string& path, const std::vector<Override>& overrides);
 /// A scenario and its resolved YAML text (as resolved_scenario_yaml), from
 /// one read and one parse of the file.

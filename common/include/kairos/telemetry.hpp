@@ -63,9 +63,10 @@ void append_number(std::string& out, double value);
 
 /// telemetry.csv: a header, then one row per write(). Rows are formatted and
 /// written by a thread of the writer's own, off the caller's step path (a
-/// plant's period, a simulation's loop); write() only copies the row's
-/// numbers into a reused buffer, and waits only when 4096 rows are queued. A
-/// write error is thrown by the next write(), flush() or close().
+/// plant's period, a simulation's loop); write() only copies the record's
+/// numbers into a reused row, takes a lock once in 64 rows to hand them over,
+/// and waits only when 4096 rows are queued. A write error is thrown by a
+/// later write() (at the next hand-over), flush() or close().
 class TelemetryWriter {
  public:
   /// Creates (truncates) the file and writes the header; throws std::runtime_error
@@ -77,6 +78,8 @@ class TelemetryWriter {
   TelemetryWriter(const TelemetryWriter&) = delete;
   TelemetryWriter& operator=(const TelemetryWriter&) = delete;
 
+  /// Queues the record's row; throws std::logic_error when its sizes do not
+  /// fit the header (followers, n, m, basis).
   void write(const StepRecord& record);
   /// Waits until every row written so far is in the file and flushed to the
   /// OS (the thread also flushes every 500 rows, so a crash loses little).
@@ -88,6 +91,7 @@ class TelemetryWriter {
   struct Queue;
   void write_rows();
   std::string path_;
+  int followers_, n_, m_, basis_;
   std::FILE* file_ = nullptr;
   std::unique_ptr<Queue> queue_;
 };

@@ -1,7 +1,9 @@
 #pragma once
-// sin and cos for the plant's true dynamics (plant::drift, input_diagonal):
-// evaluated at every RK4 stage of every follower, libm's sin was about a
-// third of a kairos-sim run (docs/benchmarks.md, "Trig of the plant").
+// sin and cos for the world's side of a run: the plant's true dynamics
+// (plant::drift, input_diagonal), its disturbances and forcing, the leader's
+// forcing and the attacker's signals. Evaluated at every RK4 stage of every
+// follower, libm's sin was about a third of a kairos-sim run
+// (docs/benchmarks.md, "Trig of the plant").
 //
 // x = n (pi/2) + r with |r| <= pi/4 (pi/2 split in three parts of 33, 33 and
 // 53 bits, so n (pi/2) is exact to about 2^-99 for |x| < 1e5), then the
@@ -42,5 +44,23 @@ inline double sin_shifted(double x, int quarter_turns) {
 
 inline double sin(double x) { return std::abs(x) < detail::kLimit ? detail::sin_shifted(x, 0) : std::sin(x); }
 inline double cos(double x) { return std::abs(x) < detail::kLimit ? detail::sin_shifted(x, 1) : std::cos(x); }
+
+/// sin x and cos x from one reduction: each equals sin(x) and cos(x) above.
+inline void sincos(double x, double& s, double& c) {
+  if (!(std::abs(x) < detail::kLimit)) {
+    s = std::sin(x), c = std::cos(x);
+    return;
+  }
+  using namespace detail;
+  const double n = std::nearbyint(x * kTwoOverPi);
+  const double r = ((x - n * kHalfPi1) - n * kHalfPi2) - n * kHalfPi3;
+  const double sr = sin_on_quarter(r), cr = cos_on_quarter(r);
+  switch (static_cast<int>(n) & 3) {
+    case 0: s = sr, c = cr; break;
+    case 1: s = cr, c = -sr; break;
+    case 2: s = -sr, c = -cr; break;
+    default: s = -cr, c = sr; break;
+  }
+}
 
 }  // namespace kairos::trig
