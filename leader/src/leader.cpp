@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "kairos/rk4.hpp"
-#include "kairos/trig.hpp"
 
 namespace kairos::leader {
 
@@ -12,7 +11,7 @@ SmallVec leader_dynamics(const LeaderSpec& s, double t, const SmallVec& x) {
   SmallVec f(x.size());
   f.head(m) = x.tail(m);
   for (Eigen::Index l = 0; l < m; ++l)
-    f(m + l) = -s.stiffness(l) * x(l) - s.damping(l) * x(m + l) + s.amplitude(l) * trig::cos(s.frequency(l) * t + s.phase(l));
+    f(m + l) = -s.stiffness(l) * x(l) - s.damping(l) * x(m + l) + s.amplitude(l) * std::cos(s.frequency(l) * t + s.phase(l));
   return f;
 }
 

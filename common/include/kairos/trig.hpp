@@ -1,9 +1,11 @@
 #pragma once
 // sin and cos for the world's side of a run: the plant's true dynamics
-// (plant::drift, input_diagonal), its disturbances and forcing, the leader's
-// forcing and the attacker's signals. Evaluated at every RK4 stage of every
-// follower, libm's sin was about a third of a kairos-sim run
-// (docs/benchmarks.md, "Trig of the plant").
+// (plant::drift, input_diagonal), its disturbances and forcing, and the
+// attacker's signals. Evaluated at every RK4 stage of every follower, libm's
+// sin was about a third of a kairos-sim run (docs/benchmarks.md, "Trig of
+// the plant"). The leader keeps libm's cos: a leader written elsewhere (the
+// Cyclone DDS peer of it.interop, in C) must compute the same reference bit
+// for bit.
 //
 // x = n (pi/2) + r with |r| <= pi/4 (pi/2 split in three parts of 33, 33 and
 // 53 bits, so n (pi/2) is exact to about 2^-99 for |x| < 1e5), then the
