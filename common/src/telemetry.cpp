@@ -119,19 +119,15 @@ struct RowLayout {
       *p++ = f.residual, *p++ = f.sigma_min, *p++ = static_cast<double>(f.handovers), *p++ = f.cost;
     }
   }
-  /// Per column: true for the hand-over counts (printed as integers).
-  std::vector<bool> counts() const {
-    std::vector<bool> c(width(), false);
-    for (std::size_t i = 0; i < static_cast<std::size_t>(followers); ++i)
-      c[1 + static_cast<std::size_t>(n) + i * per_follower() + per_follower() - 2] = true;
-    return c;
-  }
 };
 
-// One row of text from a packed row.
+// One row of text from a packed row; the header's hand-over columns are
+// counts (printed as integers).
 class RowFormatter {
  public:
-  explicit RowFormatter(const RowLayout& layout) : counts_(layout.counts()), cells_(layout.width()) {}
+  explicit RowFormatter(const std::vector<std::string>& header) : counts_(header.size()), cells_(header.size()) {
+    for (std::size_t c = 0; c < header.size(); ++c) counts_[c] = header[c].starts_with("handovers");
+  }
   const std::string& format(const std::vector<double>& values) {
     line_.clear();
     for (std::size_t c = 0; c < values.size(); ++c) {
@@ -211,7 +207,7 @@ TelemetryWriter::TelemetryWriter(const std::string& path, int followers, int n, 
 // takes every queued row at once and writes each, then flushes when asked.
 void TelemetryWriter::write_rows() {
   Queue& q = *queue_;
-  RowFormatter formatter(RowLayout{followers_, n_, m_, basis_});
+  RowFormatter formatter(telemetry_header(followers_, n_, m_, basis_));
   std::deque<Queue::Row> batch;
   long rows = 0;
   std::unique_lock lock(q.mutex);
