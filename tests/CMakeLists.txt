@@ -22,6 +22,7 @@ add_executable(kairos_unit_tests
   test_ring_buffer.cpp
   test_recording.cpp
   test_background_file.cpp
+  test_thread_id.cpp
 )
 target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core kairos_security kairos_launch kairos_recording GTest::gtest_main kairos_warnings
                                                 kairos_cold_code)
@@ -35,6 +36,14 @@ add_executable(kairos_allocation_tests test_allocations.cpp)
 target_link_libraries(kairos_allocation_tests PRIVATE kairos_sim_core kairos_allocation_counter GTest::gtest_main kairos_warnings)
 target_compile_definitions(kairos_allocation_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
 gtest_discover_tests(kairos_allocation_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# The transport adapter's QoS against real Fast DDS participants (two in one
+# process, UDP on 127.0.0.1): a binary of its own, on a domain of its own.
+add_executable(kairos_transport_tests test_stream_writer.cpp)
+target_link_libraries(kairos_transport_tests PRIVATE kairos_dds GTest::gtest kairos_warnings)
+target_compile_definitions(kairos_transport_tests PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
+add_test(NAME dds.stream_writer_holds_back COMMAND kairos_transport_tests --domain 37)
+set_tests_properties(dds.stream_writer_holds_back PROPERTIES TIMEOUT 120)
 
 # Command-line behaviour of the tools.
 set(SCN ${KAIROS_SOURCE_DIR}/deploy/scenarios)

@@ -19,7 +19,8 @@ using namespace kairos::tools;
 int main(int argc, char** argv) {
   CLI::App app{
       "kairos-record: records every sample of a running Kairos system into one SQLite file, with receive times.\n"
-      "Start it before the run (or join late: in lockstep it then gets the last 64 samples of each stream first).\n"
+      "Start it before the run (or join late: in lockstep it then gets the last 256 samples of each stream first).\n"
+      "In lockstep it cannot be overrun: a writer waits for it rather than drop a sample it lacks.\n"
       "It stops on Ctrl-C / SIGTERM, after --duration, or by itself once the plant's clock said stop and the\n"
       "run's writers are gone. Every ~20 ms it commits what it took, so a recording cut by kill -9 still opens\n"
       "and holds every sample up to its last commit. Read it with kairos-echo --from FILE, republish it with\n"

@@ -95,7 +95,8 @@ int record(Participant& p, RecordingWriter& file, const std::vector<std::string>
   auto last_sample = Clock::now(), last_writer = Clock::now();
   bool had_writers = false;
   for (;;) {
-    // Take on every arrival (a reader keeps only its last 64 samples), commit every 20 ms.
+    // Take on every arrival, commit every 20 ms. In lockstep a writer waits while
+    // this reader lags its 256 samples (participant.hpp), so lagging slows the run.
     p.wait_until([&] {
       for (auto& c : channels)
         if (c.drain(file, stop_seen) > 0) last_sample = Clock::now();

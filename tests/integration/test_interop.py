@@ -13,7 +13,7 @@ Then a recorder-only peer joins a run of kairos-launch (with kairos-leader)
 before it starts, and everything it recorded, leader states included, must
 equal that run's telemetry, every stream whole from its first recorded step
 on (the run does not wait for it: a writer it matches late gives it only its
-last 64 samples before the match)."""
+last 256 samples before the match)."""
 import csv
 import json
 import math
@@ -56,7 +56,7 @@ def check_recording(path, telemetry, followers, with_leader, late_join=False):
     """Every recorded sample equals its telemetry row; every row has its samples.
     late_join: the recorder was not awaited by the run, so a writer it matched
     after step 0 (under load, its discovery of an agent's cmd writer can lag
-    the plant's) gives only its last 64 samples before the match (TRANSIENT_LOCAL,
+    the plant's) gives only its last 256 samples before the match (TRANSIENT_LOCAL,
     docs/interop.md): then each stream must be whole from its first recorded
     step to the end, with no gap, and every stream must have been recorded.
     Returns (samples seen, the latest first step of a stream)."""

@@ -2,14 +2,17 @@
 paper's baseline (it.record):
 
   1. kairos-launch --record's recording holds every sample of every topic,
-     and its summary says so: per topic, the distinct steps it holds are the counts the plant's
+     although its recorder is stopped (SIGSTOP) for 1 s mid-run, hundreds of
+     steps' worth (a Stream writer waits for it instead of overwriting what
+     it lacks, docs/runtime.md), and its summary says so: per topic, the distinct steps it holds are the counts the plant's
      and the agents' links accepted (summary.json), and the recorded states
      and commands equal telemetry.csv value for value;
   2. kairos-replay --rate max republishes it into another run id, a second
      recorder takes it, and both recordings hold the same samples in the same
      order per topic (the CDR bytes but for the run id);
   3. a recorder killed with SIGKILL mid-run leaves a file that opens and holds,
-     per topic, every step from the first up to where it was cut.
+     per topic, every step from the first up to where it was cut, and the run
+     goes on to its end once the dead recorder is unmatched (its lease).
 """
 import json
 import math
@@ -19,7 +22,7 @@ import sqlite3
 import subprocess
 import time
 
-from kairos_it import Launch, args, assert_no_leftovers, fail, new_run_id
+from kairos_it import Launch, args, assert_no_leftovers, fail, new_run_id, run_processes
 
 HORIZON = 15
 a = args()
@@ -33,6 +36,45 @@ def recorder(path, run_id, log):
         os.remove(path)
     return subprocess.Popen([os.path.join(a.bin, "kairos-record"), "--run-id", str(run_id), "--followers", str(N),
                              "--domain", str(a.domain), "--out", path], stdout=log, stderr=log)
+
+
+def recorded_step(path):
+    """The newest step committed to a recording being written, or -1."""
+    try:
+        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=0.1)
+        try:
+            row = db.execute("SELECT MAX(step) FROM samples").fetchone()
+        finally:
+            db.close()
+        return -1 if row is None or row[0] is None else row[0]
+    except sqlite3.Error:
+        return -1
+
+
+def wait_recorded(path, step, timeout=30.0):
+    """Waits until the recording at `path` holds a sample of `step` or later;
+    returns the newest step then, or fails."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        held = recorded_step(path)
+        if held >= step:
+            return held
+        time.sleep(0.01)
+    fail(f"{path}: no sample of step {step} or later within {timeout} s")
+
+
+def recorder_pid(run_id, timeout=10.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for pid in run_processes(run_id):
+            try:
+                with open(f"/proc/{pid}/cmdline", "rb") as f:
+                    if os.path.basename(f.read().split(b"\0")[0].decode()) == "kairos-record":
+                        return pid
+            except OSError:
+                pass
+        time.sleep(0.02)
+    fail(f"run {run_id}: no kairos-record process within {timeout} s")
 
 
 def echo(path):
@@ -54,14 +96,27 @@ def same(u, v):
 
 
 # 1. kairos-launch --record: everything, checked against the run's own counters and telemetry.
+# Its recorder is stopped for 1 s once it holds step 200: at lockstep's pace
+# (1 000 steps/s and more) a writer that kept only its last samples would
+# overwrite hundreds it had not got.
+STEPS = HORIZON * 100
 run_id = new_run_id()
+bus = os.path.join(work, "run", "bus.sqlite")
+if os.path.exists(bus):
+    os.remove(bus)
 with Launch(a, "paper-baseline.yaml", os.path.join(work, "run"), run_id,
             ["--set", f"time.horizon={HORIZON}", "--record"]) as launch:
+    paused = recorder_pid(run_id)
+    paused_at = wait_recorded(bus, 200)
+    os.kill(paused, signal.SIGSTOP)
+    time.sleep(1.0)
+    os.kill(paused, signal.SIGCONT)
     code, out = launch.wait(timeout=120)
 assert_no_leftovers(run_id)
 if code != 0:
     fail(f"kairos-launch --record exit {code}: {out[-1500:]}")
-bus = os.path.join(work, "run", "bus.sqlite")
+if paused_at > STEPS - 300:
+    fail(f"the recorder was stopped at step {paused_at} of {STEPS}: too late to hold the run back (a slow host?)")
 with open(os.path.join(work, "run", "summary.json")) as f:
     summary = json.load(f)
 topics = by_topic(echo(bus))
@@ -130,7 +185,7 @@ with open(os.path.join(work, "killed.log"), "w") as log:
         time.sleep(0.5)
         with Launch(a, "paper-baseline.yaml", os.path.join(work, "run-killed"), run_id,
                     ["--set", f"time.horizon={HORIZON}"]) as launch:
-            time.sleep(3.0)
+            wait_recorded(cut, 200)
             rec3.send_signal(signal.SIGKILL)
             rec3.wait(timeout=10)
             code, out = launch.wait(timeout=120)
@@ -150,6 +205,9 @@ for topic, distinct, lo, hi in rows_cut:
     if distinct != hi - lo + 1:
         fail(f"killed recording, {topic}: steps {lo}..{hi} with {hi - lo + 1 - distinct} missing")
 held = max(r[3] for r in rows_cut)
+if held >= STEPS:
+    fail(f"the killed recording holds every step up to {held}: the recorder was not killed mid-run")
 print(f"OK: {sum(len(s) for s in topics.values())} samples on {len(topics)} topics match the run's link counters; "
-      f"{checked} states and commands equal the telemetry; the replay recorded the same; a recorder killed at ~3 s "
-      f"left a readable file up to step {held}")
+      f"{checked} states and commands equal the telemetry; the replay recorded the same; the recorder "
+      f"stopped for 1 s at step {paused_at} missed nothing; one killed mid-run left a readable file up to step {held} "
+      f"and the run went on to its end")

@@ -18,6 +18,7 @@
 #include <mutex>
 #include <thread>
 
+#include "kairos/dds/thread_id.hpp"
 #include "kairos/files.hpp"
 
 namespace kairos::dds {
@@ -45,6 +46,7 @@ std::string profiles_file_for(const std::string& transport) {
 }
 
 Participant::Participant(const ParticipantOptions& o) : options_(o) {
+  cached_thread_id();  // links the syscall() of thread_id.cpp into every process that talks DDS
   // Fast DDS's own warnings and errors (e.g. why a security peer was refused)
   // go to stderr, never into a tool's JSON on stdout.
   static std::once_flag process_once;
@@ -273,7 +275,7 @@ fdds::DataWriter* Participant::create_writer(const std::string& name, const std:
   // samples, and a reader acknowledges on a heartbeat: Fast DDS's default
   // period (3 s) stalled a replay for seconds; 20 ms keeps it moving.
   if (kind == TopicKind::Replay) q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 20000000);
-  // A Stream writer's history (keep last 64) is full from step 64 on, and
+  // A Stream writer's history is full from its 256th sample on, and
   // Fast DDS 2.9 then adds a heartbeat to every sample it sends, which every
   // reader answers with an ACKNACK: about 6 more deliveries a paper step
   // beside its 26 samples. Without them the floor ran 1.24x as fast
@@ -281,6 +283,13 @@ fdds::DataWriter* Participant::create_writer(const std::string& name, const std:
   // instead, every 50 ms; a lost sample is then found within 50 ms, before
   // the step protocol's 100 ms repeat.
   if (kind == TopicKind::Stream) {
+    // Nothing a matched reader lacks is overwritten: a reader that falls
+    // behind (a recorder under load) holds the writer back instead of losing
+    // samples; a killed one is unmatched by its lease within the blocking time.
+    q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+    q.resource_limits().max_samples = kStreamWriterSamples;
+    q.resource_limits().allocated_samples = 64;
+    q.reliability().max_blocking_time = to_dds_duration(kStreamWriteBlocking);
     q.reliable_writer_qos().disable_heartbeat_piggyback = true;
     q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 50000000);
   }

@@ -5,8 +5,11 @@
 // and waits with a deadline (there is no wait without one).
 //
 // QoS per topic kind (docs/runtime.md):
-//   Stream   state, leader, status, cmd, attack, clock: RELIABLE, KEEP_LAST 64,
-//            TRANSIENT_LOCAL (a sample written just before a match still arrives),
+//   Stream   state, leader, status, cmd, attack, clock: RELIABLE,
+//            TRANSIENT_LOCAL (a sample written just before a match still arrives);
+//            writers KEEP_ALL with room for 256 samples (none is dropped before
+//            every matched reader has it: a slow reader slows the run), readers
+//            KEEP_LAST 64,
 //            AUTOMATIC liveliness with a 2 s lease (a killed writer is noticed)
 //   Latest   the same topics in real-time mode: RELIABLE, KEEP_LAST 1, VOLATILE,
 //            the same liveliness
@@ -42,7 +45,9 @@
 
 namespace kairos::dds {
 
-// Stream: lockstep samples (reliable, transient-local, keep last 64).
+// Stream: lockstep samples (reliable, transient-local; a writer keeps every
+//   sample until each matched reader has acknowledged it, up to
+//   kStreamWriterSamples, then waits; a reader keeps its last 64).
 // Latest: real-time samples (reliable, volatile, keep last 1).
 // Report: end-of-run records (reliable, transient-local, keep last 1).
 // Observe: a watcher's reader (best effort, volatile, keep last 64).
@@ -101,6 +106,18 @@ inline constexpr std::chrono::milliseconds kHeartbeatPeriod{3000};
 /// last sample, and a second (acknowledge_before_leaving, process.hpp).
 inline constexpr std::chrono::milliseconds kEndOfRunAcknowledgment = kHeartbeatPeriod + std::chrono::milliseconds(1000);
 
+/// A Stream writer's history: it holds what some matched reader has not
+/// acknowledged, and the newest of the rest, up to this many samples; a late
+/// reader gets them first. Readers acknowledge on the 50 ms heartbeat, so at
+/// 1 200 steps/s about 60 are unacknowledged in the normal course.
+inline constexpr int kStreamWriterSamples = 256;
+
+/// How long a Stream write waits for room in a full history (its oldest
+/// sample acknowledged by every matched reader) before it fails: longer than
+/// the 3 s participant lease (deploy/dds/*.xml), after which a killed
+/// reader is unmatched and waited for no more.
+inline constexpr std::chrono::milliseconds kStreamWriteBlocking{5000};
+
 /// How long a quietly leaving participant waits for Fast DDS to delete its
 /// readers and writers (~Participant) before the process goes on without it.
 inline constexpr std::chrono::milliseconds kTeardownBudget{10000};
@@ -151,10 +168,14 @@ template <class T>
 class Writer {
  public:
   Writer(eprosima::fastdds::dds::DataWriter* w, std::string topic) : w_(w), topic_(std::move(topic)) {}
-  /// Throws TransportError when the write is refused.
+  /// Throws TransportError when the write is refused: for a Stream writer,
+  /// when its history stayed full of samples some matched reader had not
+  /// acknowledged for kStreamWriteBlocking.
   void write(const T& sample) {
     if (!w_->write(const_cast<T*>(&sample)))
-      throw TransportError("write to " + topic_ + " failed");
+      throw TransportError("write to " + topic_ +
+                           " failed (refused, or no room: a matched reader acknowledged nothing for the writer's "
+                           "blocking time, docs/runtime.md)");
   }
   int matched() const {
     eprosima::fastdds::dds::PublicationMatchedStatus s;

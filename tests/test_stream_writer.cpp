@@ -1,0 +1,148 @@
+// A Stream writer loses nothing a matched reader lacks (participant.hpp):
+// with a reader that stops acknowledging, the writer waits for room instead
+// of overwriting what the reader has not got, and every sample arrives, in
+// order, once the reader catches up. Two participants of this process, over
+// the UDP profile on 127.0.0.1; the domain comes from the command line.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+#include <string>
+#include <thread>
+
+#include "kairos.h"
+#include "kairosPubSubTypes.h"
+#include "kairos/dds/participant.hpp"
+#include "kairos/dds/topics.hpp"
+
+namespace {
+
+namespace dds = kairos::dds;
+namespace msg = kairos::msg;
+using namespace std::chrono_literals;
+
+int g_domain = 0;
+
+// deploy/dds/udp.xml with delivery within a process off, so that the two
+// participants talk as two processes do: over UDP, with heartbeats and
+// ACKNACKs on the wire.
+std::string profiles_file() {
+  static const std::string path = [] {
+    const std::string p = (std::filesystem::temp_directory_path() / ("kairos-stream-writer-" + std::to_string(getpid()) + ".xml")).string();
+    std::ofstream f(p);
+    f << R"(<?xml version="1.0" encoding="UTF-8" ?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <library_settings><intraprocess_delivery>OFF</intraprocess_delivery></library_settings>
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor><transport_id>udp</transport_id><type>UDPv4</type></transport_descriptor>
+    </transport_descriptors>
+    <participant profile_name="kairos" is_default_profile="true">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports><transport_id>udp</transport_id></userTransports>
+        <builtin><discovery_config><leaseDuration><sec>3</sec></leaseDuration><leaseAnnouncement><sec>1</sec></leaseAnnouncement></discovery_config></builtin>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>
+)";
+    return p;
+  }();
+  return path;
+}
+
+dds::ParticipantOptions options(const std::string& name) {
+  dds::ParticipantOptions o;
+  o.domain = g_domain;
+  o.name = name;
+  o.profiles_file = profiles_file();
+  o.profile = "kairos";
+  o.partition = "kairos.stream-writer-test";
+  return o;
+}
+
+msg::Clock tick(long long step) {
+  msg::Clock c;
+  c.stamp().run_id(1);
+  c.stamp().step(step);
+  c.steps(step);
+  return c;
+}
+
+// The recorder's reader (keep all) holds up to 5 000 samples that nobody
+// takes; past them it refuses samples, and a refused sample is not
+// acknowledged. So a writer that overwrote unacknowledged samples would run
+// through all of them and the reader would miss the overwritten ones.
+TEST(StreamWriter, AReaderThatFallsBehindHoldsTheWriterBackAndMissesNothing) {
+  constexpr long long kSamples = 6000;
+  dds::Participant writing(options("stream-writer"));
+  dds::Participant reading(options("stream-reader"));
+  auto reader = reading.reader<msg::Clock, msg::ClockPubSubType>(dds::topics::clock(), dds::TopicKind::Record);
+  auto writer = writing.writer<msg::Clock, msg::ClockPubSubType>(dds::topics::clock(), dds::TopicKind::Stream);
+  const auto match_deadline = std::chrono::steady_clock::now() + 10s;
+  while ((writer->matched() < 1 || reader->matched() < 1) && std::chrono::steady_clock::now() < match_deadline)
+    std::this_thread::sleep_for(10ms);
+  ASSERT_EQ(writer->matched(), 1) << "the two participants did not match within 10 s";
+
+  std::atomic<long long> written{0};
+  std::atomic<bool> failed{false};
+  std::thread writing_thread([&] {
+    try {
+      for (long long k = 0; k < kSamples; ++k) {
+        writer->write(tick(k));
+        written = k + 1;
+      }
+    } catch (const dds::TransportError&) {
+      failed = true;
+    }
+  });
+
+  // Wait until the writes stop moving: the reader's 5 000 and the writer's
+  // own room are full.
+  long long last = -1;
+  const auto stall_deadline = std::chrono::steady_clock::now() + 4s;
+  while (std::chrono::steady_clock::now() < stall_deadline) {
+    std::this_thread::sleep_for(300ms);
+    const long long now = written.load();
+    if (now == last) break;
+    last = now;
+  }
+  const long long held_at = written.load();
+  EXPECT_LT(held_at, kSamples) << "the writer went through every sample while the reader refused them";
+
+  // Catch up: every sample arrives, in order, none missing.
+  long long expected = 0;
+  long long first_wrong = -1;
+  msg::Clock c;
+  const auto take_deadline = std::chrono::steady_clock::now() + 20s;
+  while (expected < kSamples && first_wrong < 0 && std::chrono::steady_clock::now() < take_deadline) {
+    bool any = false;
+    while (first_wrong < 0 && reader->take(c)) {
+      if (c.stamp().step() != expected) first_wrong = c.stamp().step();
+      else ++expected;
+      any = true;
+    }
+    if (!any) std::this_thread::sleep_for(5ms);
+  }
+  writing_thread.join();  // a held write ends within kStreamWriteBlocking
+  EXPECT_EQ(first_wrong, -1) << "step " << expected << " was lost: the next sample taken was step " << first_wrong
+                             << " (the writer was held at " << held_at << " samples)";
+  EXPECT_FALSE(failed.load()) << "a write gave up although the reader caught up within the blocking time";
+  EXPECT_EQ(expected, kSamples);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  for (int i = 1; i + 1 < argc; ++i)
+    if (std::string(argv[i]) == "--domain") g_domain = std::atoi(argv[i + 1]);
+  const int failed = RUN_ALL_TESTS();
+  std::filesystem::remove(profiles_file());
+  return failed;
+}
