@@ -23,6 +23,7 @@ add_executable(kairos_unit_tests
   test_recording.cpp
   test_background_file.cpp
   test_thread_id.cpp
+  test_send_timeout.cpp
 )
 target_link_libraries(kairos_unit_tests PRIVATE kairos_sim_core kairos_security kairos_launch kairos_recording GTest::gtest_main kairos_warnings
                                                 kairos_cold_code)

@@ -17,6 +17,7 @@ add_library(kairos_dds
   src/clock_follower.cpp
   src/type_objects.cpp
   src/thread_id.cpp
+  src/send_timeout.cpp
 )
 target_include_directories(kairos_dds PUBLIC include)
 target_link_libraries(kairos_dds PUBLIC kairos_security kairos_bus kairos_idl kairos_common CLI11::CLI11 PRIVATE kairos_warnings kairos_transport_code)

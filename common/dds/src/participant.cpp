@@ -18,6 +18,7 @@
 #include <mutex>
 #include <thread>
 
+#include "kairos/dds/send_timeout.hpp"
 #include "kairos/dds/thread_id.hpp"
 #include "kairos/files.hpp"
 
@@ -47,6 +48,7 @@ std::string profiles_file_for(const std::string& transport) {
 
 Participant::Participant(const ParticipantOptions& o) : options_(o) {
   cached_thread_id();  // links the syscall() of thread_id.cpp into every process that talks DDS
+  send_timeouts_refused();  // and the setsockopt() of send_timeout.cpp
   // Fast DDS's own warnings and errors (e.g. why a security peer was refused)
   // go to stderr, never into a tool's JSON on stdout.
   static std::once_flag process_once;
