@@ -2,17 +2,19 @@
 // with a reader that stops acknowledging, the writer waits for room instead
 // of overwriting what the reader has not got, and every sample arrives, in
 // order, once the reader catches up. Two participants of this process, over
-// the UDP profile on 127.0.0.1; the domain comes from the command line.
+// the UDP profile (deploy/dds/udp.xml) on 127.0.0.1, with Fast DDS's delivery
+// within a process off, so that they talk as two processes do: heartbeats
+// and ACKNACKs on the wire. (With it on, a sample the reader refused was
+// never sent again.) The domain comes from the command line.
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
-#include <filesystem>
-#include <fstream>
-#include <unistd.h>
 #include <string>
 #include <thread>
+
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
@@ -27,40 +29,11 @@ using namespace std::chrono_literals;
 
 int g_domain = 0;
 
-// deploy/dds/udp.xml with delivery within a process off, so that the two
-// participants talk as two processes do: over UDP, with heartbeats and
-// ACKNACKs on the wire.
-std::string profiles_file() {
-  static const std::string path = [] {
-    const std::string p = (std::filesystem::temp_directory_path() / ("kairos-stream-writer-" + std::to_string(getpid()) + ".xml")).string();
-    std::ofstream f(p);
-    f << R"(<?xml version="1.0" encoding="UTF-8" ?>
-<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <library_settings><intraprocess_delivery>OFF</intraprocess_delivery></library_settings>
-  <profiles>
-    <transport_descriptors>
-      <transport_descriptor><transport_id>udp</transport_id><type>UDPv4</type></transport_descriptor>
-    </transport_descriptors>
-    <participant profile_name="kairos" is_default_profile="true">
-      <rtps>
-        <useBuiltinTransports>false</useBuiltinTransports>
-        <userTransports><transport_id>udp</transport_id></userTransports>
-        <builtin><discovery_config><leaseDuration><sec>3</sec></leaseDuration><leaseAnnouncement><sec>1</sec></leaseAnnouncement></discovery_config></builtin>
-      </rtps>
-    </participant>
-  </profiles>
-</dds>
-)";
-    return p;
-  }();
-  return path;
-}
-
 dds::ParticipantOptions options(const std::string& name) {
   dds::ParticipantOptions o;
   o.domain = g_domain;
   o.name = name;
-  o.profiles_file = profiles_file();
+  o.profiles_file = std::string(KAIROS_SOURCE_DIR) + "/deploy/dds/udp.xml";
   o.profile = "kairos";
   o.partition = "kairos.stream-writer-test";
   return o;
@@ -142,7 +115,8 @@ int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   for (int i = 1; i + 1 < argc; ++i)
     if (std::string(argv[i]) == "--domain") g_domain = std::atoi(argv[i + 1]);
-  const int failed = RUN_ALL_TESTS();
-  std::filesystem::remove(profiles_file());
-  return failed;
+  eprosima::fastrtps::LibrarySettingsAttributes settings;  // read when a participant is created
+  settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
+  return RUN_ALL_TESTS();
 }
