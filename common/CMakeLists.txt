@@ -8,7 +8,6 @@ add_library(kairos_common
   src/two_power.cpp
   src/faults.cpp
   src/telemetry.cpp
-  src/shortest_number.cpp
   src/cost.cpp
   src/deadline.cpp
   src/summary.cpp
@@ -18,7 +17,7 @@ add_library(kairos_common
 target_include_directories(kairos_common PUBLIC include)
 target_link_libraries(kairos_common
   PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads
-  PRIVATE kairos_warnings fmt::fmt)
+  PRIVATE kairos_warnings)
 target_compile_definitions(kairos_common PRIVATE KAIROS_SOURCE_DIR="${KAIROS_SOURCE_DIR}")
 # Code that runs once per process or per run (see kairos_cold_code): the
 # scenario loader, the graph's checks and its design SVDs, the summary.

@@ -6,7 +6,6 @@ add_executable(kairos_unit_tests
   test_critic_policy_cost.cpp
   test_two_power.cpp
   test_trig.cpp
-  test_shortest_number.cpp
   test_learning.cpp
   test_scenario.cpp
   test_simulation.cpp

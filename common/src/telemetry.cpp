@@ -1,7 +1,6 @@
 #include "kairos/telemetry.hpp"
 
 #include "kairos/graph.hpp"
-#include "kairos/shortest_number.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -59,25 +58,25 @@ std::vector<std::string> telemetry_header(int followers, int n, int m, int basis
 }
 
 void append_number(std::string& out, double v) {
-  char buf[kShortestNumberChars];
+  char buf[32];
   if (std::isnan(v)) {
     out += "nan";
     return;
   }
-  out.append(buf, write_shortest(buf, v));
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, res.ptr);
 }
 
 namespace {
 
 // The text of a column's number, kept from the row before: in most runs many
 // columns (a fixed critic's weights, counts, a zero attack) repeat row after
-// row, and the shortest-form conversion (write_shortest) is most of the
-// writer's cost.
+// row, and the shortest-form conversion is the writer's whole cost.
 struct Cell {
   std::uint64_t bits = 0;
   bool valid = false;
   unsigned char length = 0;
-  char text[kShortestNumberChars];
+  char text[32];
 };
 
 void format_cell(Cell& c, double v) {
@@ -86,7 +85,7 @@ void format_cell(Cell& c, double v) {
   if (c.valid && c.bits == bits) return;
   char* end;
   if (std::isnan(v)) end = std::copy_n("nan", 3, c.text);
-  else end = write_shortest(c.text, v);
+  else end = std::to_chars(c.text, c.text + sizeof c.text, v).ptr;
   c.length = static_cast<unsigned char>(end - c.text);
   c.bits = bits, c.valid = true;
 }
@@ -237,7 +236,7 @@ void TelemetryWriter::write_rows() {
       lock.unlock();
       for (const auto& row : batch) {
         if (!ok) break;
-        const std::string& line = formatter.format(row.values);
+        const std::string& line = formatter.format(row.values);  // fwrite: no strlen of the line
         ok = std::fwrite(line.data(), 1, line.size(), file_) == line.size();
         if (ok && ++rows % 500 == 0) ok = std::fflush(file_) == 0;
       }
@@ -263,159 +262,159 @@ void TelemetryWriter::write_rows() {
 
 TelemetryWriter::~TelemetryWriter() {
   try {
-      close();
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "telemetry: %s\n", e.what());
-    }
+    close();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "telemetry: %s\n", e.what());
   }
+}
 
-  void TelemetryWriter::write(const StepRecord& r) {
-    if (static_cast<int>(r.followers.size()) != followers_)
-      throw std::logic_error("telemetry: a record of " + std::to_string(r.followers.size()) + " followers, the header " +
-                             std::to_string(followers_));
-    if (r.leader.size() != n_) throw std::logic_error("telemetry: the leader's state does not fit the header");
-    for (std::size_t i = 0; i < r.followers.size(); ++i) {
-      const auto& f = r.followers[i];
-      require_width(f.x, n_, "x", i), require_width(f.command, m_, "command", i), require_width(f.attack, m_, "attack", i);
-      require_width(f.disturbance, m_, "disturbance", i), require_width(f.chi, n_, "chi", i);
-      require_width(f.weights, basis_, "weights", i);
-    }
-    if (!file_) throw std::runtime_error("telemetry " + path_ + " is closed");
-    Queue& q = *queue_;
-    Queue::Row row;
-    if (!q.spare.empty()) row = std::move(q.spare.back()), q.spare.pop_back();
-    RowLayout{followers_, n_, m_, basis_}.pack(r, row.values);  // a recycled row keeps its storage
-    q.pending.push_back(std::move(row));
-    if (q.pending.size() < Queue::kBatch) return;
-    // The thread is woken for batches: a wake-up per row would cost more than the row.
-    std::unique_lock lock(q.mutex);
+void TelemetryWriter::write(const StepRecord& r) {
+  if (static_cast<int>(r.followers.size()) != followers_)
+    throw std::logic_error("telemetry: a record of " + std::to_string(r.followers.size()) + " followers, the header " +
+                           std::to_string(followers_));
+  if (r.leader.size() != n_) throw std::logic_error("telemetry: the leader's state does not fit the header");
+  for (std::size_t i = 0; i < r.followers.size(); ++i) {
+    const auto& f = r.followers[i];
+    require_width(f.x, n_, "x", i), require_width(f.command, m_, "command", i), require_width(f.attack, m_, "attack", i);
+    require_width(f.disturbance, m_, "disturbance", i), require_width(f.chi, n_, "chi", i);
+    require_width(f.weights, basis_, "weights", i);
+  }
+  if (!file_) throw std::runtime_error("telemetry " + path_ + " is closed");
+  Queue& q = *queue_;
+  Queue::Row row;
+  if (!q.spare.empty()) row = std::move(q.spare.back()), q.spare.pop_back();
+  RowLayout{followers_, n_, m_, basis_}.pack(r, row.values);  // a recycled row keeps its storage
+  q.pending.push_back(std::move(row));
+  if (q.pending.size() < Queue::kBatch) return;
+  // The thread is woken for batches: a wake-up per row would cost more than the row.
+  std::unique_lock lock(q.mutex);
+  q.hand_over(lock);
+}
+
+void TelemetryWriter::flush() {
+  Queue& q = *queue_;
+  std::unique_lock lock(q.mutex);
+  if (file_ && q.worker.joinable()) {
     q.hand_over(lock);
+    const long ticket = ++q.flush_requests;
+    q.changed.notify_all();
+    q.changed.wait(lock, [&] { return q.flushes_done >= ticket; });
   }
+  if (q.error) std::rethrow_exception(q.error);
+}
 
-  void TelemetryWriter::flush() {
-    Queue& q = *queue_;
-    std::unique_lock lock(q.mutex);
-    if (file_ && q.worker.joinable()) {
-      q.hand_over(lock);
-      const long ticket = ++q.flush_requests;
-      q.changed.notify_all();
-      q.changed.wait(lock, [&] { return q.flushes_done >= ticket; });
+void TelemetryWriter::close() {
+  if (!file_) return;
+  std::exception_ptr error;
+  try {
+    flush();
+  } catch (...) {
+    error = std::current_exception();
+  }
+  {
+    std::lock_guard lock(queue_->mutex);
+    queue_->stop = true;
+  }
+  queue_->changed.notify_all();
+  if (queue_->worker.joinable()) queue_->worker.join();
+  const bool ok = std::fclose(file_) == 0;
+  file_ = nullptr;
+  if (error) std::rethrow_exception(error);
+  if (!ok) throw std::runtime_error("close failed: " + path_);
+}
+
+RunStatistics::RunStatistics(const Scenario& s, double lambda_x)
+    : scenario_(s),
+      dt_(s.time.dt),
+      penalty_(state_penalty(s, lambda_x)),
+      cost_(static_cast<std::size_t>(s.followers_count()), 0.0),
+      last_state_cost_(cost_.size(), 0.0),
+      last_input_cost_(cost_.size(), 0.0),
+      first_handover_(cost_.size()),
+      cost_at_latest_first_(cost_.size(), 0.0) {}
+
+CostFigures RunStatistics::cost() const {
+  CostFigures c;
+  c.per_agent = cost_;
+  for (double v : cost_) c.total += v;
+  for (const auto& h : first_handover_)
+    if (h) {
+      ++c.agents_handed_over;
+      c.latest_first_handover_s = std::max(c.latest_first_handover_s.value_or(*h), *h);
+      c.earliest_first_handover_s = std::min(c.earliest_first_handover_s.value_or(*h), *h);
     }
-    if (q.error) std::rethrow_exception(q.error);
-  }
-
-  void TelemetryWriter::close() {
-    if (!file_) return;
-    std::exception_ptr error;
-    try {
-      flush();
-    } catch (...) {
-      error = std::current_exception();
+  if (c.latest_first_handover_s) {
+    for (std::size_t i = 0; i < cost_.size(); ++i) {
+      c.after_handover_per_agent.push_back(cost_[i] - cost_at_latest_first_[i]);
+      c.after_handover_total += c.after_handover_per_agent.back();
     }
-    {
-      std::lock_guard lock(queue_->mutex);
-      queue_->stop = true;
+  }
+  return c;
+}
+
+void RunStatistics::add(StepRecord& r) {
+  // The deadline is judged on the true chi_i, from the plant's states and the
+  // true leader: an agent's own chi (the telemetry column) is what it
+  // believed, which faults on its inputs can make wrong. Same function and
+  // inputs as the agents', so fault-free runs agree bit for bit.
+  double chi2 = 0.0, e2 = 0.0;
+  shifted_.resize(r.followers.size());
+  for (std::size_t i = 0; i < r.followers.size(); ++i) shifted_[i] = r.followers[i].x - scenario_.followers[i].offset;
+  for (std::size_t i = 0; i < r.followers.size(); ++i) {
+    const auto& f = r.followers[i];
+    neighbours_.clear();
+    for (int j : scenario_.graph.neighbours(static_cast<int>(i))) neighbours_.push_back(shifted_[static_cast<std::size_t>(j)]);
+    const SmallVec chi_i = coordination_error(scenario_.graph, static_cast<int>(i), shifted_[i], neighbours_, r.leader);
+    chi2 += chi_i.squaredNorm();
+    // J_i: the state term by the trapezoid rule, the held command exactly.
+    const double q = penalty_(chi_i);
+    if (steps_ > 0) cost_[i] += 0.5 * dt_ * (last_state_cost_[i] + q) + dt_ * last_input_cost_[i];
+    last_state_cost_[i] = q;
+    last_input_cost_[i] = saturated_utility(f.command, scenario_.control.u_bar, scenario_.control.r);
+    r.followers[i].cost = cost_[i];
+    e2 += (f.x - r.leader - scenario_.followers[i].offset).squaredNorm();
+    for (Eigen::Index l = 0; l < f.command.size(); ++l) {
+      const double a = std::abs(f.command(l));
+      if (std::isfinite(a)) max_u_ = std::max(max_u_, a);
+      if (!(a < scenario_.control.u_bar(l))) bound_held_ = false;
     }
-    queue_->changed.notify_all();
-    if (queue_->worker.joinable()) queue_->worker.join();
-    const bool ok = std::fclose(file_) == 0;
-    file_ = nullptr;
-    if (error) std::rethrow_exception(error);
-    if (!ok) throw std::runtime_error("close failed: " + path_);
+    auto count = [this](const Vec& v) {
+      if (v.allFinite()) return;  // nearly always: one vectorised test
+      for (Eigen::Index c = 0; c < v.size(); ++c)
+        if (!std::isfinite(v(c))) ++nonfinite_;
+    };
+    count(f.x);
+    count(f.command);
+    count(f.attack);
+    count(f.disturbance);
+    // NaN chi and weights: not reported (no command yet in real time, or a forged one), not an error;
+    // an agent's weights are finite or its health monitor refused them.
+    for (const Vec* v : {&f.chi, &f.weights})
+      if (!v->allFinite())
+        for (Eigen::Index c = 0; c < v->size(); ++c)
+          if (std::isinf((*v)(c))) ++nonfinite_;
+    if (std::isinf(f.residual)) ++nonfinite_;  // NaN: no full Bellman window (yet, or again after a resume)
+    if (std::isinf(f.sigma_min)) ++nonfinite_;  // NaN: not reported, as chi and weights
   }
-
-  RunStatistics::RunStatistics(const Scenario& s, double lambda_x)
-      : scenario_(s),
-        dt_(s.time.dt),
-        penalty_(state_penalty(s, lambda_x)),
-        cost_(static_cast<std::size_t>(s.followers_count()), 0.0),
-        last_state_cost_(cost_.size(), 0.0),
-        last_input_cost_(cost_.size(), 0.0),
-        first_handover_(cost_.size()),
-        cost_at_latest_first_(cost_.size(), 0.0) {}
-
-  CostFigures RunStatistics::cost() const {
-    CostFigures c;
-    c.per_agent = cost_;
-    for (double v : cost_) c.total += v;
-    for (const auto& h : first_handover_)
-      if (h) {
-        ++c.agents_handed_over;
-        c.latest_first_handover_s = std::max(c.latest_first_handover_s.value_or(*h), *h);
-        c.earliest_first_handover_s = std::min(c.earliest_first_handover_s.value_or(*h), *h);
-      }
-    if (c.latest_first_handover_s) {
-      for (std::size_t i = 0; i < cost_.size(); ++i) {
-        c.after_handover_per_agent.push_back(cost_[i] - cost_at_latest_first_[i]);
-        c.after_handover_total += c.after_handover_per_agent.back();
-      }
+  // The latest first hand-over so far: J of every agent at that moment.
+  for (std::size_t i = 0; i < r.followers.size(); ++i)
+    if (!first_handover_[i] && r.followers[i].handovers > 0) {
+      first_handover_[i] = r.t;
+      cost_at_latest_first_ = cost_;
     }
-    return c;
-  }
+  const double chi = std::sqrt(chi2);
+  if (steps_ == 0) chi_initial_ = chi;
+  chi_final_ = chi;
+  e_final_ = std::sqrt(e2);
+  if (!(chi <= scenario_.deadline.residual_radius)) last_outside_ = r.t;
+  last_t_ = r.t;
+  ++steps_;
+}
 
-  void RunStatistics::add(StepRecord& r) {
-    // The deadline is judged on the true chi_i, from the plant's states and the
-    // true leader: an agent's own chi (the telemetry column) is what it
-    // believed, which faults on its inputs can make wrong. Same function and
-    // inputs as the agents', so fault-free runs agree bit for bit.
-    double chi2 = 0.0, e2 = 0.0;
-    shifted_.resize(r.followers.size());
-    for (std::size_t i = 0; i < r.followers.size(); ++i) shifted_[i] = r.followers[i].x - scenario_.followers[i].offset;
-    for (std::size_t i = 0; i < r.followers.size(); ++i) {
-      const auto& f = r.followers[i];
-      neighbours_.clear();
-      for (int j : scenario_.graph.neighbours(static_cast<int>(i))) neighbours_.push_back(shifted_[static_cast<std::size_t>(j)]);
-      const SmallVec chi_i = coordination_error(scenario_.graph, static_cast<int>(i), shifted_[i], neighbours_, r.leader);
-      chi2 += chi_i.squaredNorm();
-      // J_i: the state term by the trapezoid rule, the held command exactly.
-      const double q = penalty_(chi_i);
-      if (steps_ > 0) cost_[i] += 0.5 * dt_ * (last_state_cost_[i] + q) + dt_ * last_input_cost_[i];
-      last_state_cost_[i] = q;
-      last_input_cost_[i] = saturated_utility(f.command, scenario_.control.u_bar, scenario_.control.r);
-      r.followers[i].cost = cost_[i];
-      e2 += (f.x - r.leader - scenario_.followers[i].offset).squaredNorm();
-      for (Eigen::Index l = 0; l < f.command.size(); ++l) {
-        const double a = std::abs(f.command(l));
-        if (std::isfinite(a)) max_u_ = std::max(max_u_, a);
-        if (!(a < scenario_.control.u_bar(l))) bound_held_ = false;
-      }
-      auto count = [this](const Vec& v) {
-        if (v.allFinite()) return;  // nearly always: one vectorised test
-        for (Eigen::Index c = 0; c < v.size(); ++c)
-          if (!std::isfinite(v(c))) ++nonfinite_;
-      };
-      count(f.x);
-      count(f.command);
-      count(f.attack);
-      count(f.disturbance);
-      // NaN chi and weights: not reported (no command yet in real time, or a forged one), not an error;
-      // an agent's weights are finite or its health monitor refused them.
-      for (const Vec* v : {&f.chi, &f.weights})
-        if (!v->allFinite())
-          for (Eigen::Index c = 0; c < v->size(); ++c)
-            if (std::isinf((*v)(c))) ++nonfinite_;
-      if (std::isinf(f.residual)) ++nonfinite_;  // NaN: no full Bellman window (yet, or again after a resume)
-      if (std::isinf(f.sigma_min)) ++nonfinite_;  // NaN: not reported, as chi and weights
-    }
-    // The latest first hand-over so far: J of every agent at that moment.
-    for (std::size_t i = 0; i < r.followers.size(); ++i)
-      if (!first_handover_[i] && r.followers[i].handovers > 0) {
-        first_handover_[i] = r.t;
-        cost_at_latest_first_ = cost_;
-      }
-    const double chi = std::sqrt(chi2);
-    if (steps_ == 0) chi_initial_ = chi;
-    chi_final_ = chi;
-    e_final_ = std::sqrt(e2);
-    if (!(chi <= scenario_.deadline.residual_radius)) last_outside_ = r.t;
-    last_t_ = r.t;
-    ++steps_;
-  }
+std::optional<double> RunStatistics::entry_time() const {
+  if (!last_outside_) return 0.0;
+  if (*last_outside_ >= last_t_) return std::nullopt;
+  return *last_outside_ + dt_;
+}
 
-  std::optional<double> RunStatistics::entry_time() const {
-    if (!last_outside_) return 0.0;
-    if (*last_outside_ >= last_t_) return std::nullopt;
-    return *last_outside_ + dt_;
-  }
-
-  }  // namespace kairos
+}  // namespace kairos
