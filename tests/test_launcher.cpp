@@ -139,9 +139,17 @@ TEST(Plan, EveryProcessOfTheScenarioWithTheSameRunArguments) {
   const auto secure = plan_processes(o, paper(), "/opt/k", "/run/s.yaml", "/run", 1.5, 77, "/run/security");
   EXPECT_EQ(arg_after(secure[0], "--security"), "/run/security");
   EXPECT_EQ(arg_after(children[0], "--realtime-priority"), "(none)");  // normal scheduling unless asked
-  o.realtime_priority = 40;  // the plant, which paces the run, one above the rest
-  for (const auto& c : plan_processes(o, paper(), "/opt/k", "/run/s.yaml", "/run", 1.5, 77, ""))
-    EXPECT_EQ(arg_after(c, "--realtime-priority"), c.name == "kairos-plant" ? "41" : "40") << c.name;
+  // The plant, which paces the run, one above the rest; the attacker, whose
+  // samples the plant needs only at the period's end, one below.
+  ASSERT_TRUE(paper().has_attacker());
+  auto expected_priority = [](const Child& c, int base) {
+    return std::to_string(c.name == "kairos-plant" ? std::min(99, base + 1) : c.name == "kairos-attacker" ? std::max(1, base - 1) : base);
+  };
+  for (int base : {40, 1, 99}) {
+    o.realtime_priority = base;
+    for (const auto& c : plan_processes(o, paper(), "/opt/k", "/run/s.yaml", "/run", 1.5, 77, ""))
+      EXPECT_EQ(arg_after(c, "--realtime-priority"), expected_priority(c, base)) << c.name << " at " << base;
+  }
 }
 
 TEST(Plan, TheDiscoveryServerComesFirstAndEveryProcessUsesItsProfile) {

@@ -1,11 +1,13 @@
-// A Stream writer loses nothing a matched reader lacks (participant.hpp):
+// Topic kinds on the wire (participant.hpp). A Stream writer loses nothing a
+// matched reader lacks:
 // with a reader that stops acknowledging, the writer waits for room instead
 // of overwriting what the reader has not got, and every sample arrives, in
 // order, once the reader catches up. Two participants of this process, over
 // the UDP profile (deploy/dds/udp.xml) on 127.0.0.1, with Fast DDS's delivery
 // within a process off, so that they talk as two processes do: heartbeats
 // and ACKNACKs on the wire. (With it on, a sample the reader refused was
-// never sent again.) The domain comes from the command line.
+// never sent again.) A Latest reader keeps what comes between two takes, each
+// with its delivery time. The domain comes from the command line.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -13,6 +15,7 @@
 #include <cstdlib>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
@@ -47,6 +50,14 @@ msg::Clock tick(long long step) {
   return c;
 }
 
+// Waits up to 10 s for the writer and the reader to see each other.
+bool matched(const dds::Writer<msg::Clock>& writer, const dds::Reader<msg::Clock>& reader) {
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while ((writer.matched() < 1 || reader.matched() < 1) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(10ms);
+  return writer.matched() == 1 && reader.matched() == 1;
+}
+
 // The recorder's reader (keep all) holds up to 5 000 samples that nobody
 // takes; past them it refuses samples, and a refused sample is not
 // acknowledged. So a writer that overwrote unacknowledged samples would run
@@ -57,10 +68,7 @@ TEST(StreamWriter, AReaderThatFallsBehindHoldsTheWriterBackAndMissesNothing) {
   dds::Participant reading(options("stream-reader"));
   auto reader = reading.reader<msg::Clock, msg::ClockPubSubType>(dds::topics::clock(), dds::TopicKind::Record);
   auto writer = writing.writer<msg::Clock, msg::ClockPubSubType>(dds::topics::clock(), dds::TopicKind::Stream);
-  const auto match_deadline = std::chrono::steady_clock::now() + 10s;
-  while ((writer->matched() < 1 || reader->matched() < 1) && std::chrono::steady_clock::now() < match_deadline)
-    std::this_thread::sleep_for(10ms);
-  ASSERT_EQ(writer->matched(), 1) << "the two participants did not match within 10 s";
+  ASSERT_TRUE(matched(*writer, *reader)) << "the two participants did not match within 10 s";
 
   std::atomic<long long> written{0};
   std::atomic<bool> failed{false};
@@ -107,6 +115,46 @@ TEST(StreamWriter, AReaderThatFallsBehindHoldsTheWriterBackAndMissesNothing) {
                              << " (the writer was held at " << held_at << " samples)";
   EXPECT_FALSE(failed.load()) << "a write gave up although the reader caught up within the blocking time";
   EXPECT_EQ(expected, kSamples);
+}
+
+long long unix_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+// The real-time plant takes its commands once a period (plant_process.cpp):
+// a late command and the next one, both delivered within the period, must
+// both be there at its end, each with the time it was delivered, not the
+// time it was taken.
+TEST(LatestReader, KeepsWhatCameBetweenTwoTakesEachWithItsDeliveryTime) {
+  constexpr long long kSamples = 3;
+  static_assert(kSamples <= dds::kLatestReaderSamples);
+  dds::Participant writing(options("latest-writer"));
+  dds::Participant reading(options("latest-reader"));
+  auto reader = reading.reader<msg::Clock, msg::ClockPubSubType>(dds::topics::clock(), dds::TopicKind::Latest);
+  auto writer = writing.writer<msg::Clock, msg::ClockPubSubType>(dds::topics::clock(), dds::TopicKind::Latest);
+  ASSERT_TRUE(matched(*writer, *reader)) << "the two participants did not match within 10 s";
+
+  std::vector<long long> written_at;
+  for (long long k = 0; k < kSamples; ++k) {
+    written_at.push_back(unix_now_ns());
+    writer->write(tick(k));
+    std::this_thread::sleep_for(30ms);
+  }
+  ASSERT_TRUE(writer->wait_acknowledged(5000ms)) << "the reader did not acknowledge the samples within 5 s";
+  std::this_thread::sleep_for(100ms);  // taken well after the last delivery
+  const long long taken_at = unix_now_ns();
+
+  msg::Clock c;
+  long long received = 0;
+  std::vector<long long> steps;
+  while (reader->take(c, nullptr, nullptr, &received)) {
+    steps.push_back(c.stamp().step());
+    const auto k = static_cast<std::size_t>(c.stamp().step());
+    ASSERT_LT(k, written_at.size());
+    EXPECT_GE(received, written_at[k]) << "step " << k << " delivered before it was written";
+    EXPECT_LT(received, taken_at - 50'000'000) << "step " << k << ": the time it was taken, not delivered";
+  }
+  EXPECT_EQ(steps, (std::vector<long long>{0, 1, 2})) << "a sample delivered before the take was overwritten unseen";
 }
 
 }  // namespace

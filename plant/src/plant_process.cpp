@@ -6,9 +6,10 @@
 // (every wait bounded by --step-timeout, a missing peer is reported by name
 // and step), records the telemetry row and integrates to k+1.
 //
-// Real-time (--mode realtime): steps are paced by a steady clock at 1/Ts; at
-// the end of each period the latest command of each agent is applied (zero-
-// order hold) and its age recorded; nothing waits.
+// Real-time (--mode realtime): steps are paced by a steady clock at 1/Ts; the
+// plant sleeps through each period, and at its end takes what came, applies
+// the latest command of each agent (zero-order hold) and records its age and
+// latency (state(k) written to cmd(k) delivered); nothing waits.
 //
 // A command or attack goes through its link (kairos/dds/link.hpp): checked,
 // faulted as the scenario says. An agent whose command writer lost liveliness
@@ -43,6 +44,10 @@ namespace msg = kairos::msg;
 namespace kairos::dds {
 
 namespace {
+
+long long unix_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
 
 class PlantProcess {
  public:
@@ -294,34 +299,37 @@ class PlantProcess {
   bool run_realtime(TelemetryWriter& telemetry, RunStatistics& stats) {
     const long steps = s_.time.steps();
     PeriodClock period(waiter_, s_.time.dt);
-    // When state(k) left, for the recent steps a command can still answer.
+    // When state(k) left (system clock, as the readers' reception times), for
+    // the recent steps a command can still answer.
     constexpr long kRing = 4096;
-    std::vector<Clock::time_point> sent(kRing);
+    std::vector<long long> sent_unix_ns(kRing);
     std::vector<long> timed(commands_.size(), -1);  // per agent: the newest step whose command was timed
     for (long k = 0; k <= steps; ++k) {
       if (stop_requested()) return false;
       const double t = world_.time();
-      sent[static_cast<std::size_t>(k % kRing)] = Clock::now();
+      sent_unix_ns[static_cast<std::size_t>(k % kRing)] = unix_now_ns();
       publish_clock(k, msg::CLOCK_STEP);
       publish_states(k, t);
-      // Every command's first arrival is timed, a late one too (of a step
-      // already applied): p99 is of all the commands, not only of those in
-      // time. Collected until the end of the period, and once more then.
-      auto collect = [&] {
-        for (std::size_t i = 0; i < commands_.size(); ++i)
-          commands_[i].drain([&](const msg::Command& c) {
-            const long j = c.stamp().step();
-            long& last = timed[i];
-            if (j <= last || j > k || k - j >= kRing) return;
-            last = j;
-            latency_ms_.add(std::chrono::duration<double, std::milli>(Clock::now() - sent[static_cast<std::size_t>(j % kRing)]).count());
-          });
-        for (auto& a : attacks_) a.drain();
-        leader_->drain();
-        return false;  // poll until the end of the period
-      };
-      waiter_.wait_until(collect, period.deadline());
-      collect();
+      // The period is slept through, not woken at each arrival: woken, this
+      // thread (one priority above the agents under --realtime-priority) took
+      // the core from an agent at every delivery of the step it was
+      // computing. What came is taken at the end, the reader holding up to
+      // kLatestReaderSamples per topic. Every command's first arrival is
+      // timed at its delivery into the reader (DDS reception time), a late
+      // one too (of a step already applied): p99 is of all the commands, not
+      // only of those in time.
+      waiter_.sleep_until(period.deadline());
+      for (std::size_t i = 0; i < commands_.size(); ++i)
+        commands_[i].drain([&](const msg::Command& c, long long received_unix_ns) {
+          const long j = c.stamp().step();
+          long& last = timed[i];
+          if (j <= last || j > k || k - j >= kRing) return;
+          last = j;
+          if (received_unix_ns <= 0) received_unix_ns = unix_now_ns();  // a transport that gave no reception time
+          latency_ms_.add(static_cast<double>(received_unix_ns - sent_unix_ns[static_cast<std::size_t>(j % kRing)]) * 1e-6);
+        });
+      for (auto& a : attacks_) a.drain();
+      leader_->drain();
       StepRecord rec = decide(k, t);
       for (auto& c : commands_) {
         if (c.latest()) {

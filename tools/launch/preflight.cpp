@@ -60,16 +60,20 @@ std::vector<Child> plan_processes(const LaunchOptions& o, const Scenario& s, con
   };
   // --realtime-priority: the plant, which paces the run, one above the rest,
   // so that an agent's long computation (a hand-over's evaluation) cannot
-  // delay a period on a busy core.
+  // delay a period on a busy core; the attacker one below, so that its
+  // samples, which the plant needs only at the period's end, do not take a
+  // core from the agents while they compute the step (docs/benchmarks.md:
+  // command latency p99 1.87 -> 1.56 ms alone, 1.46 ms with the plant's
+  // sleeping period).
   auto priority = [&](std::vector<std::string> argv, int boost) {
     if (o.realtime_priority > 0)
-      argv.insert(argv.end(), {"--realtime-priority", std::to_string(std::min(99, o.realtime_priority + boost))});
+      argv.insert(argv.end(), {"--realtime-priority", std::to_string(std::clamp(o.realtime_priority + boost, 1, 99))});
     return argv;
   };
   std::vector<Child> children;
   children.push_back({"kairos-plant", priority(args({bin + "/kairos-plant"}), 1)});
   children.push_back({"kairos-leader", priority(args({bin + "/kairos-leader"}), 0)});
-  if (s.has_attacker()) children.push_back({"kairos-attacker", priority(args({bin + "/kairos-attacker"}), 0)});
+  if (s.has_attacker()) children.push_back({"kairos-attacker", priority(args({bin + "/kairos-attacker"}), -1)});
   for (int i = 1; i <= s.followers_count(); ++i)
     children.push_back({"kairos-agent-" + std::to_string(i), priority(args({bin + "/kairos-agent", "--id", std::to_string(i)}), 0)});
   return children;

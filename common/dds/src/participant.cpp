@@ -303,6 +303,7 @@ fdds::DataWriter* Participant::create_writer(const std::string& name, const std:
 fdds::DataReader* Participant::create_reader(const std::string& name, const std::string& type, TopicKind kind) {
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
   apply(q, kind);
+  if (kind == TopicKind::Latest) q.history().depth = kLatestReaderSamples;
   auto* r = subscriber_->create_datareader(topic(name, type), q, signal_.get());
   if (!r) throw TransportError("cannot create a reader on " + name + " (not permitted, or bad QoS)");
   return r;

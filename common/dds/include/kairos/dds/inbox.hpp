@@ -7,6 +7,7 @@
 // never waits on a dead peer; `resolve(k)` decides what the reader uses at
 // step k (the newest valid delivery, else it holds the last one).
 #include <memory>
+#include <type_traits>
 
 #include "kairos/dds/link.hpp"
 #include "kairos/dds/participant.hpp"
@@ -43,13 +44,21 @@ class Inbox final : public StepInput {
     drain([](const M&) {});
   }
   /// The same, and `seen(sample)` for every sample that passed the check,
-  /// late ones included (the plant times its commands with it).
+  /// late ones included; `seen(sample, received_unix_ns)` also gets when the
+  /// transport delivered it (Reader::take; the plant times its commands
+  /// with it).
   template <class Seen>
   void drain(Seen&& seen) {
     M m;
     std::uint64_t writer = 0;
-    while (reader_->take(m, &writer))
-      if (link_.offer(m, writer)) seen(m);
+    if constexpr (std::is_invocable_v<Seen, const M&, long long>) {
+      long long received = 0;
+      while (reader_->take(m, &writer, nullptr, &received))
+        if (link_.offer(m, writer)) seen(m, received);
+    } else {
+      while (reader_->take(m, &writer))
+        if (link_.offer(m, writer)) seen(m);
+    }
   }
 
   /// Joining late (a restarted agent): forget everything before step k.

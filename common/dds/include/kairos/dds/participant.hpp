@@ -11,8 +11,8 @@
 //            every matched reader has it: a slow reader slows the run), readers
 //            KEEP_LAST 64,
 //            AUTOMATIC liveliness with a 2 s lease (a killed writer is noticed)
-//   Latest   the same topics in real-time mode: RELIABLE, KEEP_LAST 1, VOLATILE,
-//            the same liveliness
+//   Latest   the same topics in real-time mode: RELIABLE, VOLATILE, writers
+//            KEEP_LAST 1, readers KEEP_LAST 8, the same liveliness
 //   Report   end-of-run reports: RELIABLE, KEEP_LAST 1, TRANSIENT_LOCAL
 //   Observe  kairos-echo's readers: BEST_EFFORT, VOLATILE, KEEP_LAST 64, so
 //            that watching a run never slows it down
@@ -48,7 +48,8 @@ namespace kairos::dds {
 // Stream: lockstep samples (reliable, transient-local; a writer keeps every
 //   sample until each matched reader has acknowledged it, up to
 //   kStreamWriterSamples, then waits; a reader keeps its last 64).
-// Latest: real-time samples (reliable, volatile, keep last 1).
+// Latest: real-time samples (reliable, volatile; a writer keeps its last
+//   sample, a reader its last kLatestReaderSamples).
 // Report: end-of-run records (reliable, transient-local, keep last 1).
 // Observe: a watcher's reader (best effort, volatile, keep last 64).
 // Record: a recorder's reader that loses nothing it is sent (reliable,
@@ -100,6 +101,13 @@ struct ParticipantOptions {
 /// Latest and Report topics; Stream writers send one every 50 ms, replays
 /// every 20 ms): the longest a lost last sample waits for its repair.
 inline constexpr std::chrono::milliseconds kHeartbeatPeriod{3000};
+
+/// A Latest reader's history. Writers keep their newest sample only; a
+/// reader keeps a few, so that what comes between two of its drains is all
+/// seen: the real-time plant takes its commands once a period, at its end,
+/// and a late command followed by the next one in the same period is then
+/// timed and used as late, not overwritten unseen (plant_process.cpp).
+inline constexpr int kLatestReaderSamples = 8;
 
 /// How long a run process waits at its end for every reader to acknowledge
 /// what its writers wrote: one heartbeat period, for the repair of a lost
@@ -197,14 +205,19 @@ template <class T>
 class Reader {
  public:
   Reader(eprosima::fastdds::dds::DataReader* r, std::string topic) : r_(r), topic_(std::move(topic)) {}
-  /// Takes the next valid sample, if any; `writer` identifies who wrote it.
-  bool take(T& out, std::uint64_t* writer = nullptr, long long* written_unix_ns = nullptr) {
+  /// Takes the next valid sample, if any; `writer` identifies who wrote it,
+  /// `written_unix_ns` is the writer's clock when it wrote (DDS source
+  /// timestamp), `received_unix_ns` this process's clock when the transport
+  /// delivered it into the reader (DDS reception timestamp; both the system
+  /// clock, one host: one clock).
+  bool take(T& out, std::uint64_t* writer = nullptr, long long* written_unix_ns = nullptr, long long* received_unix_ns = nullptr) {
     eprosima::fastdds::dds::SampleInfo info;
     while (r_->take_next_sample(&out, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       if (info.valid_data) {
-        // DDS source timestamp: the writer's clock when it wrote (one host: one clock).
         if (written_unix_ns)
           *written_unix_ns = static_cast<long long>(info.source_timestamp.seconds()) * 1000000000LL + info.source_timestamp.nanosec();
+        if (received_unix_ns)
+          *received_unix_ns = static_cast<long long>(info.reception_timestamp.seconds()) * 1000000000LL + info.reception_timestamp.nanosec();
         if (writer) {
           std::uint64_t h = 1469598103934665603ULL;  // FNV-1a of the writer's instance handle
           for (std::size_t q = 0; q < sizeof(info.publication_handle.value); ++q)

@@ -2,11 +2,13 @@
 // What the Kairos processes (kairos-plant, -leader, -agent, -attacker) share:
 // their command-line options, the scenario they load, their participant,
 // clean shutdown on SIGINT/SIGTERM, and exit codes.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <functional>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "kairos/dds/participant.hpp"
@@ -113,6 +115,11 @@ class ParticipantWaiter final : public StepWaiter {
     return participant_.wait_until(ready, deadline, &dds::stop_requested());
   }
   bool stop_requested() const override { return dds::stop_requested().load(); }
+  /// Sleeps in slices of at most 50 ms, so a stop ends it soon.
+  void sleep_until(Clock::time_point deadline) override {
+    while (!stop_requested() && Clock::now() < deadline)
+      std::this_thread::sleep_until(std::min(deadline, Clock::now() + std::chrono::milliseconds(50)));
+  }
 
  private:
   Participant& participant_;

@@ -31,6 +31,12 @@ class StepWaiter {
   virtual bool wait_until(const std::function<bool()>& ready, Clock::time_point deadline) = 0;
   /// SIGINT/SIGTERM (process.hpp) or the test's stop.
   virtual bool stop_requested() const = 0;
+  /// Waits until `deadline` (or a stop) without waking for what arrives in
+  /// between: the real-time plant's period, whose samples it takes at the
+  /// end. By default a wait that nothing satisfies.
+  virtual void sleep_until(Clock::time_point deadline) {
+    wait_until([] { return false; }, deadline);
+  }
 
   Clock::time_point after(double seconds) const { return dds::after(now(), seconds); }
 };
