@@ -51,14 +51,12 @@ class Inbox final : public StepInput {
   void drain(Seen&& seen) {
     M m;
     std::uint64_t writer = 0;
-    if constexpr (std::is_invocable_v<Seen, const M&, long long>) {
-      long long received = 0;
-      while (reader_->take(m, &writer, nullptr, &received))
-        if (link_.offer(m, writer)) seen(m, received);
-    } else {
-      while (reader_->take(m, &writer))
-        if (link_.offer(m, writer)) seen(m);
-    }
+    long long received = 0;
+    while (reader_->take(m, &writer, nullptr, &received))
+      if (link_.offer(m, writer)) {
+        if constexpr (std::is_invocable_v<Seen, const M&, long long>) seen(m, received);
+        else seen(m);
+      }
   }
 
   /// Joining late (a restarted agent): forget everything before step k.
