@@ -16,6 +16,7 @@ add_executable(kairos_unit_tests
   test_faults.cpp
   test_security.cpp
   test_step_protocol.cpp
+  test_leader.cpp
   test_launcher.cpp
   test_batch.cpp
   test_transient_plan.cpp
@@ -139,6 +140,9 @@ add_test(NAME it.unacknowledged_teardown COMMAND ${PYTHON3} ${IT}/test_unacknowl
 add_test(NAME it.participant_renewal COMMAND ${PYTHON3} ${IT}/test_participant_renewal.py ${IT_ARGS} --domain 33)
 # 30 s of the paper's 60: past the deadline (T_p = 20 s), and it runs serially (CI time).
 add_test(NAME it.realtime_100hz COMMAND ${PYTHON3} ${IT}/test_realtime.py ${IT_ARGS} --domain 19 --horizon 30)
+# In real time the leader publishes a period ahead: each x0 once, kairos-sim's value, written before its step's tick.
+add_test(NAME it.realtime_leader_ahead COMMAND ${PYTHON3} ${IT}/test_realtime_leader.py ${IT_ARGS} --domain 59)
+set_tests_properties(it.realtime_leader_ahead PROPERTIES TIMEOUT 120 LABELS integration)
 # A late agent in real time (every command 15 ms after its state, at 100 Hz): used, and timed.
 add_test(NAME it.late_commands COMMAND ${PYTHON3} ${IT}/test_late_commands.py ${IT_ARGS} --domain 58)
 set_tests_properties(it.late_commands PROPERTIES TIMEOUT 120 LABELS integration)

@@ -4,11 +4,16 @@
 // part of summary.json. The integration tests run the whole launcher.
 #include <gtest/gtest.h>
 
+#include <sched.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <thread>
+#include <vector>
 
 #include "kairos/scenario.hpp"
 #include "launch/options.hpp"
@@ -139,16 +144,21 @@ TEST(Plan, EveryProcessOfTheScenarioWithTheSameRunArguments) {
   const auto secure = plan_processes(o, paper(), "/opt/k", "/run/s.yaml", "/run", 1.5, 77, "/run/security");
   EXPECT_EQ(arg_after(secure[0], "--security"), "/run/security");
   EXPECT_EQ(arg_after(children[0], "--realtime-priority"), "(none)");  // normal scheduling unless asked
-  // The plant, which paces the run, one above the rest; the attacker, whose
-  // samples the plant needs only at the period's end, one below.
+  // The plant, which paces the run, one above the agents; the attacker, whose
+  // samples the plant needs only at the period's end, and the leader, which
+  // publishes a period ahead in real time, one below once the run is under
+  // way (at the agents' level through the start-up).
   ASSERT_TRUE(paper().has_attacker());
-  auto expected_priority = [](const Child& c, int base) {
-    return std::to_string(c.name == "kairos-plant" ? std::min(99, base + 1) : c.name == "kairos-attacker" ? std::max(1, base - 1) : base);
-  };
+  EXPECT_EQ(arg_after(children[1], "--settled-priority"), "(none)");
   for (int base : {40, 1, 99}) {
     o.realtime_priority = base;
-    for (const auto& c : plan_processes(o, paper(), "/opt/k", "/run/s.yaml", "/run", 1.5, 77, ""))
-      EXPECT_EQ(arg_after(c, "--realtime-priority"), expected_priority(c, base)) << c.name << " at " << base;
+    for (const auto& c : plan_processes(o, paper(), "/opt/k", "/run/s.yaml", "/run", 1.5, 77, "")) {
+      const bool settles = c.name == "kairos-attacker" || c.name == "kairos-leader";
+      EXPECT_EQ(arg_after(c, "--realtime-priority"), std::to_string(c.name == "kairos-plant" ? std::min(99, base + 1) : base))
+          << c.name << " at " << base;
+      EXPECT_EQ(arg_after(c, "--settled-priority"), settles && base > 1 ? std::to_string(base - 1) : "(none)")
+          << c.name << " at " << base;
+    }
   }
 }
 
@@ -451,4 +461,39 @@ TEST(AnnouncementPeriod, GrowsWithTheRunBetweenATenthAndOneSecond) {
   EXPECT_DOUBLE_EQ(announcement_period_for(67), 0.66);
   EXPECT_DOUBLE_EQ(announcement_period_for(500), 1.0);
   for (int p = 2; p <= 101; ++p) EXPECT_LE((p - 1) / announcement_period_for(p), 100.0 + 1e-9) << p << " processes";
+}
+
+// --settled-priority (kairos-leader, kairos-attacker): every thread of the
+// process, not only the caller, as Fast DDS's receive threads are the ones
+// that wake in the millisecond the agents compute a step.
+TEST(Process, TheSettledPriorityMovesEveryThreadOfTheProcess) {
+  if (geteuid() != 0) GTEST_SKIP() << "SCHED_FIFO needs root";
+  std::atomic<bool> done{false};
+  std::atomic<int> started{0};
+  std::vector<pid_t> tids(2, 0);
+  std::vector<std::thread> threads;
+  for (std::size_t i = 0; i < tids.size(); ++i)
+    threads.emplace_back([&, i] {
+      tids[i] = gettid();
+      ++started;
+      while (!done) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    });
+  while (started < 2) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  tids.push_back(gettid());
+  const bool settled = kairos::dds::settle_realtime_priority(3);
+  std::vector<int> policies, priorities;
+  for (pid_t t : tids) {
+    sched_param p{};
+    policies.push_back(sched_getscheduler(t));
+    priorities.push_back(sched_getparam(t, &p) == 0 ? p.sched_priority : -1);
+  }
+  const sched_param normal{};
+  for (pid_t t : tids) sched_setscheduler(t, SCHED_OTHER, &normal);  // the rest of the tests on the normal scheduler
+  done = true;
+  for (auto& t : threads) t.join();
+  EXPECT_TRUE(settled);
+  for (std::size_t i = 0; i < tids.size(); ++i) {
+    EXPECT_EQ(policies[i], SCHED_FIFO) << "thread " << i;
+    EXPECT_EQ(priorities[i], 3) << "thread " << i;
+  }
 }

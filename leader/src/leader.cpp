@@ -1,5 +1,6 @@
 #include "kairos/leader/leader.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "kairos/rk4.hpp"
@@ -13,6 +14,11 @@ SmallVec leader_dynamics(const LeaderSpec& s, double t, const SmallVec& x) {
   for (Eigen::Index l = 0; l < m; ++l)
     f(m + l) = -s.stiffness(l) * x(l) - s.damping(l) * x(m + l) + s.amplitude(l) * std::cos(s.frequency(l) * t + s.phase(l));
   return f;
+}
+
+Publication steps_to_publish(long k, long published, long steps, bool ahead) {
+  if (!ahead) return {k, k};
+  return {std::max(k, published + 1), std::min(k + 1, steps)};
 }
 
 void Leader::step() {

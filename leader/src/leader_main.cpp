@@ -1,5 +1,6 @@
 // kairos-leader: publishes the leader's state x0(k) on kairos/leader/state
-// for every clock tick k of the plant.
+// for every clock tick k of the plant; in real time x0(k+1), one period
+// ahead (leader::steps_to_publish).
 #include <spdlog/spdlog.h>
 
 #include "kairos.h"
@@ -17,7 +18,9 @@ using namespace kairos::dds;
 int main(int argc, char** argv) {
   ProcessOptions o;
   return process_main(
-      "kairos-leader: the leader of a Kairos run; on each clock tick k of kairos-plant it publishes x0(k).", argc, argv,
+      "kairos-leader: the leader of a Kairos run; on each clock tick k of kairos-plant it publishes x0(k)\n"
+      "(lockstep) or x0(k+1), one period ahead (real time: x0 depends on time alone, and the pinned agents\n"
+      "then hold it before the plant's state(k+1) comes).", argc, argv,
       o, nullptr, [&] {
         spdlog::set_pattern("[%H:%M:%S.%e] [kairos-leader] [%l] %v");
         const Scenario s = load_process_scenario(o);
@@ -27,8 +30,10 @@ int main(int argc, char** argv) {
               topics::leader_state(), o.mode == "realtime" ? TopicKind::Latest : TopicKind::Stream);
           leader::Leader world(s.leader, s.time.dt);
           long k_world = 0;
+          long published = -1;
+          const bool ahead = o.mode == "realtime";  // x0(k+1) on tick k: off the step's critical path
           msg::LeaderState m;
-          spdlog::info("started: {} steps, following the plant's clock", s.time.steps());
+          spdlog::info("started: {} steps, following the plant's clock{}", s.time.steps(), ahead ? ", one period ahead" : "");
           const RenewingStartup startup{"kairos-leader",
                                         [&] {
                                           std::vector<std::string> missing;
@@ -39,10 +44,14 @@ int main(int argc, char** argv) {
           const int code = follow_clock(
               p, o, s.time.steps(),
               [&](long k, double) {
-                while (k_world < k) world.step(), ++k_world;  // a repeated tick publishes the same state again
-                m.stamp(stamp(o.run_id, k, static_cast<double>(k) * s.time.dt));
-                m.x(to_std(world.state()));
-                out->write(m);
+                const auto [first, last] = leader::steps_to_publish(k, published, s.time.steps(), ahead);
+                for (long j = first; j <= last; ++j) {
+                  while (k_world < j) world.step(), ++k_world;  // a repeated tick publishes the same state again
+                  m.stamp(stamp(o.run_id, j, static_cast<double>(j) * s.time.dt));
+                  m.x(to_std(world.state()));
+                  out->write(m);
+                  published = j;
+                }
               },
               [&] { acknowledge_before_leaving(p, "the last leader states were"); }, startup);
           spdlog::info("finished at step {} (exit {})", k_world, code);

@@ -58,22 +58,32 @@ std::vector<Child> plan_processes(const LaunchOptions& o, const Scenario& s, con
       argv.push_back(a);
     return argv;
   };
-  // --realtime-priority: the plant, which paces the run, one above the rest,
-  // so that an agent's long computation (a hand-over's evaluation) cannot
-  // delay a period on a busy core; the attacker one below, so that its
-  // samples, which the plant needs only at the period's end, do not take a
-  // core from the agents while they compute the step (docs/benchmarks.md:
-  // command latency p99 1.87 -> 1.56 ms alone, 1.46 ms with the plant's
-  // sleeping period).
+  // --realtime-priority: the plant, which paces the run, one above the
+  // agents, so that an agent's long computation (a hand-over's evaluation)
+  // cannot delay a period on a busy core. The attacker and the leader one
+  // below once the run is under way (settling, below), so that they do not
+  // take a core from the agents while these compute the step: the plant
+  // needs the attack samples only at the period's end, and in real time the
+  // leader publishes x0(k+1) a period ahead, on tick k (docs/benchmarks.md:
+  // the attacker lowered, command latency p99 1.87 -> 1.56 ms; the leader
+  // ahead and lowered, 2.11 -> 1.68 ms).
   auto priority = [&](std::vector<std::string> argv, int boost) {
     if (o.realtime_priority > 0)
       argv.insert(argv.end(), {"--realtime-priority", std::to_string(std::clamp(o.realtime_priority + boost, 1, 99))});
     return argv;
   };
+  // One below the agents once the run is under way; at the agents' priority
+  // through the start-up, when one level below got no core for its first
+  // periods (x0 and u_a missing at steps 0-5).
+  auto settling = [&](std::vector<std::string> argv) {
+    argv = priority(std::move(argv), 0);
+    if (o.realtime_priority > 1) argv.insert(argv.end(), {"--settled-priority", std::to_string(o.realtime_priority - 1)});
+    return argv;
+  };
   std::vector<Child> children;
   children.push_back({"kairos-plant", priority(args({bin + "/kairos-plant"}), 1)});
-  children.push_back({"kairos-leader", priority(args({bin + "/kairos-leader"}), 0)});
-  if (s.has_attacker()) children.push_back({"kairos-attacker", priority(args({bin + "/kairos-attacker"}), -1)});
+  children.push_back({"kairos-leader", settling(args({bin + "/kairos-leader"}))});
+  if (s.has_attacker()) children.push_back({"kairos-attacker", settling(args({bin + "/kairos-attacker"}))});
   for (int i = 1; i <= s.followers_count(); ++i)
     children.push_back({"kairos-agent-" + std::to_string(i), priority(args({bin + "/kairos-agent", "--id", std::to_string(i)}), 0)});
   return children;

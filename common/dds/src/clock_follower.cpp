@@ -43,7 +43,16 @@ int follow_clock(Participant& p, const ProcessOptions& o, long steps, const std:
                            return m;
                          });
   }
-  const ClockEnd end = follow_clock(waiter, clock, step_timeouts(o), steps, on_tick, flush);
+  // Under way, the settled priority (kSettleAfterS of run time after the first tick heard).
+  double first_t = -1.0;
+  bool settled = o.settled_priority <= 0 || o.settled_priority == o.realtime_priority;
+  const auto tick = [&](long k, double t) {
+    on_tick(k, t);
+    if (settled) return;
+    if (first_t < 0) first_t = t;
+    if (t - first_t >= kSettleAfterS) settled = true, settle_realtime_priority(o.settled_priority);
+  };
+  const ClockEnd end = follow_clock(waiter, clock, step_timeouts(o), steps, tick, flush);
   return end == ClockEnd::Interrupted ? kExitInterrupted : kExitOk;
 }
 

@@ -56,6 +56,11 @@ void add_process_options(CLI::App& app, ProcessOptions& o) {
                  "(mlockall), so that other load on the host cannot delay a step; needs root or CAP_SYS_NICE and\n"
                  "CAP_IPC_LOCK, refused with a message otherwise. 0: the normal scheduler")
       ->check(CLI::Range(0, 99))->capture_default_str();
+  app.add_option("--settled-priority", o.settled_priority,
+                 "with --realtime-priority, kairos-leader and kairos-attacker: the SCHED_FIFO priority every thread\n"
+                 "takes once the run is under way (0.5 s of clock ticks); kairos-launch gives them one below the\n"
+                 "agents', so that they do not take a core while the agents compute a step. 0: keep it")
+      ->check(CLI::Range(0, 99))->capture_default_str();
 }
 
 int run_renewing_participant(const std::string& who, const std::function<int(Clock::time_point, int)>& attempt) {
@@ -86,6 +91,26 @@ void apply_realtime_priority(int priority) {
                      " (needs root or CAP_IPC_LOCK)");
   }
   spdlog::info("SCHED_FIFO priority {}, memory locked", priority);
+}
+
+bool settle_realtime_priority(int priority) {
+  sched_param p{};
+  p.sched_priority = priority;
+  bool all = true;
+  std::error_code ec;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task", ec)) {
+    const std::string tid = task.path().filename().string();
+    if (sched_setscheduler(static_cast<pid_t>(std::stol(tid)), SCHED_FIFO, &p) != 0) {
+      spdlog::warn("--settled-priority {}: thread {} stays at its priority: {}", priority, tid, std::strerror(errno));
+      all = false;
+    }
+  }
+  if (ec) {
+    spdlog::warn("--settled-priority {}: cannot list /proc/self/task: {}", priority, ec.message());
+    return false;
+  }
+  if (all) spdlog::info("SCHED_FIFO priority {} from now on (--settled-priority)", priority);
+  return all;
 }
 
 Scenario load_process_scenario(ProcessOptions& o) {
@@ -168,6 +193,8 @@ int process_main(const std::string& description, int argc, char** argv, ProcessO
   install_stop_handlers();
   const std::string name = app.get_name().empty() ? std::string(argv[0]) : app.get_name();
   try {
+    if (options.settled_priority > 0 && options.realtime_priority <= 0)
+      throw UsageError("--settled-priority " + std::to_string(options.settled_priority) + " needs --realtime-priority");
     apply_realtime_priority(options.realtime_priority);
     return end_process(body());
   } catch (const UsageError& e) {

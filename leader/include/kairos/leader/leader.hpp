@@ -12,6 +12,21 @@ namespace kairos::leader {
 /// f0(t, x0).
 SmallVec leader_dynamics(const LeaderSpec& spec, double t, const SmallVec& x0);
 
+/// The steps whose x0 the leader publishes on the plant's clock tick k:
+/// first..last, none when first > last. `published` is the newest step
+/// published so far (-1 before the first), `steps` the run's last step.
+///  - Lockstep: k, again on a repeated tick (the step protocol's recovery).
+///  - Real time (`ahead`): one period ahead, x0(k+1), and x0(k) as well when
+///    it was not sent yet (the first tick heard). x0 depends on time alone
+///    (eq. leader_model), so x0(k+1) is known at tick k; the pinned agents
+///    then hold it before the plant's state(k+1) comes, and the leader is off
+///    the step's critical path (docs/runtime.md). Never beyond `steps`.
+struct Publication {
+  long first;
+  long last;
+};
+Publication steps_to_publish(long k, long published, long steps, bool ahead);
+
 class Leader {
  public:
   Leader(const LeaderSpec& spec, double dt) : spec_(spec), dt_(dt), x_(spec.x0) {}

@@ -59,13 +59,26 @@ struct ProcessOptions {
   double renew_participant_after_s = 5.0;
   /// --realtime-priority: SCHED_FIFO priority with memory locked; 0 = normal scheduling.
   int realtime_priority = 0;
+  /// --settled-priority: the SCHED_FIFO priority of every thread once the run
+  /// is under way (follow_clock: kSettleAfterS of ticks); 0 = keep realtime_priority.
+  int settled_priority = 0;
 };
+
+/// How long a clock follower (kairos-leader, kairos-attacker) keeps
+/// --realtime-priority before taking --settled-priority [s of run time]: the
+/// start-up, when every process begins stepping and a process one level
+/// below the agents got no core for its first periods.
+inline constexpr double kSettleAfterS = 0.5;
 
 void add_process_options(CLI::App& app, ProcessOptions& o);
 /// --realtime-priority: SCHED_FIFO at `priority` and mlockall for the whole
 /// process (call before any thread starts); throws UsageError saying why
 /// when the system refuses. 0: nothing.
 void apply_realtime_priority(int priority);
+/// --settled-priority: moves every thread of the process (Fast DDS's
+/// included) to SCHED_FIFO at `priority`; false, with a warning naming the
+/// thread, when one refused. Lowering needs no privilege.
+bool settle_realtime_priority(int priority);
 /// Loads the scenario with the --set overrides and decides whether security
 /// is on (o.security_dir).
 Scenario load_process_scenario(ProcessOptions& o);
