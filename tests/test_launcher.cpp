@@ -160,6 +160,11 @@ TEST(Plan, EveryProcessOfTheScenarioWithTheSameRunArguments) {
           << c.name << " at " << base;
     }
   }
+  // Lockstep: the leader answers tick k with x0(k), on the critical path, and keeps the agents' level.
+  o.mode = "lockstep";
+  o.realtime_priority = 40;
+  for (const auto& c : plan_processes(o, paper(), "/opt/k", "/run/s.yaml", "/run", 1.5, 77, ""))
+    EXPECT_EQ(arg_after(c, "--settled-priority"), c.name == "kairos-attacker" ? "39" : "(none)") << c.name << " in lockstep";
 }
 
 TEST(Plan, TheDiscoveryServerComesFirstAndEveryProcessUsesItsProfile) {

@@ -89,9 +89,9 @@ void add_launch_options(CLI::App& app, LaunchOptions& o) {
   app.add_option("--valid-days", o.valid_days, "validity of made certificates and permissions")
       ->check(CLI::Range(1, 3650))->capture_default_str()->group("Security");
   app.add_option("--realtime-priority", o.realtime_priority,
-                 "run every process under SCHED_FIFO at this priority (1-99; the plant one above, the attacker and\n"
-                 "the leader one below) with memory locked, so that other load on the host cannot delay a real-time step; needs\n"
-                 "root (or CAP_SYS_NICE, CAP_IPC_LOCK); 0: normal")
+                 "run every process under SCHED_FIFO at this priority (1-99; the plant one above, the attacker and,\n"
+                 "in real time, the leader one below once the run is under way) with memory locked, so that other\n"
+                 "load on the host cannot delay a real-time step; needs root (or CAP_SYS_NICE, CAP_IPC_LOCK); 0: normal")
       ->check(CLI::Range(0, 99))->capture_default_str();
   auto* rec = app.add_flag("--record", o.record,
                "record every sample on the bus beside the telemetry, into <run-dir>/bus.sqlite: kairos-record starts\n"

@@ -82,7 +82,9 @@ std::vector<Child> plan_processes(const LaunchOptions& o, const Scenario& s, con
   };
   std::vector<Child> children;
   children.push_back({"kairos-plant", priority(args({bin + "/kairos-plant"}), 1)});
-  children.push_back({"kairos-leader", settling(args({bin + "/kairos-leader"}))});
+  // In lockstep the leader answers tick k with x0(k), on the critical path: it keeps the agents' level.
+  children.push_back({"kairos-leader", o.mode == "realtime" ? settling(args({bin + "/kairos-leader"}))
+                                                            : priority(args({bin + "/kairos-leader"}), 0)});
   if (s.has_attacker()) children.push_back({"kairos-attacker", settling(args({bin + "/kairos-attacker"}))});
   for (int i = 1; i <= s.followers_count(); ++i)
     children.push_back({"kairos-agent-" + std::to_string(i), priority(args({bin + "/kairos-agent", "--id", std::to_string(i)}), 0)});
