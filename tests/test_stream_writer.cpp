@@ -117,10 +117,6 @@ TEST(StreamWriter, AReaderThatFallsBehindHoldsTheWriterBackAndMissesNothing) {
   EXPECT_EQ(expected, kSamples);
 }
 
-long long unix_now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 // The real-time plant takes its commands once a period (plant_process.cpp):
 // a late command and the next one, both delivered within the period, must
 // both be there at its end, each with the time it was delivered, not the
@@ -136,13 +132,13 @@ TEST(LatestReader, KeepsWhatCameBetweenTwoTakesEachWithItsDeliveryTime) {
 
   std::vector<long long> written_at;
   for (long long k = 0; k < kSamples; ++k) {
-    written_at.push_back(unix_now_ns());
+    written_at.push_back(dds::unix_now_ns());
     writer->write(tick(k));
     std::this_thread::sleep_for(30ms);
   }
   ASSERT_TRUE(writer->wait_acknowledged(5000ms)) << "the reader did not acknowledge the samples within 5 s";
   std::this_thread::sleep_for(100ms);  // taken well after the last delivery
-  const long long taken_at = unix_now_ns();
+  const long long taken_at = dds::unix_now_ns();
 
   msg::Clock c;
   long long received = 0;

@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
     for (const auto& t : names) list += (list.empty() ? "" : ",") + t;
     RecordingWriter file(out, {{"format", "kairos-recording 1"}, {"run_id", std::to_string(run_id)}, {"domain", std::to_string(domain)},
                                {"mode", mode}, {"followers", std::to_string(followers)}, {"topics", list},
-                               {"started_unix_ns", std::to_string(unix_ns())}},
+                               {"started_unix_ns", std::to_string(unix_now_ns())}},
                          static_cast<long long>(max_mb * 1e6));
     Participant p(tool_participant_options(domain, "kairos-record", transport, topics::run_partition(run_id), security_dir, identity));
     for (const auto& g : gate)

@@ -18,10 +18,6 @@ namespace kairos::tools {
 namespace msg = kairos::msg;
 using namespace kairos::dds;
 
-long long unix_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 namespace {
 
 // One recorded topic: its reader and what moves its samples into the file.
@@ -46,7 +42,7 @@ Channel channel(Participant& p, const std::string& topic, TopicKind kind, unsign
       if constexpr (requires { m->follower(); }) follower = m->follower();
       if constexpr (std::is_same_v<T, msg::Clock>) stop_seen = stop_seen || m->action() == msg::CLOCK_STOP;
       to_cdr<T, P>(*m, *cdr);
-      if (w.add(topic, unix_ns(), m->stamp().step(), follower, *cdr, written)) ++n;
+      if (w.add(topic, unix_now_ns(), m->stamp().step(), follower, *cdr, written)) ++n;
     }
     return n;
   };

@@ -27,8 +27,6 @@ struct RecorderOptions {
   double gate_timeout = 60;
 };
 
-long long unix_ns();
-
 /// Records `topics` into `file`; returns the process exit code.
 int record(dds::Participant& p, RecordingWriter& file, const std::vector<std::string>& topics, const RecorderOptions& o);
 

@@ -45,10 +45,6 @@ namespace kairos::dds {
 
 namespace {
 
-long long unix_now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 class PlantProcess {
  public:
   PlantProcess(const ProcessOptions& o, const Scenario& s, int clock_readers)

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <thread>
 
 #include "kairos/dds/topics.hpp"
 #include "kairos/cli.hpp"
@@ -91,6 +92,11 @@ void apply_realtime_priority(int priority) {
                      " (needs root or CAP_IPC_LOCK)");
   }
   spdlog::info("SCHED_FIFO priority {}, memory locked", priority);
+}
+
+void ParticipantWaiter::sleep_until(Clock::time_point deadline) {
+  while (!stop_requested() && Clock::now() < deadline)
+    std::this_thread::sleep_until(std::min(deadline, Clock::now() + std::chrono::milliseconds(50)));
 }
 
 bool settle_realtime_priority(int priority) {

@@ -201,6 +201,16 @@ class Writer {
   std::string topic_;
 };
 
+/// This host's system clock [ns since the Unix epoch]: the clock of the DDS
+/// source and reception timestamps (one host: one clock).
+inline long long unix_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+/// A DDS timestamp [ns since the Unix epoch].
+inline long long unix_ns(const eprosima::fastrtps::rtps::Time_t& t) {
+  return static_cast<long long>(t.seconds()) * 1000000000LL + t.nanosec();
+}
+
 template <class T>
 class Reader {
  public:
@@ -214,10 +224,8 @@ class Reader {
     eprosima::fastdds::dds::SampleInfo info;
     while (r_->take_next_sample(&out, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       if (info.valid_data) {
-        if (written_unix_ns)
-          *written_unix_ns = static_cast<long long>(info.source_timestamp.seconds()) * 1000000000LL + info.source_timestamp.nanosec();
-        if (received_unix_ns)
-          *received_unix_ns = static_cast<long long>(info.reception_timestamp.seconds()) * 1000000000LL + info.reception_timestamp.nanosec();
+        if (written_unix_ns) *written_unix_ns = unix_ns(info.source_timestamp);
+        if (received_unix_ns) *received_unix_ns = unix_ns(info.reception_timestamp);
         if (writer) {
           std::uint64_t h = 1469598103934665603ULL;  // FNV-1a of the writer's instance handle
           for (std::size_t q = 0; q < sizeof(info.publication_handle.value); ++q)

@@ -2,13 +2,11 @@
 // What the Kairos processes (kairos-plant, -leader, -agent, -attacker) share:
 // their command-line options, the scenario they load, their participant,
 // clean shutdown on SIGINT/SIGTERM, and exit codes.
-#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <functional>
 #include <stdexcept>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "kairos/dds/participant.hpp"
@@ -129,10 +127,7 @@ class ParticipantWaiter final : public StepWaiter {
   }
   bool stop_requested() const override { return dds::stop_requested().load(); }
   /// Sleeps in slices of at most 50 ms, so a stop ends it soon.
-  void sleep_until(Clock::time_point deadline) override {
-    while (!stop_requested() && Clock::now() < deadline)
-      std::this_thread::sleep_until(std::min(deadline, Clock::now() + std::chrono::milliseconds(50)));
-  }
+  void sleep_until(Clock::time_point deadline) override;
 
  private:
   Participant& participant_;
