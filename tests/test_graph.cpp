@@ -33,6 +33,12 @@ TEST(Graph, PaperCycleMatrices) {
   EXPECT_TRUE(g.unreachable_from_leader().empty());
 }
 
+TEST(Graph, ThePinnedFollowersAreThoseWithAPinningGain) {
+  EXPECT_EQ(paper_graph().pinned(), (std::vector<int>{0, 3}));
+  const Graph one(Mat::Zero(3, 3), Vec{{0, 0.5, 0}});
+  EXPECT_EQ(one.pinned(), (std::vector<int>{1}));
+}
+
 TEST(Graph, UnreachableLeaderIsDetected) {
   // Follower 3 listens only to follower 4 and 4 only to 3: no path from the leader.
   Mat a = Mat::Zero(4, 4);

@@ -126,8 +126,11 @@ class AgentProcess {
  private:
   // Every reader matched and the status reaches every listening neighbour;
   // only then the command writer appears, so the plant's startup barrier
-  // (matched commands) means every agent is fully wired.
+  // (matched commands) means every agent is fully wired. It is the last thing
+  // created: the plant begins the run as soon as it matches, and state(0)
+  // then comes within a millisecond.
   void wire_up() {
+    report_ = participant_.writer<msg::Report, msg::ReportPubSubType>(topics::agent_report(id_), TopicKind::Report);
     auto missing = [this] {
       std::vector<std::string> m;
       if (state_->reader().matched() < 1) m.push_back("kairos-plant (writer of " + state_->reader().topic() + ")");
@@ -143,7 +146,6 @@ class AgentProcess {
                          renew_participant_after(o_), renewals_, renewal_stagger_s(2 + id_), "agent " + std::to_string(id_), missing);
     command_ = participant_.writer<msg::Command, msg::CommandPubSubType>(topics::agent_command(id_),
                                                                           realtime_ ? TopicKind::Latest : TopicKind::Stream);
-    report_ = participant_.writer<msg::Report, msg::ReportPubSubType>(topics::agent_report(id_), TopicKind::Report);
   }
 
   // --resume: the plant's current step, and the learned state of the checkpoint.
@@ -265,6 +267,16 @@ class AgentProcess {
     return true;
   }
 
+  // The topics of the inputs with no valid sample yet (after resolve), for the warning.
+  std::string inputs_never_heard() const {
+    std::string out;
+    auto add = [&](const std::string& topic) { out += (out.empty() ? "" : ", ") + topic; };
+    for (const auto& n : neighbours_)
+      if (!n.latest()) add(n.reader().topic());
+    if (leader_ && !leader_->latest()) add(topics::leader_state());
+    return out;
+  }
+
   // The controller's step on what the links resolved for step k, and cmd(k).
   void control(long k, double t, const SmallVec& x) {
     nbs_.clear();
@@ -285,7 +297,7 @@ class AgentProcess {
       // can be formed. Real time: send nothing (the plant's fallback applies);
       // lockstep: the zero command, so that the run goes on.
       ++steps_without_input_;
-      if (steps_without_input_ <= 3) spdlog::warn("step {}: a neighbour or the leader never sent a valid sample; no control", k);
+      if (steps_without_input_ <= 3) spdlog::warn("step {}: no valid sample yet on {}; no control", k, inputs_never_heard());
       if (!realtime_) {
         last_command_ = command_message(Vec::Zero(s_.m), id_, o_.run_id, k, t);
         command_->write(*last_command_);

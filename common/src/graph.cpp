@@ -47,6 +47,13 @@ Mat Graph::h_matrix() const {
 
 double Graph::kappa(int i) const { return pinning_(i) + adjacency_.row(i).sum(); }
 
+std::vector<int> Graph::pinned() const {
+  std::vector<int> out;
+  for (int i = 0; i < size(); ++i)
+    if (pinning_(i) > 0) out.push_back(i);
+  return out;
+}
+
 std::vector<int> Graph::unreachable_from_leader() const {
   const int n = size();
   std::vector<bool> seen(static_cast<std::size_t>(n), false);

@@ -34,10 +34,17 @@ int main(int argc, char** argv) {
           const bool ahead = o.mode == "realtime";  // x0(k+1) on tick k: off the step's critical path
           msg::LeaderState m;
           spdlog::info("started: {} steps, following the plant's clock{}", s.time.steps(), ahead ? ", one period ahead" : "");
+          // Its readers: the plant and every pinned agent (b_i0 > 0), all
+          // matched before the clock reader appears (follow_clock).
+          std::string readers = "kairos-plant";
+          for (const int i : s.graph.pinned()) readers += ", kairos-agent-" + std::to_string(i + 1);
+          const int expected = 1 + static_cast<int>(s.graph.pinned().size());
           const RenewingStartup startup{"kairos-leader",
                                         [&] {
                                           std::vector<std::string> missing;
-                                          if (out->matched() < 1) missing.push_back("kairos-plant (reader of " + out->topic() + ")");
+                                          if (out->matched() < expected)
+                                            missing.push_back(std::to_string(expected - out->matched()) + " of the " + std::to_string(expected) +
+                                                              " readers of " + out->topic() + " (" + readers + ")");
                                           return missing;
                                         },
                                         started, renewals, 1};

@@ -8,12 +8,18 @@ the paper's baseline:
   2. x0(k) was written after clock(k-1) (never before its tick) and, in nearly
      every step, before clock(k): a period ahead (the DDS source timestamps of
      the recording: one host, one clock);
-  3. the plant's telemetry holds, at each step from its first x0 on (at most
-     10 steps in), the x0 of that step, not the newer one it already has.
+  3. the plant's telemetry holds, at each step from step 0 on, the x0 of that
+     step, not the newer one it already has.
+
+Then twice a run whose leader starts 0.7 s after the other processes: the
+plant must not begin before the leader's writer has matched the plant and
+both pinned agents (follow_clock: the clock reader comes after the writers),
+so the pinned agents and the plant hold x0 from step 0. (Before, the plant
+began as soon as the leader's clock reader matched, and in 3 of 6 such runs
+the pinned agents had no x0 at steps 0-2.)
 """
 import csv
 import json
-import math
 import os
 import sqlite3
 import subprocess
@@ -89,16 +95,48 @@ ahead = sum(1 for k in range(max(first, 1), steps + 1) if leader[k][0] < clock[k
 if ahead < 0.95 * steps:
     fail(f"only {ahead} of {steps} x0 samples were written before their step's clock tick (a period ahead)")
 
-# 3. The plant applies x0(k) at step k. Its first rows may hold no x0 (NaN):
-# under load the leader's writer can match the plant's reader after the
-# first samples went out, which a volatile topic does not deliver again (as
-# with x0(0) before the leader went ahead).
-rows = leader_columns(os.path.join(out, "telemetry.csv"))
-start = next((k for k, row in enumerate(rows) if not any(math.isnan(v) for v in row)), len(rows))
-if start > 10:
-    fail(f"the plant's telemetry holds no x0 for its first {start} steps")
-for k in range(start, len(rows)):
-    if rows[k] != expected[k]:
-        fail(f"the plant's telemetry holds x0 {rows[k]} at step {k}, not x0({k}) = {expected[k]}")
+
+
+# 3. The plant applies x0(k) at step k, from step 0: the leader's writer
+# matched the plant's reader before the run began.
+def plant_holds_every_x0(run_dir, what):
+    rows = leader_columns(os.path.join(run_dir, "telemetry.csv"))
+    for k, row in enumerate(rows):
+        if row != expected[k]:
+            fail(f"{what}: the plant's telemetry holds x0 {row} at step {k}, not x0({k}) = {expected[k]}")
+    return len(rows)
+
+
+plant_holds_every_x0(out, "the recorded run")
 print(f"OK: x0 of steps {first}..{steps} published once each, equal to kairos-sim's; {ahead} of {steps} a period "
-      f"ahead of their clock tick, none before the tick before; the plant's telemetry holds each step's own x0 from step {start} on")
+      f"ahead of their clock tick, none before the tick before; the plant's telemetry holds each step's own x0 from step 0 on")
+
+# A leader that starts late: everything else waits for it, and the run must
+# not begin before its writer reaches the plant and both pinned agents.
+bin_dir = os.path.abspath(a.bin)
+late_bin = os.path.join(work, "late-leader-bin")
+os.makedirs(late_bin, exist_ok=True)
+for exe in os.listdir(bin_dir):
+    link = os.path.join(late_bin, exe)
+    if exe.startswith("kairos-") and exe != "kairos-leader" and not os.path.lexists(link):
+        os.symlink(os.path.join(bin_dir, exe), link)
+with open(os.path.join(late_bin, "kairos-leader"), "w") as f:
+    f.write(f"#!/bin/sh\nsleep 0.7\nexec {os.path.join(bin_dir, 'kairos-leader')} \"$@\"\n")
+os.chmod(os.path.join(late_bin, "kairos-leader"), 0o755)
+for attempt in (1, 2):
+    late_out = os.path.join(work, f"late-leader-{attempt}")
+    late_id = new_run_id()
+    with Launch(a, "paper-baseline.yaml", late_out, late_id,
+                ["--mode", "realtime", "--bin-dir", late_bin, "-q", "--set", f"time.horizon={HORIZON}"]) as launch:
+        code, log = launch.wait(timeout=HORIZON * 3 + 60)
+    assert_no_leftovers(late_id)
+    if code != 0:
+        fail(f"late leader, run {attempt}: kairos-launch exit {code}: {log[-1500:]}")
+    for i in (1, 4):  # the pinned agents of paper-baseline (B0 = diag(1.4, 0, 0, 1.2))
+        with open(os.path.join(late_out, "logs", f"kairos-agent-{i}.log")) as f:
+            unheard = [line.strip() for line in f if "no valid sample yet on" in line and "kairos/leader/state" in line]
+        if unheard:
+            fail(f"late leader, run {attempt}: kairos-agent-{i} began without x0: {unheard[:3]}")
+    n = plant_holds_every_x0(late_out, f"late leader, run {attempt}")
+    print(f"OK: with the leader started 0.7 s late (run {attempt}), the pinned agents and the plant held x0 from "
+          f"step 0 ({n} steps)")

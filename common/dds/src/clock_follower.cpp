@@ -33,16 +33,22 @@ class ClockReader final : public ClockInput {
 
 int follow_clock(Participant& p, const ProcessOptions& o, long steps, const std::function<void(long, double)>& on_tick,
                  const std::function<void()>& flush, const RenewingStartup& startup) {
-  ClockReader clock(p, o.run_id);
   ParticipantWaiter waiter(p);
-  if (renew_participant_after(o) > 0 && startup.missing) {
-    await_peers_renewing(waiter, std::chrono::duration<double>(Clock::now() - startup.started).count(), o.startup_timeout_s,
-                         renew_participant_after(o), startup.renewals, renewal_stagger_s(startup.rank), startup.who, [&] {
-                           auto m = startup.missing();
-                           if (clock.matched() < 1) m.push_back("kairos-plant (writer of " + topics::clock() + ")");
-                           return m;
-                         });
+  // The writers first, the clock reader after them: the plant begins the run
+  // only once this reader has matched its clock (its start-up barrier), and a
+  // volatile writer sends nothing to a reader it has not matched yet, so a
+  // run that began earlier lost this process's first samples (x0(0) at a
+  // pinned agent). The agents' command writer comes last for the same reason.
+  if (startup.missing) {
+    try {
+      await_peers_renewing(waiter, std::chrono::duration<double>(Clock::now() - startup.started).count(), o.startup_timeout_s,
+                           renew_participant_after(o), startup.renewals, renewal_stagger_s(startup.rank), startup.who, startup.missing);
+    } catch (const PeerTimeout&) {
+      if (waiter.stop_requested()) return kExitInterrupted;  // a stop while waiting is no failure
+      throw;
+    }
   }
+  ClockReader clock(p, o.run_id);
   // Under way, the settled priority (kSettleAfterS of run time after the first tick heard).
   double first_t = -1.0;
   bool settled = o.settled_priority <= 0 || o.settled_priority == o.realtime_priority;

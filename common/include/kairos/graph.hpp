@@ -35,6 +35,10 @@ class Graph {
   /// N_i = { j : a_ij > 0 }, ascending.
   const std::vector<int>& neighbours(int i) const { return neighbours_[i]; }
 
+  /// The pinned followers { i : b_i0 > 0 }, ascending: the ones that read
+  /// the leader's state.
+  std::vector<int> pinned() const;
+
   /// Followers not reachable from the leader through directed edges
   /// (j -> i when a_ij > 0). Empty iff the leader is globally reachable.
   std::vector<int> unreachable_from_leader() const;

@@ -13,10 +13,12 @@
 
 namespace kairos::dds {
 
-/// A secure startup's barrier before the first tick: the clock reader and
-/// the process's own writers matched, the participant renewed while they are
-/// not (await_peers_renewing; run_renewing_participant catches the renewal).
-/// No barrier when renewal is off (an open bus) or `missing` is empty.
+/// The start-up barrier before the clock reader appears: the process's own
+/// writers matched to every reader they must reach, within --startup-timeout
+/// (PeerTimeout naming what is missing). A secure start-up renews the
+/// participant while they are not (await_peers_renewing;
+/// run_renewing_participant catches the renewal). No barrier when `missing`
+/// is empty.
 struct RenewingStartup {
   std::string who;                                    ///< "kairos-leader"
   std::function<std::vector<std::string>()> missing;  ///< its writers' readers not yet matched, named
