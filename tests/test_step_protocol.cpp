@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "kairos/dds/clock_follower.hpp"
 #include "kairos/dds/step_protocol.hpp"
 
 namespace kairos::dds {
@@ -458,3 +459,16 @@ TEST(FinishedWithin, AQuickWorkIsWaitedForAndItsErrorPassedOn) {
 
 }  // namespace
 }  // namespace kairos::dds
+
+// The leader's and the attacker's start-up barrier names its readers: a
+// recorder's reader makes up the count of three but not the plant.
+TEST(StartupBarrier, ReadersAreMatchedByNameNotByCount) {
+  using kairos::dds::readers_not_matched;
+  const std::vector<std::string> expected{"kairos-plant", "kairos-agent-1", "kairos-agent-4"};
+  EXPECT_EQ(readers_not_matched({"kairos-record", "kairos-agent-4", "kairos-agent-1"}, expected, "kairos/leader/state"),
+            (std::vector<std::string>{"kairos-plant (reader of kairos/leader/state)"}));
+  EXPECT_TRUE(readers_not_matched({"kairos-agent-1", "", "kairos-plant", "kairos-agent-4"}, expected, "t").empty());
+  EXPECT_EQ(readers_not_matched({"", "kairos-plant"}, expected, "t"),
+            (std::vector<std::string>{"kairos-agent-1 (reader of t)", "kairos-agent-4 (reader of t)"}));
+  EXPECT_EQ(readers_not_matched({}, {"kairos-plant"}, "kairos/attack/2").size(), 1u);
+}

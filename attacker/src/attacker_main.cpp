@@ -20,6 +20,7 @@
 #include "kairosPubSubTypes.h"
 #include "kairos/attacker/attacker.hpp"
 #include "kairos/dds/clock_follower.hpp"
+#include "kairos/dds/discovery.hpp"
 #include "kairos/dds/messages.hpp"
 #include "kairos/dds/process.hpp"
 #include "kairos/dds/topics.hpp"
@@ -31,16 +32,19 @@ using namespace kairos::dds;
 
 namespace {
 
-// A secure startup's barrier (clock_follower.hpp): kairos-plant reads every attack channel.
-RenewingStartup startup_of(const std::vector<std::unique_ptr<Writer<msg::Attack>>>& out, Clock::time_point started, int renewals) {
+// The start-up barrier (clock_follower.hpp): kairos-plant reads every attack
+// channel, matched by name (a recorder's reader would make up a count).
+RenewingStartup startup_of(const std::vector<std::unique_ptr<Writer<msg::Attack>>>& out, const DiscoveryObserver& seen,
+                           Clock::time_point started, int renewals) {
   return {"kairos-attacker",
-          [&out] {
+          [&out, &seen] {
             std::vector<std::string> missing;
             for (const auto& w : out)
-              if (w->matched() < 1) missing.push_back("kairos-plant (reader of " + w->topic() + ")");
+              for (auto& m : readers_not_matched(seen.names_of(w->matched_reader_participants()), {"kairos-plant"}, w->topic()))
+                missing.push_back(std::move(m));
             return missing;
           },
-          started, renewals, 2};
+          started, renewals, 2, {}};
 }
 
 }  // namespace
@@ -53,8 +57,11 @@ int main(int argc, char** argv) {
       argc, argv, o, nullptr, [&] {
         spdlog::set_pattern("[%H:%M:%S.%e] [kairos-attacker] [%l] %v");
         const Scenario s = load_process_scenario(o);
+        DiscoveryObserver seen(topics::run_partition(o.run_id));  // names the readers its writers matched
         return run_renewing_participant("kairos-attacker", [&](Clock::time_point started, int renewals) {
-          Participant p(participant_options(o, "kairos-attacker", "attacker"));
+          ParticipantOptions po = participant_options(o, "kairos-attacker", "attacker");
+          po.discovery_listener = &seen;
+          Participant p(po);
           const auto kind = o.mode == "realtime" ? TopicKind::Latest : TopicKind::Stream;
           std::vector<std::unique_ptr<Writer<msg::Attack>>> out;
           if (!s.attacks.empty())
@@ -90,7 +97,7 @@ int main(int argc, char** argv) {
           attacker::Spoofer spoofer(s);
           long forged = 0;
           msg::Attack a;
-          const RenewingStartup startup = startup_of(out, started, renewals);
+          const RenewingStartup startup = startup_of(out, seen, started, renewals);
           const int code = follow_clock(
               p, o, s.time.steps(),
               [&](long k, double t) {

@@ -1,11 +1,12 @@
 // kairos-leader: publishes the leader's state x0(k) on kairos/leader/state
 // for every clock tick k of the plant; in real time x0(k+1), one period
-// ahead (leader::steps_to_publish).
+// ahead (leader::steps_to_publish), and x0(0) before the run begins.
 #include <spdlog/spdlog.h>
 
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
 #include "kairos/dds/clock_follower.hpp"
+#include "kairos/dds/discovery.hpp"
 #include "kairos/dds/messages.hpp"
 #include "kairos/dds/process.hpp"
 #include "kairos/dds/topics.hpp"
@@ -24,8 +25,12 @@ int main(int argc, char** argv) {
       o, nullptr, [&] {
         spdlog::set_pattern("[%H:%M:%S.%e] [kairos-leader] [%l] %v");
         const Scenario s = load_process_scenario(o);
+        // Names the participants whose readers the writer matched (the barrier below).
+        DiscoveryObserver seen(topics::run_partition(o.run_id));
         return run_renewing_participant("kairos-leader", [&](Clock::time_point started, int renewals) {
-          Participant p(participant_options(o, "kairos-leader", "leader"));
+          ParticipantOptions po = participant_options(o, "kairos-leader", "leader");
+          po.discovery_listener = &seen;
+          Participant p(po);
           auto out = p.writer<msg::LeaderState, msg::LeaderStatePubSubType>(
               topics::leader_state(), o.mode == "realtime" ? TopicKind::Latest : TopicKind::Stream);
           leader::Leader world(s.leader, s.time.dt);
@@ -35,30 +40,30 @@ int main(int argc, char** argv) {
           msg::LeaderState m;
           spdlog::info("started: {} steps, following the plant's clock{}", s.time.steps(), ahead ? ", one period ahead" : "");
           // Its readers: the plant and every pinned agent (b_i0 > 0), all
-          // matched before the clock reader appears (follow_clock).
-          std::string readers = "kairos-plant";
-          for (const int i : s.graph.pinned()) readers += ", kairos-agent-" + std::to_string(i + 1);
-          const int expected = 1 + static_cast<int>(s.graph.pinned().size());
-          const RenewingStartup startup{"kairos-leader",
-                                        [&] {
-                                          std::vector<std::string> missing;
-                                          if (out->matched() < expected)
-                                            missing.push_back(std::to_string(expected - out->matched()) + " of the " + std::to_string(expected) +
-                                                              " readers of " + out->topic() + " (" + readers + ")");
-                                          return missing;
-                                        },
-                                        started, renewals, 1};
+          // matched before the clock reader appears (follow_clock). By name:
+          // a recorder's reader would make up a matched count.
+          std::vector<std::string> readers{"kairos-plant"};
+          for (const int i : s.graph.pinned()) readers.push_back("kairos-agent-" + std::to_string(i + 1));
+          const auto publish = [&](long j) {
+            while (k_world < j) world.step(), ++k_world;  // a repeated tick publishes the same state again
+            m.stamp(stamp(o.run_id, j, static_cast<double>(j) * s.time.dt));
+            m.x(to_std(world.state()));
+            out->write(m);
+            published = j;
+          };
+          RenewingStartup startup{"kairos-leader",
+                                  [&] { return readers_not_matched(seen.names_of(out->matched_reader_participants()), readers, out->topic()); },
+                                  started, renewals, 1, {}};
+          // Real time: x0(0) before the run begins, so that the plant and the
+          // pinned agents hold it at step 0 however late tick 0 reaches this
+          // process (a restarted leader's x0(0) is stale to its readers and
+          // dropped: they are past step 0).
+          if (ahead) startup.wired = [&] { publish(0); };
           const int code = follow_clock(
               p, o, s.time.steps(),
               [&](long k, double) {
                 const auto [first, last] = leader::steps_to_publish(k, published, s.time.steps(), ahead);
-                for (long j = first; j <= last; ++j) {
-                  while (k_world < j) world.step(), ++k_world;  // a repeated tick publishes the same state again
-                  m.stamp(stamp(o.run_id, j, static_cast<double>(j) * s.time.dt));
-                  m.x(to_std(world.state()));
-                  out->write(m);
-                  published = j;
-                }
+                for (long j = first; j <= last; ++j) publish(j);
               },
               [&] { acknowledge_before_leaving(p, "the last leader states were"); }, startup);
           spdlog::info("finished at step {} (exit {})", k_world, code);

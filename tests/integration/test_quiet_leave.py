@@ -10,6 +10,9 @@ their peers drop them when the lease (3 s) expires, on the timer's thread.
 once it gives up after 1 s (exit 4, the error path of process_main), once
 it is stopped by SIGTERM (exit 130, the normal return). Both times the
 watcher must see the leader leave by "lease expired", not "disposed".
+
+Then a kairos-agent and a kairos-plant that find no peers are stopped by
+SIGTERM while they wait: a stop, exit 130, not the peer timeout's 4.
 """
 import json
 import os
@@ -67,3 +70,28 @@ def watch_a_leader(how):
 
 watch_a_leader("timeout")
 watch_a_leader("sigterm")
+
+
+def stopped_while_waiting(exe, extra):
+    run_id = new_run_id()
+    p = subprocess.Popen([os.path.join(a.bin, exe), "--scenario", scenario, "--run-dir", a.work, "--domain", str(a.domain),
+                          "--run-id", str(run_id), "--startup-timeout", "30", *extra],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(1.5)
+        p.send_signal(signal.SIGTERM)
+        try:
+            _, err = p.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            fail(f"{exe} stopped by SIGTERM while waiting for peers did not end within 30 s")
+        if p.returncode != 130:
+            fail(f"{exe} stopped by SIGTERM while waiting for peers: exit {p.returncode}, expected 130:\n{err}")
+        print(f"OK: {exe} stopped by SIGTERM while waiting for peers exited 130")
+    finally:
+        if p.poll() is None:
+            p.send_signal(signal.SIGKILL)
+            p.wait()
+
+
+stopped_while_waiting("kairos-agent", ["--id", "2"])
+stopped_while_waiting("kairos-plant", [])

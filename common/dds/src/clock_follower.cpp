@@ -1,5 +1,7 @@
 #include "kairos/dds/clock_follower.hpp"
 
+#include <algorithm>
+
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
 #include "kairos/dds/topics.hpp"
@@ -31,6 +33,14 @@ class ClockReader final : public ClockInput {
 
 }  // namespace
 
+std::vector<std::string> readers_not_matched(const std::vector<std::string>& matched, const std::vector<std::string>& expected,
+                                             const std::string& topic) {
+  std::vector<std::string> out;
+  for (const auto& name : expected)
+    if (std::find(matched.begin(), matched.end(), name) == matched.end()) out.push_back(name + " (reader of " + topic + ")");
+  return out;
+}
+
 int follow_clock(Participant& p, const ProcessOptions& o, long steps, const std::function<void(long, double)>& on_tick,
                  const std::function<void()>& flush, const RenewingStartup& startup) {
   ParticipantWaiter waiter(p);
@@ -39,15 +49,10 @@ int follow_clock(Participant& p, const ProcessOptions& o, long steps, const std:
   // volatile writer sends nothing to a reader it has not matched yet, so a
   // run that began earlier lost this process's first samples (x0(0) at a
   // pinned agent). The agents' command writer comes last for the same reason.
-  if (startup.missing) {
-    try {
-      await_peers_renewing(waiter, std::chrono::duration<double>(Clock::now() - startup.started).count(), o.startup_timeout_s,
-                           renew_participant_after(o), startup.renewals, renewal_stagger_s(startup.rank), startup.who, startup.missing);
-    } catch (const PeerTimeout&) {
-      if (waiter.stop_requested()) return kExitInterrupted;  // a stop while waiting is no failure
-      throw;
-    }
-  }
+  if (startup.missing)
+    await_peers_renewing(waiter, std::chrono::duration<double>(Clock::now() - startup.started).count(), o.startup_timeout_s,
+                         renew_participant_after(o), startup.renewals, renewal_stagger_s(startup.rank), startup.who, startup.missing);
+  if (startup.wired) startup.wired();
   ClockReader clock(p, o.run_id);
   // Under way, the settled priority (kSettleAfterS of run time after the first tick heard).
   double first_t = -1.0;

@@ -57,6 +57,18 @@ void DiscoveryObserver::on_publisher_discovery(eprosima::fastdds::dds::DomainPar
   nodes_[prefix_of(info.info.guid().guidPrefix)].writers.insert(info.info.topicName().to_string());
 }
 
+std::string DiscoveryObserver::name_of(const std::string& guid_prefix) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = nodes_.find(guid_prefix);
+  return it == nodes_.end() ? std::string() : it->second.name;
+}
+
+std::vector<std::string> DiscoveryObserver::names_of(const std::vector<std::string>& guid_prefixes) const {
+  std::vector<std::string> out;
+  for (const auto& p : guid_prefixes) out.push_back(name_of(p));
+  return out;
+}
+
 nlohmann::json DiscoveryObserver::graph() const {
   std::lock_guard<std::mutex> lock(mutex_);
   nlohmann::json g = nlohmann::json::object();

@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
+#include <sstream>
 #include <thread>
 
 #include "kairos/dds/send_timeout.hpp"
@@ -31,7 +32,27 @@ void register_type_objects();  // type_objects.cpp
 
 void Signal::on_data_available(fdds::DataReader*) { notify(); }
 void Signal::on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus&) { notify(); }
-void Signal::on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus&) { notify(); }
+void Signal::on_publication_matched(fdds::DataWriter* writer, const fdds::PublicationMatchedStatus& status) {
+  // One call per match or unmatch (current_count_change +1 or -1), naming that reader.
+  if (status.current_count_change != 0) {
+    std::ostringstream prefix;
+    prefix << eprosima::fastrtps::rtps::iHandle2GUID(status.last_subscription_handle).guidPrefix;
+    std::lock_guard lock(matched_mutex_);
+    auto& readers = matched_readers_[writer];
+    if (status.current_count_change > 0) {
+      readers.insert(prefix.str());
+    } else if (auto it = readers.find(prefix.str()); it != readers.end()) {
+      readers.erase(it);
+    }
+  }
+  notify();
+}
+
+std::vector<std::string> Signal::matched_reader_participants(const fdds::DataWriter* writer) const {
+  std::lock_guard lock(matched_mutex_);
+  const auto it = matched_readers_.find(writer);
+  return it == matched_readers_.end() ? std::vector<std::string>{} : std::vector<std::string>(it->second.begin(), it->second.end());
+}
 void Signal::on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus&) { notify(); }
 
 std::string profiles_file_for(const std::string& transport) {

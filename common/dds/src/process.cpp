@@ -213,6 +213,10 @@ int process_main(const std::string& description, int argc, char** argv, ProcessO
     spdlog::error("security: {} -- refusing to start", e.what());
     return end_process(kExitSecurity);
   } catch (const PeerTimeout& e) {
+    if (stop_requested()) {  // SIGINT/SIGTERM while waiting for peers (await_peers): a stop, not a failure
+      spdlog::info("{}", e.what());
+      return end_process(kExitInterrupted);
+    }
     spdlog::error("{}", e.what());
     return end_process(kExitPeerTimeout);
   } catch (const TransportError& e) {

@@ -6,6 +6,7 @@
 #include <mutex>
 #include <set>
 #include <string>
+#include <vector>
 
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <nlohmann/json.hpp>
@@ -28,6 +29,11 @@ class DiscoveryObserver : public eprosima::fastdds::dds::DomainParticipantListen
   /// with "left": "disposed" (it said goodbye) or "lease expired" (it went
   /// silent) for a participant that has gone.
   nlohmann::json graph() const;
+  /// The name of the participant with this GUID prefix (as graph() writes
+  /// it), empty when it was never discovered.
+  std::string name_of(const std::string& guid_prefix) const;
+  /// name_of each prefix (Writer::matched_reader_participants), in order.
+  std::vector<std::string> names_of(const std::vector<std::string>& guid_prefixes) const;
 
  private:
   struct Node {

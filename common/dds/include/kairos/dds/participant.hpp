@@ -38,7 +38,9 @@
 #include <mutex>
 #include <stdexcept>
 #include <optional>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "kairos/dds/wait.hpp"
 #include "kairos/security/artifacts.hpp"
@@ -165,17 +167,25 @@ class Signal : public eprosima::fastdds::dds::DataReaderListener,
   void notify();
   /// As Participant::wait_until.
   bool wait_until(const std::function<bool()>& ready, Clock::time_point deadline, const std::atomic<bool>* stop);
+  /// The GUID prefixes (as DiscoveryObserver names them) of the participants
+  /// whose readers `writer` has matched now, one entry per matched reader: a
+  /// writer's side of each match, which its matched count cannot name
+  /// (Fast DDS 2.9 has no get_matched_subscriptions).
+  std::vector<std::string> matched_reader_participants(const eprosima::fastdds::dds::DataWriter* writer) const;
 
  private:
   std::mutex mutex_;
   std::condition_variable cv_;
   unsigned long generation_ = 0;
+  mutable std::mutex matched_mutex_;
+  std::map<const eprosima::fastdds::dds::DataWriter*, std::multiset<std::string>> matched_readers_;
 };
 
 template <class T>
 class Writer {
  public:
-  Writer(eprosima::fastdds::dds::DataWriter* w, std::string topic) : w_(w), topic_(std::move(topic)) {}
+  Writer(eprosima::fastdds::dds::DataWriter* w, std::string topic, const Signal* signal = nullptr)
+      : w_(w), topic_(std::move(topic)), signal_(signal) {}
   /// Throws TransportError when the write is refused: for a Stream writer,
   /// when its history stayed full of samples some matched reader had not
   /// acknowledged for kStreamWriteBlocking.
@@ -190,6 +200,10 @@ class Writer {
     w_->get_publication_matched_status(s);
     return s.current_count;
   }
+  /// Signal::matched_reader_participants of this writer (empty without a signal).
+  std::vector<std::string> matched_reader_participants() const {
+    return signal_ ? signal_->matched_reader_participants(w_) : std::vector<std::string>{};
+  }
   /// Waits until every matched reader acknowledged what was written.
   bool wait_acknowledged(std::chrono::milliseconds timeout) {
     return w_->wait_for_acknowledgments(to_dds_duration(timeout)) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
@@ -199,6 +213,7 @@ class Writer {
  private:
   eprosima::fastdds::dds::DataWriter* w_;
   std::string topic_;
+  const Signal* signal_;  ///< the participant's, which records this writer's matches
 };
 
 /// This host's system clock [ns since the Unix epoch]: the clock of the DDS
@@ -284,7 +299,7 @@ class Participant {
 
   template <class T, class PubSubType>
   std::unique_ptr<Writer<T>> writer(const std::string& topic, TopicKind kind) {
-    return std::make_unique<Writer<T>>(create_writer(topic, register_type<PubSubType>(), kind), topic);
+    return std::make_unique<Writer<T>>(create_writer(topic, register_type<PubSubType>(), kind), topic, signal_.get());
   }
   template <class T, class PubSubType>
   std::unique_ptr<Reader<T>> reader(const std::string& topic, TopicKind kind) {

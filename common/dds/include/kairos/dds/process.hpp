@@ -158,7 +158,8 @@ inline StepTimeouts step_timeouts(const ProcessOptions& o) {
 }
 
 /// Parses arguments and runs `body`, turning exceptions into a message on
-/// stderr and an exit code.
+/// stderr and an exit code (a PeerTimeout thrown because SIGINT or SIGTERM
+/// stopped the wait for peers: kExitInterrupted, as a stop under way).
 int process_main(const std::string& description, int argc, char** argv, ProcessOptions& options,
                  const std::function<void(CLI::App&)>& extra_options, const std::function<int()>& body);
 
