@@ -27,6 +27,16 @@ scenario = os.path.join(a.scenarios, "paper-baseline.yaml")
 echo = os.path.join(a.bin, "kairos-echo")
 
 
+def ends_with(p, what, expected):
+    """Waits up to 30 s for `p` to end and checks its exit code."""
+    try:
+        _, err = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        fail(f"{what} did not end within 30 s")
+    if p.returncode != expected:
+        fail(f"{what}: exit {p.returncode}, expected {expected}:\n{err}")
+
+
 def watch_a_leader(how):
     run_id = new_run_id()
     common = ["--domain", str(a.domain), "--run-id", str(run_id)]
@@ -44,13 +54,8 @@ def watch_a_leader(how):
         if how == "sigterm":
             time.sleep(2.0)
             leader.send_signal(signal.SIGTERM)
-        try:
-            _, err = leader.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            fail(f"kairos-leader ({how}) did not end within 30 s")
         expected = 4 if how == "timeout" else 130
-        if leader.returncode != expected:
-            fail(f"kairos-leader ({how}): exit {leader.returncode}, expected {expected}:\n{err}")
+        ends_with(leader, f"kairos-leader ({how})", expected)
         out, err = watcher.communicate(timeout=30)
         if watcher.returncode != 0:
             fail(f"kairos-echo --graph failed: {err}")
@@ -80,12 +85,7 @@ def stopped_while_waiting(exe, extra):
     try:
         time.sleep(1.5)
         p.send_signal(signal.SIGTERM)
-        try:
-            _, err = p.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            fail(f"{exe} stopped by SIGTERM while waiting for peers did not end within 30 s")
-        if p.returncode != 130:
-            fail(f"{exe} stopped by SIGTERM while waiting for peers: exit {p.returncode}, expected 130:\n{err}")
+        ends_with(p, f"{exe} stopped by SIGTERM while waiting for peers", 130)
         print(f"OK: {exe} stopped by SIGTERM while waiting for peers exited 130")
     finally:
         if p.poll() is None:
