@@ -14,11 +14,11 @@
 namespace kairos::dds {
 
 /// The start-up barrier before the clock reader appears: the process's own
-/// writers matched to every reader they must reach, within --startup-timeout
-/// (PeerTimeout naming what is missing). A secure start-up renews the
-/// participant while they are not (await_peers_renewing;
-/// run_renewing_participant catches the renewal). No barrier when `missing`
-/// is empty.
+/// writers matched to every reader they must reach (`missing` lists those
+/// not yet matched, by name), within --startup-timeout (PeerTimeout naming
+/// them). A secure start-up renews the participant while they are not
+/// (await_peers_renewing; run_renewing_participant catches the renewal).
+/// No barrier when `missing` is not set.
 struct RenewingStartup {
   std::string who;                                    ///< "kairos-leader"
   std::function<std::vector<std::string>()> missing;  ///< its writers' readers not yet matched, named
