@@ -44,7 +44,7 @@ RenewingStartup startup_of(const std::vector<std::unique_ptr<Writer<msg::Attack>
                 missing.push_back(std::move(m));
             return missing;
           },
-          started, renewals, 2, {}};
+          started, renewals, 2};
 }
 
 }  // namespace

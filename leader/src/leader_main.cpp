@@ -1,6 +1,6 @@
 // kairos-leader: publishes the leader's state x0(k) on kairos/leader/state
 // for every clock tick k of the plant; in real time x0(k+1), one period
-// ahead (leader::steps_to_publish), and x0(0) before the run begins.
+// ahead (leader::steps_to_publish).
 #include <spdlog/spdlog.h>
 
 #include "kairos.h"
@@ -51,14 +51,10 @@ int main(int argc, char** argv) {
             out->write(m);
             published = j;
           };
-          RenewingStartup startup{"kairos-leader",
-                                  [&] { return readers_not_matched(seen.names_of(out->matched_reader_participants()), readers, out->topic()); },
-                                  started, renewals, 1, {}};
-          // Real time: x0(0) before the run begins, so that the plant and the
-          // pinned agents hold it at step 0 however late tick 0 reaches this
-          // process (a restarted leader's x0(0) is stale to its readers and
-          // dropped: they are past step 0).
-          if (ahead) startup.wired = [&] { publish(0); };
+          const RenewingStartup startup{
+              "kairos-leader",
+              [&] { return readers_not_matched(seen.names_of(out->matched_reader_participants()), readers, out->topic()); },
+              started, renewals, 1};
           const int code = follow_clock(
               p, o, s.time.steps(),
               [&](long k, double) {

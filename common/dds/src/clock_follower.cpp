@@ -52,7 +52,6 @@ int follow_clock(Participant& p, const ProcessOptions& o, long steps, const std:
   if (startup.missing)
     await_peers_renewing(waiter, std::chrono::duration<double>(Clock::now() - startup.started).count(), o.startup_timeout_s,
                          renew_participant_after(o), startup.renewals, renewal_stagger_s(startup.rank), startup.who, startup.missing);
-  if (startup.wired) startup.wired();
   ClockReader clock(p, o.run_id);
   // Under way, the settled priority (kSettleAfterS of run time after the first tick heard).
   double first_t = -1.0;

@@ -25,9 +25,6 @@ struct RenewingStartup {
   Clock::time_point started{};                        ///< when the first participant was created
   int renewals = 0;                                   ///< participants before this one
   int rank = 1;                                       ///< renewal_stagger_s's rank (leader 1, attacker 2)
-  /// Called once the barrier has passed, before the clock reader appears:
-  /// the run has not begun (the real-time leader writes x0(0) here).
-  std::function<void()> wired;
 };
 
 /// The names in `expected` (participants, e.g. "kairos-plant") that are not
