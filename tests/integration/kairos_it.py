@@ -33,6 +33,21 @@ def fail(message):
     sys.exit(1)
 
 
+def bin_dir_replacing(a, directory, exe, script):
+    """A --bin-dir for kairos-launch: every kairos-* of a.bin linked into
+    `directory`, except `exe`, which is the shell script `script`."""
+    os.makedirs(directory, exist_ok=True)
+    bin_dir = os.path.abspath(a.bin)
+    for name in os.listdir(bin_dir):
+        link = os.path.join(directory, name)
+        if name.startswith("kairos-") and name != exe and not os.path.lexists(link):
+            os.symlink(os.path.join(bin_dir, name), link)
+    with open(os.path.join(directory, exe), "w") as f:
+        f.write(script)
+    os.chmod(os.path.join(directory, exe), 0o755)
+    return directory
+
+
 def new_run_id():
     return random.randrange(1, 2**62)
 

@@ -6,7 +6,7 @@ import os
 import signal
 import time
 
-from kairos_it import Launch, args, assert_no_leftovers, fail, new_run_id, pid_named, summary
+from kairos_it import Launch, args, assert_no_leftovers, bin_dir_replacing, fail, new_run_id, pid_named, summary
 
 a = args()
 
@@ -39,15 +39,8 @@ for victim in ["kairos-agent-2", "kairos-leader"]:
 # A process that fails with a message: the launcher shows the end of its log,
 # so the cause is in the terminal (and in CI's output), not only on disk.
 # The leader is replaced by a script that says why it fails and exits 6.
-fake = os.path.join(a.work, "fake-bin")
-os.makedirs(fake, exist_ok=True)
-for exe in os.listdir(a.bin):
-    link = os.path.join(fake, exe)
-    if exe.startswith("kairos-") and exe != "kairos-leader" and not os.path.lexists(link):
-        os.symlink(os.path.join(os.path.abspath(a.bin), exe), link)
-with open(os.path.join(fake, "kairos-leader"), "w") as f:
-    f.write("#!/bin/sh\necho 'kairos-leader: first line'\necho 'kairos-leader: the reason it failed' >&2\nexit 6\n")
-os.chmod(os.path.join(fake, "kairos-leader"), 0o755)
+fake = bin_dir_replacing(a, os.path.join(a.work, "fake-bin"), "kairos-leader",
+                         "#!/bin/sh\necho 'kairos-leader: first line'\necho 'kairos-leader: the reason it failed' >&2\nexit 6\n")
 run_id = new_run_id()
 with Launch(a, "paper-baseline.yaml", os.path.join(a.work, "failing-leader"), run_id, ["--bin-dir", fake]) as l:
     code, log = l.wait(timeout=60)

@@ -24,7 +24,7 @@ import os
 import sqlite3
 import subprocess
 
-from kairos_it import Launch, args, assert_no_leftovers, fail, new_run_id, run_sim
+from kairos_it import Launch, args, assert_no_leftovers, bin_dir_replacing, fail, new_run_id, run_sim
 
 HORIZON = 5
 a = args()
@@ -96,7 +96,6 @@ if ahead < 0.95 * steps:
     fail(f"only {ahead} of {steps} x0 samples were written before their step's clock tick (a period ahead)")
 
 
-
 # 3. The plant applies x0(k) at step k, from step 0: the leader's writer
 # matched the plant's reader before the run began.
 def plant_holds_every_x0(run_dir, what):
@@ -113,16 +112,8 @@ print(f"OK: x0 of steps {first}..{steps} published once each, equal to kairos-si
 
 # A leader that starts late: everything else waits for it, and the run must
 # not begin before its writer reaches the plant and both pinned agents.
-bin_dir = os.path.abspath(a.bin)
-late_bin = os.path.join(work, "late-leader-bin")
-os.makedirs(late_bin, exist_ok=True)
-for exe in os.listdir(bin_dir):
-    link = os.path.join(late_bin, exe)
-    if exe.startswith("kairos-") and exe != "kairos-leader" and not os.path.lexists(link):
-        os.symlink(os.path.join(bin_dir, exe), link)
-with open(os.path.join(late_bin, "kairos-leader"), "w") as f:
-    f.write(f"#!/bin/sh\nsleep 0.7\nexec {os.path.join(bin_dir, 'kairos-leader')} \"$@\"\n")
-os.chmod(os.path.join(late_bin, "kairos-leader"), 0o755)
+late_bin = bin_dir_replacing(a, os.path.join(work, "late-leader-bin"), "kairos-leader",
+                             f"#!/bin/sh\nsleep 0.7\nexec {os.path.join(os.path.abspath(a.bin), 'kairos-leader')} \"$@\"\n")
 for attempt in (1, 2):
     late_out = os.path.join(work, f"late-leader-{attempt}")
     late_id = new_run_id()
