@@ -460,7 +460,7 @@ TEST(FinishedWithin, AQuickWorkIsWaitedForAndItsErrorPassedOn) {
 }  // namespace
 }  // namespace kairos::dds
 
-// The leader's and the attacker's start-up barrier names its readers: a
+// Every start-up barrier names the readers a writer must reach: a
 // recorder's reader makes up the count of three but not the plant.
 TEST(StartupBarrier, ReadersAreMatchedByNameNotByCount) {
   using kairos::dds::readers_not_matched;
@@ -471,4 +471,19 @@ TEST(StartupBarrier, ReadersAreMatchedByNameNotByCount) {
   EXPECT_EQ(readers_not_matched({"", "kairos-plant"}, expected, "t"),
             (std::vector<std::string>{"kairos-agent-1 (reader of t)", "kairos-agent-4 (reader of t)"}));
   EXPECT_EQ(readers_not_matched({}, {"kairos-plant"}, "kairos/attack/2").size(), 1u);
+}
+
+// The plant's clock: the leader and the attacker by name, and --clock-readers
+// observers of any other name on top (a recorder stands in for neither).
+TEST(StartupBarrier, ObserversCountOnlyBesideTheNamedReaders) {
+  using kairos::dds::readers_not_matched;
+  const std::vector<std::string> named{"kairos-leader", "kairos-attacker"};
+  EXPECT_EQ(readers_not_matched({"kairos-record", "kairos-attacker"}, named, "kairos/clock", 1, "observer(s)"),
+            (std::vector<std::string>{"kairos-leader (reader of kairos/clock)"}));
+  EXPECT_EQ(readers_not_matched({"kairos-leader", "kairos-attacker"}, named, "kairos/clock", 1, "observer(s)"),
+            (std::vector<std::string>{"1 observer(s) (readers of kairos/clock)"}));
+  EXPECT_EQ(readers_not_matched({"kairos-leader"}, {"kairos-leader"}, "c", 2),
+            (std::vector<std::string>{"2 other reader(s) (readers of c)"}));
+  EXPECT_TRUE(readers_not_matched({"kairos-record", "kairos-leader", "kairos-attacker", ""}, named, "c", 2).empty());
+  EXPECT_TRUE(readers_not_matched({"kairos-leader", "kairos-attacker"}, named, "c").empty());
 }

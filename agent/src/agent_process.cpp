@@ -34,11 +34,13 @@
 #include "kairos/agent/policy.hpp"
 #include "kairos/agent/report.hpp"
 #include "kairos/background_file.hpp"
+#include "kairos/dds/discovery.hpp"
 #include "kairos/dds/inbox.hpp"
 #include "kairos/dds/messages.hpp"
 #include "kairos/dds/topics.hpp"
 #include "kairos/deadline.hpp"
 #include "kairos/files.hpp"
+#include "kairos/process_names.hpp"
 
 namespace fs = std::filesystem;
 namespace msg = kairos::msg;
@@ -46,10 +48,12 @@ namespace kairos::dds {
 
 namespace {
 
-// The agent's participant; `stalled` (testing, AgentRun::stall_participants):
-// in a partition of its own, where no peer ever matches it.
-ParticipantOptions agent_participant(const ProcessOptions& o, int id, bool stalled) {
-  auto p = participant_options(o, "kairos-agent-" + std::to_string(id), security::agent_identity(id));
+// The agent's participant, whose discovery `seen` names the readers its
+// writers match; `stalled` (testing, AgentRun::stall_participants): in a
+// partition of its own, where no peer ever matches it.
+ParticipantOptions agent_participant(const ProcessOptions& o, int id, bool stalled, DiscoveryObserver& seen) {
+  auto p = participant_options(o, process_names::agent(id), security::agent_identity(id));
+  p.discovery_listener = &seen;
   if (stalled) p.partition += ".stalled";
   return p;
 }
@@ -62,7 +66,7 @@ class AgentProcess {
         delay_command_(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(agent.delay_command_ms))),
         resume_(agent.resume),
         started_(started), renewals_(renewals), realtime_(o.mode == "realtime"),
-        participant_(agent_participant(o, agent.id, renewals < agent.stall_participants)),
+        seen_(topics::run_partition(o.run_id)), participant_(agent_participant(o, agent.id, renewals < agent.stall_participants, seen_)),
         controller_(s, index_, design_deadline(s)),
         checkpoint_path_((fs::path(o.run_dir) / "checkpoints" / ("agent-" + std::to_string(agent.id) + ".json")).string()),
         checkpoint_period_steps_(std::max(1L, std::lround(s.bus.checkpoint_period / s.time.dt))) {
@@ -91,7 +95,7 @@ class AgentProcess {
     }
     status_ = participant_.writer<msg::Status, msg::StatusPubSubType>(topics::agent_status(id), kind);
     for (int i = 0; i < s.followers_count(); ++i)
-      if (s.graph.a(i, index_) > 0) ++listeners_;
+      if (s.graph.a(i, index_) > 0) listeners_.push_back(process_names::agent(i + 1));
     std::vector<PeerInput> inputs;
     for (auto& n : neighbours_) inputs.push_back({&n, n.reader().topic()});
     if (leader_) inputs.push_back({leader_.get(), topics::leader_state()});
@@ -103,7 +107,7 @@ class AgentProcess {
     const auto t0 = Clock::now();
     wire_up();
     spdlog::info("follower {}: {} neighbour(s){}, {} listener(s); all peers matched after {:.3f} s", id_, neighbours_.size(),
-                 leader_ ? ", pinned to the leader" : "", listeners_, std::chrono::duration<double>(Clock::now() - t0).count());
+                 leader_ ? ", pinned to the leader" : "", listeners_.size(), std::chrono::duration<double>(Clock::now() - t0).count());
     const long steps = s_.time.steps();
     long k = resume_ ? resume() : 0;
     for (; k <= steps; ++k) {
@@ -137,8 +141,8 @@ class AgentProcess {
       for (auto& n : neighbours_)
         if (n.reader().matched() < 1) m.push_back("a neighbour (writer of " + n.reader().topic() + ")");
       if (leader_ && leader_->reader().matched() < 1) m.push_back("kairos-leader (writer of " + topics::leader_state() + ")");
-      if (status_->matched() < listeners_)
-        m.push_back(std::to_string(listeners_ - status_->matched()) + " neighbour(s) (readers of " + status_->topic() + ")");
+      for (auto& name : readers_not_matched(seen_.names_of(status_->matched_reader_participants()), listeners_, status_->topic()))
+        m.push_back(std::move(name));
       return m;
     };
     // A secure startup renews the participant while peers are missing (step_protocol.hpp, startup_wait).
@@ -387,6 +391,7 @@ class AgentProcess {
   Clock::time_point started_;
   int renewals_;
   bool realtime_;
+  DiscoveryObserver seen_;  ///< names the participants whose readers the writers matched (wire_up)
   Participant participant_;
   ParticipantWaiter waiter_{participant_};
   agent::FollowerController controller_;
@@ -397,7 +402,7 @@ class AgentProcess {
   std::unique_ptr<Writer<msg::Command>> command_;
   std::unique_ptr<Writer<msg::Report>> report_;
   std::optional<PeerStep> protocol_;
-  int listeners_ = 0;
+  std::vector<std::string> listeners_;  ///< the neighbours that read this agent's status (a_ji > 0)
   std::optional<msg::Status> last_status_;
   std::optional<msg::Command> last_command_;
   std::vector<NeighbourStatus> nbs_;  ///< the neighbours' statuses of this step (a reused buffer)

@@ -25,6 +25,7 @@
 #include "kairos/dds/process.hpp"
 #include "kairos/dds/topics.hpp"
 #include "kairos/files.hpp"
+#include "kairos/process_names.hpp"
 
 namespace msg = kairos::msg;
 using namespace kairos;
@@ -36,11 +37,11 @@ namespace {
 // channel, matched by name (a recorder's reader would make up a count).
 RenewingStartup startup_of(const std::vector<std::unique_ptr<Writer<msg::Attack>>>& out, const DiscoveryObserver& seen,
                            Clock::time_point started, int renewals) {
-  return {"kairos-attacker",
+  return {process_names::kAttacker,
           [&out, &seen] {
             std::vector<std::string> missing;
             for (const auto& w : out)
-              for (auto& m : readers_not_matched(seen.names_of(w->matched_reader_participants()), {"kairos-plant"}, w->topic()))
+              for (auto& m : readers_not_matched(seen.names_of(w->matched_reader_participants()), {process_names::kPlant}, w->topic()))
                 missing.push_back(std::move(m));
             return missing;
           },
@@ -59,7 +60,7 @@ int main(int argc, char** argv) {
         const Scenario s = load_process_scenario(o);
         DiscoveryObserver seen(topics::run_partition(o.run_id));  // names the readers its writers matched
         return run_renewing_participant("kairos-attacker", [&](Clock::time_point started, int renewals) {
-          ParticipantOptions po = participant_options(o, "kairos-attacker", "attacker");
+          ParticipantOptions po = participant_options(o, process_names::kAttacker, "attacker");
           po.discovery_listener = &seen;
           Participant p(po);
           const auto kind = o.mode == "realtime" ? TopicKind::Latest : TopicKind::Stream;

@@ -6,7 +6,9 @@
 // steps/s divided by the floor's is how close Kairos is to Fast DDS itself.
 // Its messages carry the stamps Kairos's checks expect (t = k dt), so a
 // floor process can stand in for a Kairos one: bench/mixed_floor.py runs,
-// e.g., Kairos's agents against the floor's plant to find which side costs.
+// e.g., Kairos's agents against the floor's plant to find which side costs;
+// so its participants take the names of Kairos's (the start-up barriers
+// await readers by name).
 //
 // --hops 2 is the floor of a protocol Kairos does not have (yet): no status
 // topic; agent i reads its neighbours' state/j and cmd/j and would build
@@ -26,6 +28,7 @@
 #include "kairos/dds/messages.hpp"
 #include "kairos/dds/process.hpp"
 #include "kairos/dds/topics.hpp"
+#include "kairos/process_names.hpp"
 
 namespace msg = kairos::msg;
 using namespace kairos;
@@ -54,7 +57,7 @@ long newest_step(Reader<M>& r, long& newest) {
 }
 
 int plant(const ProcessOptions& o, const Scenario& s, long steps) {
-  Participant p(participant_options(o, "floor-plant", "plant"));
+  Participant p(participant_options(o, process_names::kPlant, "plant"));
   const int N = s.followers_count();
   auto clock = p.writer<msg::Clock, msg::ClockPubSubType>(topics::clock(), TopicKind::Stream);
   std::vector<std::unique_ptr<Writer<msg::State>>> states;
@@ -138,7 +141,7 @@ int plant(const ProcessOptions& o, const Scenario& s, long steps) {
 // The leader and the attacker answer each tick.
 template <class M, class P>
 int ticker(const ProcessOptions& o, const Scenario& s, long steps, bool attacker) {
-  Participant p(participant_options(o, attacker ? "floor-attacker" : "floor-leader", attacker ? "attacker" : "leader"));
+  Participant p(participant_options(o, attacker ? process_names::kAttacker : process_names::kLeader, attacker ? "attacker" : "leader"));
   auto clock = p.reader<msg::Clock, msg::ClockPubSubType>(topics::clock(), TopicKind::Stream);
   std::vector<std::unique_ptr<Writer<M>>> out;
   const int count = attacker ? s.followers_count() : 1;
@@ -175,7 +178,7 @@ int ticker(const ProcessOptions& o, const Scenario& s, long steps, bool attacker
 }
 
 int run_agent(const ProcessOptions& o, const Scenario& s, long steps, int id, int hops) {
-  Participant p(participant_options(o, "floor-agent-" + std::to_string(id), security::agent_identity(id)));
+  Participant p(participant_options(o, process_names::agent(id), security::agent_identity(id)));
   const int index = id - 1;
   auto state = p.reader<msg::State, msg::StatePubSubType>(topics::plant_state(id), TopicKind::Stream);
   const bool two_hops = hops == 2;

@@ -1,5 +1,7 @@
 #include "kairos/faults.hpp"
 
+#include "kairos/process_names.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -43,9 +45,9 @@ const char* corruption_name(BusFault::Corruption c) {
 
 std::string ProcessFault::name() const {
   switch (process) {
-    case Process::Agent: return "kairos-agent-" + std::to_string(agent);
-    case Process::Leader: return "kairos-leader";
-    case Process::Attacker: return "kairos-attacker";
+    case Process::Agent: return process_names::agent(agent);
+    case Process::Leader: return process_names::kLeader;
+    case Process::Attacker: return process_names::kAttacker;
   }
   return "?";
 }

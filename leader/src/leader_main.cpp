@@ -11,6 +11,7 @@
 #include "kairos/dds/process.hpp"
 #include "kairos/dds/topics.hpp"
 #include "kairos/leader/leader.hpp"
+#include "kairos/process_names.hpp"
 
 namespace msg = kairos::msg;
 using namespace kairos;
@@ -42,8 +43,8 @@ int main(int argc, char** argv) {
           // Its readers: the plant and every pinned agent (b_i0 > 0), all
           // matched before the clock reader appears (follow_clock). By name:
           // a recorder's reader would make up a matched count.
-          std::vector<std::string> readers{"kairos-plant"};
-          for (const int i : s.graph.pinned()) readers.push_back("kairos-agent-" + std::to_string(i + 1));
+          std::vector<std::string> readers{process_names::kPlant};
+          for (const int i : s.graph.pinned()) readers.push_back(process_names::agent(i + 1));
           const auto publish = [&](long j) {
             while (k_world < j) world.step(), ++k_world;  // a repeated tick publishes the same state again
             m.stamp(stamp(o.run_id, j, static_cast<double>(j) * s.time.dt));

@@ -31,11 +31,13 @@
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
 #include "kairos/deadline.hpp"
+#include "kairos/dds/discovery.hpp"
 #include "kairos/dds/inbox.hpp"
 #include "kairos/dds/messages.hpp"
 #include "kairos/dds/topics.hpp"
 #include "kairos/plant/plant.hpp"
 #include "kairos/files.hpp"
+#include "kairos/process_names.hpp"
 #include "kairos/summary.hpp"
 #include "kairos/telemetry.hpp"
 
@@ -45,11 +47,18 @@ namespace kairos::dds {
 
 namespace {
 
+// The plant's participant, whose discovery `seen` names the readers its writers match.
+ParticipantOptions plant_participant(const ProcessOptions& o, DiscoveryObserver& seen) {
+  auto p = participant_options(o, process_names::kPlant, "plant");
+  p.discovery_listener = &seen;
+  return p;
+}
+
 class PlantProcess {
  public:
   PlantProcess(const ProcessOptions& o, const Scenario& s, int clock_readers)
       : o_(o), s_(s), N_(s.followers_count()), clock_readers_(clock_readers), realtime_(o.mode == "realtime"),
-        participant_(participant_options(o, "kairos-plant", "plant")), lockstep_(waiter_, step_timeouts(o)),
+        seen_(topics::run_partition(o.run_id)), participant_(plant_participant(o, seen_)), lockstep_(waiter_, step_timeouts(o)),
         world_(s, o.scale) {
     const auto kind = realtime_ ? TopicKind::Latest : TopicKind::Stream;
     const auto run = o.run_id;
@@ -166,20 +175,28 @@ class PlantProcess {
   }
   bool reads_attacks() const { return !s_.attacks.empty(); }
 
+  // The start-up barrier: every input has its writer, and every writer has
+  // matched the readers it must reach, by name (a recorder's or an echo's
+  // reader would make up a matched count: the CI run of stop 41 began while
+  // the recorder, not yet the leader, had matched the clock, and the leader
+  // missed tick 0 and never published x0(0)).
   void wait_for_peers() {
-    auto missing = [this]() {
+    std::vector<std::string> clock_names{process_names::kLeader};
+    if (has_attacker()) clock_names.push_back(process_names::kAttacker);
+    auto missing = [this, clock_names]() {
       std::vector<std::string> m;
+      const auto add = [&m](std::vector<std::string> more) { m.insert(m.end(), more.begin(), more.end()); };
       for (int i = 0; i < N_; ++i) {
-        if (states_[static_cast<std::size_t>(i)]->matched() < 1) m.push_back("kairos-agent " + std::to_string(i + 1) + " (reader of " + states_[static_cast<std::size_t>(i)]->topic() + ")");
-        if (commands_[static_cast<std::size_t>(i)].reader().matched() < 1) m.push_back("kairos-agent " + std::to_string(i + 1) + " (writer of " + commands_[static_cast<std::size_t>(i)].reader().topic() + ")");
-        if (reads_attacks() && attacks_[static_cast<std::size_t>(i)].reader().matched() < 1) m.push_back("kairos-attacker (writer of " + attacks_[static_cast<std::size_t>(i)].reader().topic() + ")");
+        const auto& state = *states_[static_cast<std::size_t>(i)];
+        add(readers_not_matched(seen_.names_of(state.matched_reader_participants()), {process_names::agent(i + 1)}, state.topic()));
+        const auto& command = commands_[static_cast<std::size_t>(i)].reader();
+        if (command.matched() < 1) m.push_back(process_names::agent(i + 1) + " (writer of " + command.topic() + ")");
+        if (reads_attacks() && attacks_[static_cast<std::size_t>(i)].reader().matched() < 1)
+          m.push_back(std::string(process_names::kAttacker) + " (writer of " + attacks_[static_cast<std::size_t>(i)].reader().topic() + ")");
       }
-      if (leader_->reader().matched() < 1) m.push_back("kairos-leader (writer of " + topics::leader_state() + ")");
-      const int clock_readers = 1 + (has_attacker() ? 1 : 0) + clock_readers_;
-      if (clock_->matched() < clock_readers)
-        m.push_back(std::to_string(clock_readers - clock_->matched()) + " of kairos-leader" + (has_attacker() ? ", kairos-attacker" : "") +
-                    (clock_readers_ > 0 ? " and the " + std::to_string(clock_readers_) + " observer(s) of --clock-readers" : "") +
-                    " (readers of " + topics::clock() + ")");
+      if (leader_->reader().matched() < 1) m.push_back(std::string(process_names::kLeader) + " (writer of " + topics::leader_state() + ")");
+      add(readers_not_matched(seen_.names_of(clock_->matched_reader_participants()), clock_names, clock_->topic(), clock_readers_,
+                              "observer(s) of --clock-readers"));
       return m;
     };
     await_peers(waiter_, o_.startup_timeout_s, "", missing);
@@ -402,6 +419,7 @@ class PlantProcess {
   int N_;
   int clock_readers_;
   bool realtime_;
+  DiscoveryObserver seen_;  ///< names the participants whose readers the writers matched (wait_for_peers)
   Participant participant_;
   ParticipantWaiter waiter_{participant_};
   LockstepClock lockstep_;

@@ -329,7 +329,13 @@ int main(int argc, char **argv) {
         dds_create_domain((dds_domainid_t)o.domain, "<Discovery><SPDPInterval>100ms</SPDPInterval></Discovery>");
     if (domain < 0) die("create domain", domain);
   }
-  const dds_entity_t pp = dds_create_participant((dds_domainid_t)o.domain, NULL, NULL);
+  /* Its participant name, which Fast DDS reads from SPDP: the plant's
+   * start-up barrier awaits the clock's readers by name, so as the run's
+   * leader it is "kairos-leader"; a listener is only an observer. */
+  dds_qos_t *named = dds_create_qos();
+  dds_qset_entity_name(named, o.lead ? "kairos-leader" : "kairos-cyclone-peer");
+  const dds_entity_t pp = dds_create_participant((dds_domainid_t)o.domain, named, NULL);
+  dds_delete_qos(named);
   if (pp < 0) die("create participant", pp);
   dds_qos_t *pq = dds_create_qos();
   dds_qset_partition1(pq, partition);

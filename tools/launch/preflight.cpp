@@ -11,6 +11,7 @@
 #include "kairos/dds/participant.hpp"
 #include "kairos/dds/topics.hpp"
 #include "kairos/files.hpp"
+#include "kairos/process_names.hpp"
 #include "kairos/security/artifacts.hpp"
 #include "topic_selection.hpp"
 
@@ -87,7 +88,7 @@ std::vector<Child> plan_processes(const LaunchOptions& o, const Scenario& s, con
                                                             : priority(args({bin + "/kairos-leader"}), 0)});
   if (s.has_attacker()) children.push_back({"kairos-attacker", settling(args({bin + "/kairos-attacker"}))});
   for (int i = 1; i <= s.followers_count(); ++i)
-    children.push_back({"kairos-agent-" + std::to_string(i), priority(args({bin + "/kairos-agent", "--id", std::to_string(i)}), 0)});
+    children.push_back({process_names::agent(i), priority(args({bin + "/kairos-agent", "--id", std::to_string(i)}), 0)});
   return children;
 }
 

@@ -33,14 +33,6 @@ class ClockReader final : public ClockInput {
 
 }  // namespace
 
-std::vector<std::string> readers_not_matched(const std::vector<std::string>& matched, const std::vector<std::string>& expected,
-                                             const std::string& topic) {
-  std::vector<std::string> out;
-  for (const auto& name : expected)
-    if (std::find(matched.begin(), matched.end(), name) == matched.end()) out.push_back(name + " (reader of " + topic + ")");
-  return out;
-}
-
 int follow_clock(Participant& p, const ProcessOptions& o, long steps, const std::function<void(long, double)>& on_tick,
                  const std::function<void()>& flush, const RenewingStartup& startup) {
   ParticipantWaiter waiter(p);

@@ -40,6 +40,18 @@ void await_peers(StepWaiter& waiter, double timeout_s, const std::string& who,
   throw PeerTimeout((who.empty() ? std::string() : who + " ") + "startup: no answer within " + seconds(timeout_s) + " s from " + list);
 }
 
+std::vector<std::string> readers_not_matched(const std::vector<std::string>& matched, const std::vector<std::string>& expected,
+                                             const std::string& topic, int others, const std::string& others_are) {
+  std::vector<std::string> out;
+  for (const auto& name : expected)
+    if (std::find(matched.begin(), matched.end(), name) == matched.end()) out.push_back(name + " (reader of " + topic + ")");
+  const auto other = std::count_if(matched.begin(), matched.end(), [&](const std::string& name) {
+    return std::find(expected.begin(), expected.end(), name) == expected.end();
+  });
+  if (other < others) out.push_back(std::to_string(others - other) + " " + others_are + " (readers of " + topic + ")");
+  return out;
+}
+
 StartupWait startup_wait(double elapsed_s, double timeout_s, double renew_after_s, int renewals, double stagger_s) {
   const double left = std::max(0.0, timeout_s - elapsed_s);
   const double wait = renew_after_s + stagger_s;

@@ -27,14 +27,6 @@ struct RenewingStartup {
   int rank = 1;                                       ///< renewal_stagger_s's rank (leader 1, attacker 2)
 };
 
-/// The names in `expected` (participants, e.g. "kairos-plant") that are not
-/// among `matched` (the participants whose readers a writer has matched, as
-/// DiscoveryObserver::name_of names them), each as "<name> (reader of
-/// <topic>)": a start-up barrier's missing list, which a matched count cannot
-/// give (a recorder's reader counts too).
-std::vector<std::string> readers_not_matched(const std::vector<std::string>& matched, const std::vector<std::string>& expected,
-                                             const std::string& topic);
-
 int follow_clock(Participant& participant, const ProcessOptions& options, long steps,
                  const std::function<void(long k, double t)>& on_tick, const std::function<void()>& flush,
                  const RenewingStartup& startup = {});

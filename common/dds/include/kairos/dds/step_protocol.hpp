@@ -65,6 +65,18 @@ struct StepTimeouts {
 void await_peers(StepWaiter& waiter, double timeout_s, const std::string& who,
                  const std::function<std::vector<std::string>()>& missing);
 
+/// A writer's part of a start-up barrier's missing list: the names in
+/// `expected` (participants, e.g. "kairos-plant") not among `matched` (the
+/// participants whose readers the writer has matched, one entry per reader,
+/// as DiscoveryObserver::name_of names them), each as "<name> (reader of
+/// <topic>)"; then, when fewer than `others` matched readers have another
+/// name (observers, e.g. the plant's --clock-readers), "<n> <others_are>
+/// (readers of <topic>)". A matched count cannot give this: a recorder's
+/// reader makes up the count without the plant's.
+std::vector<std::string> readers_not_matched(const std::vector<std::string>& matched, const std::vector<std::string>& expected,
+                                             const std::string& topic, int others = 0,
+                                             const std::string& others_are = "other reader(s)");
+
 /// A secure startup's participant renewal (docs/security.md). Fast DDS 2.9
 /// can leave a pair of participants unmatched for good; a participant created
 /// anew (a new GUID) authenticates afresh with every peer. A process that
