@@ -142,7 +142,8 @@ add_test(NAME it.participant_renewal COMMAND ${PYTHON3} ${IT}/test_participant_r
 add_test(NAME it.realtime_100hz COMMAND ${PYTHON3} ${IT}/test_realtime.py ${IT_ARGS} --domain 19 --horizon 30)
 # In real time the leader publishes a period ahead: each x0 once, kairos-sim's value, written before its step's tick.
 add_test(NAME it.realtime_leader_ahead COMMAND ${PYTHON3} ${IT}/test_realtime_leader.py ${IT_ARGS} --domain 59)
-set_tests_properties(it.realtime_leader_ahead PROPERTIES TIMEOUT 120 LABELS integration)
+# Its checks are of real-time timing (x0 a period ahead, held at its step): alone, as the other real-time tests.
+set_tests_properties(it.realtime_leader_ahead PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE LABELS integration)
 # A late agent in real time (every command 15 ms after its state, at 100 Hz): used, and timed.
 add_test(NAME it.late_commands COMMAND ${PYTHON3} ${IT}/test_late_commands.py ${IT_ARGS} --domain 58)
 set_tests_properties(it.late_commands PROPERTIES TIMEOUT 120 LABELS integration)
