@@ -2,8 +2,13 @@
 // round trip, never overwritten, bounded, and readable after a SIGKILL.
 #include <gtest/gtest.h>
 
+#include <sqlite3.h>
+
+#include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <future>
+#include <thread>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -128,4 +133,34 @@ TEST(Recording, ANonRecordingIsRefusedWithItsName) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos);
   }
   EXPECT_THROW(RecordingReader(scratch("absent.sqlite")), RecordingError);
+}
+
+// A reader holding the file's lock for a moment (kairos-echo --from, a test
+// polling the recording) delays the recorder's commit; it does not fail it
+// ("database is locked" lost a recorder in CI before the busy timeout).
+TEST(Recording, ACommitWaitsForAnotherConnectionsLock) {
+  const auto path = scratch("locked.sqlite");
+  RecordingWriter w(path, {{"run_id", "5"}}, 1 << 20);
+  ASSERT_TRUE(w.add("kairos/clock", 1, 0, 0, bytes(8, 1)));
+  w.commit();
+  std::promise<bool> locked;
+  std::thread other([&] {
+    sqlite3* db = nullptr;
+    const bool ok = sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE, nullptr) == SQLITE_OK &&
+                    sqlite3_exec(db, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr) == SQLITE_OK;
+    locked.set_value(ok);
+    if (ok) std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  });
+  auto held = locked.get_future();
+  ASSERT_EQ(held.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  const bool lock_taken = held.get();
+  EXPECT_TRUE(lock_taken);
+  EXPECT_NO_THROW({
+    ASSERT_TRUE(w.add("kairos/clock", 2, 1, 0, bytes(8, 2)));
+    w.commit();
+  });
+  other.join();
+  EXPECT_EQ(RecordingReader(path).counts().at("kairos/clock"), 2);
 }

@@ -8,6 +8,10 @@ namespace kairos::tools {
 
 namespace {
 
+// How long a statement waits for another connection's lock before it fails
+// with "database is locked" (SQLite's default: not at all).
+constexpr int kBusyTimeoutMs = 5000;
+
 std::string sqlite_message(sqlite3* db, const std::string& path, const std::string& what) {
   return path + ": " + what + ": " + (db ? sqlite3_errmsg(db) : "out of memory");
 }
@@ -25,6 +29,11 @@ RecordingWriter::RecordingWriter(const std::string& path, const std::map<std::st
     db_ = nullptr;
     throw RecordingError(m);
   }
+  // A reader of the recording as it is made (kairos-echo --from, a test's
+  // poll) can hold a lock for a moment, while the file is set up or the log
+  // checkpointed: wait for it rather than fail. With no timeout, the CI run
+  // of stop 42 lost a recorder at "CREATE TABLE meta(...): database is locked".
+  sqlite3_busy_timeout(db_, kBusyTimeoutMs);
   try {
     // WAL: a commit appends to the log, and a killed writer's committed
     // transactions are in the file when it is next opened. synchronous=NORMAL
@@ -135,6 +144,7 @@ RecordingReader::RecordingReader(const std::string& path) : path_(path) {
     db_ = nullptr;
     throw RecordingError(m);
   }
+  sqlite3_busy_timeout(db_, kBusyTimeoutMs);  // the recorder may be writing it
   sqlite3_stmt* s = nullptr;
   if (sqlite3_prepare_v2(db_, "SELECT key, value FROM meta", -1, &s, nullptr) != SQLITE_OK) {
     const std::string m = path + ": not a Kairos recording (" + sqlite3_errmsg(db_) + ")";

@@ -311,6 +311,13 @@ class PlantProcess {
 
   bool run_realtime(TelemetryWriter& telemetry, RunStatistics& stats) {
     const long steps = s_.time.steps();
+    // Tick 0 a period before state(0). The leader answers tick k with x0(k+1),
+    // a period before the step that needs it, but tick 0 also with x0(0), which
+    // had no period of its own: sent with state(0), it reached the plant after
+    // step 0's period under CI load (twentieth session). Now x0(0) and the
+    // attacker's step-0 samples have that period too.
+    publish_clock(0, msg::CLOCK_STEP);
+    waiter_.sleep_until(waiter_.after(s_.time.dt));
     PeriodClock period(waiter_, s_.time.dt);
     // When state(k) left (system clock, as the readers' reception times), for
     // the recent steps a command can still answer.
@@ -321,7 +328,7 @@ class PlantProcess {
       if (stop_requested()) return false;
       const double t = world_.time();
       sent_unix_ns[static_cast<std::size_t>(k % kRing)] = unix_now_ns();
-      publish_clock(k, msg::CLOCK_STEP);
+      if (k > 0) publish_clock(k, msg::CLOCK_STEP);  // tick 0 went out a period ago
       publish_states(k, t);
       // The period is slept through, not woken at each arrival: woken, this
       // thread (one priority above the agents under --realtime-priority) took

@@ -7,7 +7,8 @@ the paper's baseline:
      step value for value (the leader stamps what it integrated to);
   2. x0(k) was written after clock(k-1) (never before its tick) and, in nearly
      every step, before clock(k): a period ahead (the DDS source timestamps of
-     the recording: one host, one clock);
+     the recording: one host, one clock); x0(0) before state(0), as tick 0
+     goes out a period before it;
   3. the plant's telemetry holds x0(0) at step 0, and at every later step the
      x0 of that step, never the newer one it already has: an older one (a
      sample that came after its step's period, as under load in CI: x0(119)
@@ -62,6 +63,7 @@ written = {}
 for topic, step, t in db.execute("SELECT topic, step, written_unix_ns FROM samples WHERE topic IN (?, ?)",
                                  ("kairos/leader/state", "kairos/clock")):
     written.setdefault(topic, {}).setdefault(step, []).append(t)
+state0 = [t for (t,) in db.execute("SELECT written_unix_ns FROM samples WHERE topic LIKE 'kairos/plant/state/%' AND step = 0")]
 db.close()
 leader, clock = written.get("kairos/leader/state", {}), written.get("kairos/clock", {})
 
@@ -96,6 +98,10 @@ if early:
 ahead = sum(1 for k in range(max(first, 1), steps + 1) if leader[k][0] < clock[k][0])
 if ahead < 0.95 * steps:
     fail(f"only {ahead} of {steps} x0 samples were written before their step's clock tick (a period ahead)")
+# Tick 0 goes out a period before state(0), so x0(0) is written before it.
+if 0 in leader and state0 and not leader[0][0] < min(state0):
+    fail(f"x0(0) was written {(leader[0][0] - min(state0)) / 1e6:.3f} ms after the plant's state(0): tick 0 did not come "
+         f"a period before state(0)")
 
 
 # 3. The plant applies x0(k) at step k, from step 0 (the leader's writer
