@@ -62,6 +62,11 @@ add_test(NAME cli.sim_bad_override_message
   COMMAND sh -c "$<TARGET_FILE:kairos-sim> --scenario ${SCN}/paper.yaml --set learning.gamma1=1.5 --out ${CMAKE_CURRENT_BINARY_DIR}/runs/bad --no-plots 2>&1; test $? -eq 1")
 set_tests_properties(cli.sim_bad_override_message PROPERTIES
   PASS_REGULAR_EXPRESSION "bad scenario: .*paper.yaml: learning.gamma1 \\(from --set learning.gamma1=1.5\\): expected 0 < gamma1 < 1")
+# --settled-priority is for the clock's followers: the plant and the agents
+# refuse it (exit 2) rather than ignore it; the leader takes it.
+add_test(NAME cli.settled_priority_only_where_it_acts
+  COMMAND sh -c "$<TARGET_FILE:kairos-agent> --id 1 --scenario ${SCN}/paper.yaml --settled-priority 3 2>&1; test $? -eq 2 && $<TARGET_FILE:kairos-plant> --scenario ${SCN}/paper.yaml --settled-priority 3 2>&1; test $? -eq 2 && $<TARGET_FILE:kairos-leader> --help | grep -q -- --settled-priority && echo all-refused-but-the-leader")
+set_tests_properties(cli.settled_priority_only_where_it_acts PROPERTIES PASS_REGULAR_EXPRESSION "not expected: .*--settled-priority.*all-refused-but-the-leader")
 # A Monte Carlo over fault seeds on two workers: the table and one directory per seed.
 add_test(NAME cli.sim_montecarlo_over_seeds
   COMMAND sh -c "d=${CMAKE_CURRENT_BINARY_DIR}/runs/mc && rm -rf $d && $<TARGET_FILE:kairos-sim> --scenario ${SCN}/paper-baseline.yaml --set time.horizon=2 --set 'faults.events=[{kind: drop, topic: status, start: 0.01, duration: 2, probability: 0.3}]' --seeds 1-4 --jobs 2 --out $d -q && test $(ls -d $d/seed-*/summary.json | wc -l) -eq 4 && grep -q '| 1 | 4 | [0-4] | refused_samples |' $d/montecarlo.md")

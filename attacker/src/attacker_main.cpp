@@ -52,6 +52,7 @@ RenewingStartup startup_of(const std::vector<std::unique_ptr<Writer<msg::Attack>
 
 int main(int argc, char** argv) {
   ProcessOptions o;
+  o.follows_clock = true;  // --settled-priority
   return process_main(
       "kairos-attacker: actuator-channel FDI and spoofing of a Kairos run; on each clock tick k it publishes\n"
       "u_ai(k) and, where the scenario spoofs, forged samples of step k+1 on the victims' topics.",

@@ -19,6 +19,7 @@ using namespace kairos::dds;
 
 int main(int argc, char** argv) {
   ProcessOptions o;
+  o.follows_clock = true;  // --settled-priority
   return process_main(
       "kairos-leader: the leader of a Kairos run; on each clock tick k of kairos-plant it publishes x0(k)\n"
       "(lockstep) or x0(k+1), one period ahead (real time: x0 depends on time alone, and the pinned agents\n"

@@ -57,11 +57,12 @@ void add_process_options(CLI::App& app, ProcessOptions& o) {
                  "(mlockall), so that other load on the host cannot delay a step; needs root or CAP_SYS_NICE and\n"
                  "CAP_IPC_LOCK, refused with a message otherwise. 0: the normal scheduler")
       ->check(CLI::Range(0, 99))->capture_default_str();
-  app.add_option("--settled-priority", o.settled_priority,
-                 "with --realtime-priority, kairos-leader and kairos-attacker: the SCHED_FIFO priority every thread\n"
-                 "takes once the run is under way (0.5 s of clock ticks); kairos-launch gives them one below the\n"
-                 "agents', so that they do not take a core while the agents compute a step. 0: keep it")
-      ->check(CLI::Range(0, 99))->capture_default_str();
+  if (o.follows_clock)
+    app.add_option("--settled-priority", o.settled_priority,
+                   "with --realtime-priority: the SCHED_FIFO priority every thread takes once the run is under way\n"
+                   "(0.5 s of clock ticks); kairos-launch gives it one below the agents', so that this process does\n"
+                   "not take a core while the agents compute a step. 0: keep it")
+        ->check(CLI::Range(0, 99))->capture_default_str();
 }
 
 int run_renewing_participant(const std::string& who, const std::function<int(Clock::time_point, int)>& attempt) {

@@ -60,6 +60,10 @@ struct ProcessOptions {
   /// --settled-priority: the SCHED_FIFO priority of every thread once the run
   /// is under way (follow_clock: kSettleAfterS of ticks); 0 = keep realtime_priority.
   int settled_priority = 0;
+  /// Set by the process before process_main: it follows the clock
+  /// (kairos-leader, kairos-attacker), so it takes --settled-priority. Any
+  /// other process has no such option (CLI11 refuses it, not ignores it).
+  bool follows_clock = false;
 };
 
 /// How long a clock follower (kairos-leader, kairos-attacker) keeps
