@@ -30,7 +30,7 @@ def stand_in(outcomes, seen):
         os.makedirs(os.path.join(out, "logs"))
         with open(os.path.join(out, "logs", f"kairos-{a.run_id}_plant_1.log"), "w") as f:
             if code == 4:
-                f.write("[kairos-plant] [error] startup: no answer within 88 s from kairos-agent 2 (writer of kairos/agent/2/cmd)\n")
+                f.write("[kairos-plant] [error] startup: no answer within 88 s from kairos-agent-2 (writer of kairos/agent/2/cmd)\n")
             else:
                 f.write("[kairos-plant] [info] finished\n")
         result = {"plant_exit": code, "run_id": a.run_id}
