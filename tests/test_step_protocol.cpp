@@ -13,7 +13,6 @@
 #include <stdexcept>
 #include <thread>
 
-#include "kairos/dds/clock_follower.hpp"
 #include "kairos/dds/step_protocol.hpp"
 
 namespace kairos::dds {

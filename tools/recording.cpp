@@ -31,8 +31,8 @@ RecordingWriter::RecordingWriter(const std::string& path, const std::map<std::st
   }
   // A reader of the recording as it is made (kairos-echo --from, a test's
   // poll) can hold a lock for a moment, while the file is set up or the log
-  // checkpointed: wait for it rather than fail. With no timeout, the CI run
-  // of stop 42 lost a recorder at "CREATE TABLE meta(...): database is locked".
+  // checkpointed: wait for it rather than fail. With no timeout, a CI run
+  // (of 0136efb) lost a recorder at "CREATE TABLE meta(...): database is locked".
   sqlite3_busy_timeout(db_, kBusyTimeoutMs);
   try {
     // WAL: a commit appends to the log, and a killed writer's committed

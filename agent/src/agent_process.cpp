@@ -141,7 +141,7 @@ class AgentProcess {
       for (auto& n : neighbours_)
         if (n.reader().matched() < 1) m.push_back("a neighbour (writer of " + n.reader().topic() + ")");
       if (leader_ && leader_->reader().matched() < 1) m.push_back("kairos-leader (writer of " + topics::leader_state() + ")");
-      for (auto& name : readers_not_matched(seen_.names_of(status_->matched_reader_participants()), listeners_, status_->topic()))
+      for (auto& name : readers_not_matched(*status_, seen_, listeners_))
         m.push_back(std::move(name));
       return m;
     };

@@ -41,7 +41,7 @@ RenewingStartup startup_of(const std::vector<std::unique_ptr<Writer<msg::Attack>
           [&out, &seen] {
             std::vector<std::string> missing;
             for (const auto& w : out)
-              for (auto& m : readers_not_matched(seen.names_of(w->matched_reader_participants()), {process_names::kPlant}, w->topic()))
+              for (auto& m : readers_not_matched(*w, seen, {process_names::kPlant}))
                 missing.push_back(std::move(m));
             return missing;
           },

@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
         // Names the participants whose readers the writer matched (the barrier below).
         DiscoveryObserver seen(topics::run_partition(o.run_id));
         return run_renewing_participant("kairos-leader", [&](Clock::time_point started, int renewals) {
-          ParticipantOptions po = participant_options(o, "kairos-leader", "leader");
+          ParticipantOptions po = participant_options(o, process_names::kLeader, "leader");
           po.discovery_listener = &seen;
           Participant p(po);
           auto out = p.writer<msg::LeaderState, msg::LeaderStatePubSubType>(
@@ -54,8 +54,8 @@ int main(int argc, char** argv) {
             published = j;
           };
           const RenewingStartup startup{
-              "kairos-leader",
-              [&] { return readers_not_matched(seen.names_of(out->matched_reader_participants()), readers, out->topic()); },
+              process_names::kLeader,
+              [&] { return readers_not_matched(*out, seen, readers); },
               started, renewals, 1};
           const int code = follow_clock(
               p, o, s.time.steps(),

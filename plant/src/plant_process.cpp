@@ -188,15 +188,14 @@ class PlantProcess {
       const auto add = [&m](std::vector<std::string> more) { m.insert(m.end(), more.begin(), more.end()); };
       for (int i = 0; i < N_; ++i) {
         const auto& state = *states_[static_cast<std::size_t>(i)];
-        add(readers_not_matched(seen_.names_of(state.matched_reader_participants()), {process_names::agent(i + 1)}, state.topic()));
+        add(readers_not_matched(state, seen_, {process_names::agent(i + 1)}));
         const auto& command = commands_[static_cast<std::size_t>(i)].reader();
         if (command.matched() < 1) m.push_back(process_names::agent(i + 1) + " (writer of " + command.topic() + ")");
         if (reads_attacks() && attacks_[static_cast<std::size_t>(i)].reader().matched() < 1)
           m.push_back(std::string(process_names::kAttacker) + " (writer of " + attacks_[static_cast<std::size_t>(i)].reader().topic() + ")");
       }
       if (leader_->reader().matched() < 1) m.push_back(std::string(process_names::kLeader) + " (writer of " + topics::leader_state() + ")");
-      add(readers_not_matched(seen_.names_of(clock_->matched_reader_participants()), clock_names, clock_->topic(), clock_readers_,
-                              "observer(s) of --clock-readers"));
+      add(readers_not_matched(*clock_, seen_, clock_names, clock_readers_, "observer(s) of --clock-readers"));
       return m;
     };
     await_peers(waiter_, o_.startup_timeout_s, "", missing);

@@ -1,7 +1,5 @@
 #include "kairos/dds/clock_follower.hpp"
 
-#include <algorithm>
-
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
 #include "kairos/dds/topics.hpp"

@@ -11,6 +11,9 @@
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <nlohmann/json.hpp>
 
+#include "kairos/dds/participant.hpp"
+#include "kairos/dds/step_protocol.hpp"
+
 namespace kairos::dds {
 
 class DiscoveryObserver : public eprosima::fastdds::dds::DomainParticipantListener {
@@ -46,5 +49,15 @@ class DiscoveryObserver : public eprosima::fastdds::dds::DomainParticipantListen
   mutable std::mutex mutex_;
   std::map<std::string, Node> nodes_;  ///< by GUID prefix
 };
+
+/// A start-up barrier's list for one writer: readers_not_matched
+/// (step_protocol.hpp) of the participants `seen` names behind the readers
+/// `writer` has matched.
+template <class T>
+std::vector<std::string> readers_not_matched(const Writer<T>& writer, const DiscoveryObserver& seen,
+                                             const std::vector<std::string>& expected, int others = 0,
+                                             const std::string& others_are = "other reader(s)") {
+  return readers_not_matched(seen.names_of(writer.matched_reader_participants()), expected, writer.topic(), others, others_are);
+}
 
 }  // namespace kairos::dds
