@@ -65,8 +65,18 @@ TEST(LeaderPublication, RealTimeJoiningLateStartsAtTheTickItHears) {
   EXPECT_EQ(on[30], 30);
   EXPECT_EQ(on[31], 30);
   EXPECT_EQ(on[40], 39);
-  // A skipped tick (30, then 33): 33 and 34 go out, not the past 32.
-  const auto skip = steps_to_publish(33, 31, steps, true);
-  EXPECT_EQ(skip.first, 33);
+}
+
+TEST(LeaderPublication, RealTimeAStalledLeaderSendsTheStepsItMissedOnce) {
+  // Ticks 31 and 32 came while the leader was stalled: on tick 33 it sends
+  // 32 (missed, late), 33 (late) and 34 (a period ahead).
+  const auto skip = steps_to_publish(33, 31, 40, true);
+  EXPECT_EQ(skip.first, 32);
   EXPECT_EQ(skip.last, 34);
+  std::vector<long> t = ticks(0, 40);
+  t.erase(t.begin() + 10, t.begin() + 14);  // ticks 10..13 unheard
+  const auto on = published_on(t, 40, true);
+  for (long j = 0; j <= 40; ++j) EXPECT_NE(on[static_cast<std::size_t>(j)], -1) << "step " << j << " never sent";
+  for (long j = 11; j <= 15; ++j) EXPECT_EQ(on[static_cast<std::size_t>(j)], 14) << "step " << j;
+  EXPECT_EQ(on[10], 9);
 }

@@ -18,7 +18,11 @@ SmallVec leader_dynamics(const LeaderSpec& s, double t, const SmallVec& x) {
 
 Publication steps_to_publish(long k, long published, long steps, bool ahead) {
   if (!ahead) return {k, k};
-  return {std::max(k, published + 1), std::min(k + 1, steps)};
+  // The first tick heard (published < 0) starts there: a leader that joins
+  // late or is renewed does not send the past. After that every step goes
+  // out once, the ones of ticks missed while stalled as well.
+  const long first = published < 0 ? k : published + 1;
+  return {first, std::min(k + 1, steps)};
 }
 
 void Leader::step() {

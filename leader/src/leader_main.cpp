@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
           leader::Leader world(s.leader, s.time.dt);
           long k_world = 0;
           long published = -1;
+          long stalls = 0, late_steps = 0;  // real time: ticks missed while busy, the x0 sent late for them
           const bool ahead = o.mode == "realtime";  // x0(k+1) on tick k: off the step's critical path
           msg::LeaderState m;
           spdlog::info("started: {} steps, following the plant's clock{}", s.time.steps(), ahead ? ", one period ahead" : "");
@@ -61,9 +62,17 @@ int main(int argc, char** argv) {
               p, o, s.time.steps(),
               [&](long k, double) {
                 const auto [first, last] = leader::steps_to_publish(k, published, s.time.steps(), ahead);
+                if (ahead && published >= 0 && first <= k) {  // ticks first-1..k-1 came while it was busy
+                  late_steps += k - first + 1;
+                  if (++stalls <= 5)
+                    spdlog::warn("ticks {}..{} came while the leader was busy: x0 of steps {}..{} sent late{}", first - 1,
+                                 k - 1, first, k, stalls == 5 ? " (further stalls are counted, not logged)" : "");
+                }
                 for (long j = first; j <= last; ++j) publish(j);
               },
               [&] { acknowledge_before_leaving(p, "the last leader states were"); }, startup);
+          if (stalls > 0)
+            spdlog::warn("stalled past a tick {} time(s): x0 of {} step(s) sent after its period began", stalls, late_steps);
           spdlog::info("finished at step {} (exit {})", k_world, code);
           return code;
         });

@@ -4,15 +4,20 @@ before state(k+1) comes (it.realtime_leader_ahead). A recorded 100 Hz run of
 the paper's baseline:
 
   1. every step's x0 was published once, and equals kairos-sim's x0 of that
-     step value for value (the leader stamps what it integrated to);
+     step value for value (the leader stamps what it integrated to), also
+     those of the ticks that came while the leader was stopped: the test
+     stops it (SIGSTOP) for 45 ms, four periods, 1.5 s into the run, and it
+     must send the steps it missed when it wakes (and say so in its log);
   2. x0(k) was written after clock(k-1) (never before its tick) and, in nearly
      every step, before clock(k): a period ahead (the DDS source timestamps of
      the recording: one host, one clock); x0(0) before state(0), as tick 0
      goes out a period before it;
   3. the plant's telemetry holds x0(0) at step 0, and at every later step the
-     x0 of that step, never the newer one it already has: an older one (a
-     sample that came after its step's period, as under load in CI: x0(119)
-     at step 120 once) in at most 1 % of the steps, never none.
+     x0 of that step, never the newer one it already has, never none: an
+     older one where the leader wrote the step's x0 after its tick (the
+     stop), and otherwise (a sample that came after its step's period, as
+     under load in CI: x0(119) at step 120 once) in at most 1 % of the
+     steps, one of the three before.
 
 Then twice a run whose leader starts 0.7 s after the other processes: the
 plant must not begin before the leader's writer has matched the plant and
@@ -24,10 +29,12 @@ the pinned agents had no x0 at steps 0-2.)
 import csv
 import json
 import os
+import signal
 import sqlite3
 import subprocess
+import time
 
-from kairos_it import Launch, args, assert_no_leftovers, bin_dir_replacing, fail, new_run_id, run_sim
+from kairos_it import Launch, args, assert_no_leftovers, bin_dir_replacing, fail, new_run_id, pid_named, run_sim
 
 HORIZON = 5
 a = args()
@@ -37,12 +44,42 @@ out = os.path.join(work, "run")
 bus = os.path.join(out, "bus.sqlite")
 if os.path.exists(bus):
     os.remove(bus)
+STOP_AT, STOP_FOR = 1.5, 0.045  # s into the run; four periods and a half
+
+
+def stop_the_leader_once(launch):
+    """SIGSTOP of the run's leader for STOP_FOR s, STOP_AT s after the plant
+    began (its log's 'all peers matched'); always continued."""
+    plant_log = os.path.join(out, "logs", "kairos-plant.log")
+    deadline = time.time() + 60
+    while time.time() < deadline and launch.proc.poll() is None:
+        if os.path.exists(plant_log) and "all peers matched" in open(plant_log).read():
+            break
+        time.sleep(0.05)
+    else:
+        fail("the recorded run's plant did not begin within 60 s")
+    time.sleep(STOP_AT)
+    pid = pid_named(run_id, "kairos-leader")
+    if pid is None:
+        fail("kairos-leader is not running 1.5 s into the recorded run")
+    os.kill(pid, signal.SIGSTOP)
+    try:
+        time.sleep(STOP_FOR)
+    finally:
+        os.kill(pid, signal.SIGCONT)
+
+
 with Launch(a, "paper-baseline.yaml", out, run_id,
             ["--mode", "realtime", "--record", "--set", f"time.horizon={HORIZON}"]) as launch:
+    stop_the_leader_once(launch)
     code, log = launch.wait(timeout=HORIZON * 3 + 60)
 assert_no_leftovers(run_id)
 if code != 0:
     fail(f"kairos-launch exit {code}: {log[-1500:]}")
+with open(os.path.join(out, "logs", "kairos-leader.log")) as f:
+    said_late = [line.strip() for line in f if "sent late" in line]
+if not said_late:
+    fail("the leader stopped for 45 ms did not log that it sent x0 late")
 sim = os.path.join(work, "sim")
 run_sim(a, "paper-baseline.yaml", sim, ["--set", f"time.horizon={HORIZON}"])
 
@@ -107,7 +144,8 @@ if 0 in leader and state0 and not leader[0][0] < min(state0):
 # 3. The plant applies x0(k) at step k, from step 0 (the leader's writer
 # matched the plant's reader before the run began), never x0(k+1), which it
 # already holds; x0 late for its step leaves an older one in a few steps.
-def plant_holds_every_x0(run_dir, what):
+def plant_holds_every_x0(run_dir, what, written_late=frozenset()):
+    """`written_late`: the steps whose x0 the leader wrote after their tick."""
     rows = leader_columns(os.path.join(run_dir, "telemetry.csv"))
     if rows[0] != expected[0]:
         fail(f"{what}: the plant's telemetry holds x0 {rows[0]} at step 0, not x0(0) = {expected[0]}")
@@ -115,6 +153,8 @@ def plant_holds_every_x0(run_dir, what):
     for k, row in enumerate(rows):
         if row == expected[k]:
             continue
+        if k in written_late and row in expected[:k]:
+            continue  # the leader was stopped: the plant held the last x0 it had
         if row not in expected[max(0, k - 3):k]:
             fail(f"{what}: the plant's telemetry holds x0 {row} at step {k}: neither x0({k}) = {expected[k]} nor one "
                  f"of the three before it")
@@ -125,10 +165,12 @@ def plant_holds_every_x0(run_dir, what):
     return len(rows), late
 
 
-_, late = plant_holds_every_x0(out, "the recorded run")
-print(f"OK: x0 of steps {first}..{steps} published once each, equal to kairos-sim's; {ahead} of {steps} a period "
-      f"ahead of their clock tick, none before the tick before; the plant's telemetry holds each step's own x0 from step 0 on"
-      f" ({len(late)} step(s) an older one, late)")
+written_late = {k for k in range(first, steps + 1) if k in clock and leader[k][0] > clock[k][0]}
+_, late = plant_holds_every_x0(out, "the recorded run", written_late)
+print(f"OK: x0 of steps {first}..{steps} published once each, equal to kairos-sim's, with the leader stopped for "
+      f"{STOP_FOR * 1000:.0f} ms ({said_late[0]}); {ahead} of {steps} a period ahead of their clock tick, none before the "
+      f"tick before; the plant's telemetry holds each step's own x0 from step 0 on ({len(late)} step(s) an older one, "
+      f"late, besides the {len(written_late)} the leader wrote after their tick)")
 
 # A leader that starts late: everything else waits for it, and the run must
 # not begin before its writer reaches the plant and both pinned agents.

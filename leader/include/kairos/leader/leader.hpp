@@ -21,6 +21,10 @@ SmallVec leader_dynamics(const LeaderSpec& spec, double t, const SmallVec& x0);
 ///    (eq. leader_model), so x0(k+1) is known at tick k; the pinned agents
 ///    then hold it before the plant's state(k+1) comes, and the leader is off
 ///    the step's critical path (docs/runtime.md). Never beyond `steps`.
+///    A leader that stalled past ticks (it hears k after k-2, say) sends the
+///    steps it missed first, late but once each, so that the bus (and a
+///    recording) holds every step's x0; the first tick it hears starts the
+///    run for it, the past before it is not sent (a late or renewed leader).
 struct Publication {
   long first;
   long last;
