@@ -156,6 +156,9 @@ add_test(NAME it.faults COMMAND ${PYTHON3} ${IT}/test_faults.py ${IT_ARGS} --dom
 # Real time beside a CPU hog (stress-ng --cpu 2), kill -9 of an agent, SCHED_FIFO: the guarantee holds.
 add_test(NAME it.realtime_under_load
   COMMAND ${PYTHON3} ${IT}/test_realtime_load.py ${IT_ARGS} --domain 29 --priority 50 --hogs 2 --horizon 15)
+# --realtime-priority auto (the default): SCHED_FIFO 50 in real time as root, normal scheduling with a warning unprivileged.
+add_test(NAME it.realtime_priority_auto COMMAND ${PYTHON3} ${IT}/test_realtime_priority_auto.py ${IT_ARGS} --domain 57)
+set_tests_properties(it.realtime_priority_auto PROPERTIES TIMEOUT 200 RUN_SERIAL TRUE LABELS integration)
 add_test(NAME it.crash_realtime COMMAND ${PYTHON3} ${IT}/test_crash_realtime.py ${IT_ARGS} --domain 24)
 # Namespace mode needs root (CI runs as root): namespaces, a bridge, UDP across them.
 add_test(NAME it.netns COMMAND ${PYTHON3} ${IT}/test_netns.py ${IT_ARGS} --domain 25)

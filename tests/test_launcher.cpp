@@ -167,6 +167,31 @@ TEST(Plan, EveryProcessOfTheScenarioWithTheSameRunArguments) {
     EXPECT_EQ(arg_after(c, "--settled-priority"), c.name == "kairos-attacker" ? "39" : "(none)") << c.name << " in lockstep";
 }
 
+TEST(Plan, RealtimePriorityAutoIsFiftyInRealTimeWhereAllowedAndNormalOtherwise) {
+  LaunchOptions o;
+  int asked = -1;
+  const auto allowed = [&](int p) { asked = p; return std::string(); };
+  const auto refused = [](int) { return std::string("SCHED_FIFO refused: Operation not permitted"); };
+  o.mode = "realtime";
+  EXPECT_EQ(o.realtime_priority_choice, "auto");  // the default
+  EXPECT_EQ(resolve_realtime_priority(o, allowed), "");
+  EXPECT_EQ(o.realtime_priority, kairos::tools::kDefaultRealtimePriority);
+  EXPECT_EQ(asked, kairos::tools::kDefaultRealtimePriority);
+  EXPECT_EQ(resolve_realtime_priority(o, refused), "SCHED_FIFO refused: Operation not permitted");
+  EXPECT_EQ(o.realtime_priority, 0);  // the run goes on under normal scheduling
+  o.mode = "lockstep";
+  asked = -1;
+  EXPECT_EQ(resolve_realtime_priority(o, allowed), "");
+  EXPECT_EQ(o.realtime_priority, 0);
+  EXPECT_EQ(asked, -1);  // lockstep: the host is not even asked
+  o.mode = "realtime";
+  for (const char* given : {"0", "37"}) {
+    o.realtime_priority_choice = given;
+    EXPECT_EQ(resolve_realtime_priority(o, refused), "") << given;  // a number is used as given (the process says when refused)
+    EXPECT_EQ(o.realtime_priority, std::stoi(given));
+  }
+}
+
 TEST(Plan, TheDiscoveryServerComesFirstAndEveryProcessUsesItsProfile) {
   const auto dir = fs::temp_directory_path() / ("kairos-launch-test-" + std::to_string(getpid()));
   fs::create_directories(dir);
@@ -208,9 +233,10 @@ TEST(Plan, TheRecorderStartsFirstWithTheRunsArgumentsAndEndsAfterIt) {
   o.record = true;
   auto children = plan_processes(o, paper(), "/opt/k", "s.yaml", dir.string(), 1.0, 20005, "");
   const auto planned = children.size();
-  EXPECT_FALSE(add_recorder(children, o, paper(), "/opt/k", dir.string(), 20005, ""));  // real time: no gate
+  // Real time is gated too: its topics are volatile, a late reader never gets the first steps.
+  EXPECT_TRUE(add_recorder(children, o, paper(), "/opt/k", dir.string(), 20005, ""));
   ASSERT_EQ(children.size(), planned + 1);
-  EXPECT_EQ(arg_after(children.front(), "--gate"), "(none)");
+  EXPECT_NE(arg_after(children.front(), "--gate"), "(none)");
   const Child& rec = children.front();
   EXPECT_EQ(rec.name, "kairos-record");
   EXPECT_EQ(rec.argv[0], "/opt/k/kairos-record");

@@ -132,6 +132,7 @@ int main(int argc, char** argv) {
     const std::string resolved = kairos::resolved_scenario_yaml(o.scenario, ov);
     if (!o.make_security.empty()) return make_security(o, scenario);
     if (!o.emit.empty()) return emit(o, scenario, resolved);
+    resolve_realtime_priority(o);
     return run_all(o, scenario, resolved);
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "kairos-launch: %s\n", e.what());

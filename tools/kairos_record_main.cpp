@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> gate;
   double gate_timeout = 60;
   app.add_option("--gate", gate,
-                 "lockstep start gate (kairos-launch --record sets it): subscribe the clock only once each of these topics\n"
+                 "start gate (kairos-launch --record sets it): subscribe the clock only once each of these topics\n"
                  "has a writer; a plant run with --clock-readers then waits for it, so nothing is written before every\n"
                  "writer is heard")->delimiter(',');
   app.add_option("--gate-timeout", gate_timeout, "seconds to wait for the gate's writers before reading the clock anyway")

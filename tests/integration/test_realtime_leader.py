@@ -104,12 +104,12 @@ state0 = [t for (t,) in db.execute("SELECT written_unix_ns FROM samples WHERE to
 db.close()
 leader, clock = written.get("kairos/leader/state", {}), written.get("kairos/clock", {})
 
-# 1. Once per step, the value of that step. (A Latest topic is volatile: a
-# sample written before the recorder matched its writer is not delivered to
-# it, so the recording may begin a few steps in; the plant's telemetry, 3.,
-# covers those.)
+# 1. Once per step, the value of that step, from step 0: a Latest topic is
+# volatile, so the start is gated on the recorder's readers (kairos-record
+# --gate; before that gate, under SCHED_FIFO, the recording once began at
+# step 11).
 first = min(leader, default=0)
-if sorted(leader) != list(range(first, steps + 1)) or first > 10:
+if sorted(leader) != list(range(0, steps + 1)):
     fail(f"x0 recorded for steps {min(leader, default=None)}..{max(leader, default=None)} ({len(leader)} distinct) "
          f"of 0..{steps}")
 twice = [k for k, ts in leader.items() if len(ts) > 1]

@@ -5,6 +5,7 @@
 
 #include "../netns.hpp"
 #include "kairos/cli.hpp"
+#include "kairos/dds/process.hpp"
 
 namespace kairos::tools {
 
@@ -30,6 +31,27 @@ void add_host_options(CLI::App& app) {
      "reach each other (docs/deploy.md; namespace mode does this itself, deploy/containers.py calls it)")
       ->type_name("HOSTS")
       ->check(CLI::Range(1, 1000));
+}
+
+// "auto" by default: resolve_realtime_priority turns it into a number.
+void add_realtime_priority_option(CLI::App& app, LaunchOptions& o) {
+  app.add_option("--realtime-priority", o.realtime_priority_choice,
+                 "run every process under SCHED_FIFO at this priority (1-99; the plant one above, the attacker and,\n"
+                 "in real time, the leader one below once the run is under way) with memory locked, so that other\n"
+                 "load on the host cannot delay a real-time step; needs root (or CAP_SYS_NICE, CAP_IPC_LOCK); 0: normal\n"
+                 "scheduling. auto: " + std::to_string(kDefaultRealtimePriority) +
+                 " with --mode realtime when this host allows it (else normal scheduling, with a warning\n"
+                 "saying why), normal scheduling in lockstep. Measured here at 100 Hz: command latency p99 1.1-1.3 ms\n"
+                 "at 50, 1.7-1.9 ms under normal scheduling (docs/benchmarks.md)")
+      ->check([](const std::string& v) -> std::string {
+        if (v == "auto") return "";
+        char* end = nullptr;
+        const long p = std::strtol(v.c_str(), &end, 10);
+        if (v.empty() || *end != '\0' || p < 0 || p > 99) return "expected auto or a priority 0-99, got '" + v + "'";
+        return "";
+      })
+      ->type_name("auto|0-99")
+      ->capture_default_str();
 }
 }  // namespace
 
@@ -88,11 +110,7 @@ void add_launch_options(CLI::App& app, LaunchOptions& o) {
       ->check(CLI::Range(1, 10))->capture_default_str()->group("Security");
   app.add_option("--valid-days", o.valid_days, "validity of made certificates and permissions")
       ->check(CLI::Range(1, 3650))->capture_default_str()->group("Security");
-  app.add_option("--realtime-priority", o.realtime_priority,
-                 "run every process under SCHED_FIFO at this priority (1-99; the plant one above, the attacker and,\n"
-                 "in real time, the leader one below once the run is under way) with memory locked, so that other\n"
-                 "load on the host cannot delay a real-time step; needs root (or CAP_SYS_NICE, CAP_IPC_LOCK); 0: normal")
-      ->check(CLI::Range(0, 99))->capture_default_str();
+  add_realtime_priority_option(app, o);
   auto* rec = app.add_flag("--record", o.record,
                "record every sample on the bus beside the telemetry, into <run-dir>/bus.sqlite: kairos-record starts\n"
                "before the other processes and ends after them; summary.json's \"recording\" says what it holds and\n"
@@ -102,6 +120,16 @@ void add_launch_options(CLI::App& app, LaunchOptions& o) {
                  "with --record: only these topics (shell patterns, comma-separated, e.g. 'kairos/agent/*/cmd')")
       ->delimiter(',')->needs(rec)->group("Recording");
   app.add_flag("--quiet,-q", o.quiet, "print only the results");
+}
+
+void resolve_realtime_priority(LaunchOptions& o) {
+  const std::string why = resolve_realtime_priority(o, dds::realtime_priority_refused);
+  if (!why.empty())
+    std::fprintf(stderr,
+                 "kairos-launch: warning: real time under normal scheduling: %s. With SCHED_FIFO the command latency p99 "
+                 "was a third lower (docs/benchmarks.md); --realtime-priority 0 chooses normal scheduling without this "
+                 "warning.\n",
+                 why.c_str());
 }
 
 std::string invalid_combination(const LaunchOptions& o, bool is_root) {

@@ -112,7 +112,10 @@ bool add_recorder(std::vector<Child>& children, const LaunchOptions& o, const Sc
   if (!security_dir.empty()) rec.argv.insert(rec.argv.end(), {"--security", security_dir, "--identity", "observer"});
   // The gate: the stream topics that will have a writer before step 0 (not
   // the reports, which are written at the end and kept for late readers).
-  const bool gated = o.mode == "lockstep" && std::find(recorded.begin(), recorded.end(), dds::topics::clock()) != recorded.end();
+  // Real time too: its topics are volatile, so a reader matched after step k
+  // never gets steps 0..k (under SCHED_FIFO, the default, the unprioritised
+  // recorder matched as late as step 11).
+  const bool gated = std::find(recorded.begin(), recorded.end(), dds::topics::clock()) != recorded.end();
   if (gated) {
     std::vector<std::string> writers = {dds::topics::leader_state()};
     for (int i = 1; i <= s.followers_count(); ++i) {

@@ -4,6 +4,8 @@
 
 #include <sched.h>
 #include <sys/mman.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -93,6 +95,44 @@ void apply_realtime_priority(int priority) {
                      " (needs root or CAP_IPC_LOCK)");
   }
   spdlog::info("SCHED_FIFO priority {}, memory locked", priority);
+}
+
+std::string realtime_priority_refused(int priority) {
+  int pipe_fd[2];
+  if (pipe(pipe_fd) != 0) return std::string("cannot test it: pipe: ") + std::strerror(errno);
+  const pid_t child = fork();
+  if (child < 0) {
+    const std::string why = std::strerror(errno);
+    close(pipe_fd[0]), close(pipe_fd[1]);
+    return "cannot test it: fork: " + why;
+  }
+  if (child == 0) {  // the probe: the same two calls as apply_realtime_priority, its reason down the pipe
+    close(pipe_fd[0]);
+    std::string why;
+    sched_param p{};
+    p.sched_priority = priority;
+    if (sched_setscheduler(0, SCHED_FIFO, &p) != 0)
+      why = std::string("SCHED_FIFO refused: ") + std::strerror(errno) + " (needs root, or CAP_SYS_NICE and an RLIMIT_RTPRIO of at least " +
+            std::to_string(priority) + ")";
+    else if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+      why = std::string("memory locking refused (mlockall): ") + std::strerror(errno) + " (needs root or CAP_IPC_LOCK)";
+    const ssize_t n = write(pipe_fd[1], why.data(), why.size());
+    _exit(n == static_cast<ssize_t>(why.size()) ? 0 : 1);
+  }
+  close(pipe_fd[1]);
+  std::string why;
+  char buf[256];
+  for (ssize_t n; (n = read(pipe_fd[0], buf, sizeof buf)) != 0;) {
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) break;
+    why.append(buf, static_cast<std::size_t>(n));
+  }
+  close(pipe_fd[0]);
+  int status = 0;
+  while (waitpid(child, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) return why.empty() ? "cannot test it: the probe process failed" : why;
+  return why;
 }
 
 void ParticipantWaiter::sleep_until(Clock::time_point deadline) {

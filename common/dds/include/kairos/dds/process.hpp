@@ -77,6 +77,11 @@ void add_process_options(CLI::App& app, ProcessOptions& o);
 /// process (call before any thread starts); throws UsageError saying why
 /// when the system refuses. 0: nothing.
 void apply_realtime_priority(int priority);
+/// Why this host would refuse apply_realtime_priority(priority) now ("" when
+/// it would not): a forked child tries SCHED_FIFO and mlockall and reports,
+/// so the caller's own scheduling and memory are untouched. Call it before
+/// any thread starts (fork). kairos-launch's --realtime-priority auto.
+std::string realtime_priority_refused(int priority);
 /// --settled-priority: moves every thread of the process (Fast DDS's
 /// included) to SCHED_FIFO at `priority`; false, with a warning naming the
 /// thread, when one refused. Lowering needs no privilege.
