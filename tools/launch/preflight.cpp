@@ -129,6 +129,7 @@ bool add_recorder(std::vector<Child>& children, const LaunchOptions& o, const Sc
   }
   rec.service = true;
   rec.ends_after_run = true;
+  rec.gates_start = gated;
   rec.ready_marker = "kairos-record: recording ";
   children.insert(children.begin(), rec);
   return gated;

@@ -75,7 +75,7 @@ class RunWatch {
     }
     // A secure run whose processes never all matched (no step taken: the plant
     // writes telemetry.csv only once every peer is there) may start again.
-    return out_.code == 1 && retryable_ && !out_.interrupted && !fs::exists(fs::path(dir_) / "telemetry.csv");
+    return out_.code == 1 && retryable_ && !out_.interrupted && !began();
   }
 
  private:
@@ -141,11 +141,15 @@ class RunWatch {
       }
   }
 
-  // A process ending badly: say which and why (with its log's last lines) and stop the rest.
+  // A process ending badly: say which and why (with its log's last lines) and
+  // stop the rest. So does a service the start waits for that ended before
+  // the run began: the plant would wait out its --startup-timeout for it.
   void stop_on_failure() {
-    for (auto& c : sup_.children())
-      if (c.failed() && out_.failure.empty()) {
-        out_.failure = c.name + " (pid " + std::to_string(c.pid) + ") " + c.describe();
+    for (auto& c : sup_.children()) {
+      const bool start_lost = c.gates_start && !c.running && !began();
+      if ((c.failed() || start_lost) && out_.failure.empty()) {
+        out_.failure = c.name + " (pid " + std::to_string(c.pid) + ") " + c.describe() +
+                       (start_lost ? " before the run began (the plant waits for it at the start)" : "");
         retryable_ = c.timed_out();  // only a peer timeout is worth a new startup; a bad file fails again
         const std::string log = sup_.log_path(c);
         const std::string tail = log_tail(log, 6);
@@ -154,7 +158,11 @@ class RunWatch {
         sup_.stop_all(SIGTERM, milliseconds(3000));
         out_.code = 1;
       }
+    }
   }
+
+  // The plant writes telemetry.csv once every peer is there, before step 0.
+  bool began() const { return fs::exists(fs::path(dir_) / "telemetry.csv"); }
 
   // The plant is done: the others finish on the stop tick; give them a moment.
   void finish() {

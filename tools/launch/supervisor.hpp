@@ -26,6 +26,9 @@ struct Child {
   bool service = false;         ///< not part of the run: its end is no failure (the Discovery Server, the recorder)
   bool ends_after_run = false;  ///< a service that ends by itself once the run's processes are gone (the recorder)
   std::string ready_marker{};   ///< a service: the next process starts once its log shows this (up to 5 s)
+  /// A service the run's start waits for (the gated recorder: the plant
+  /// awaits its clock reader): its end before step 0 is the run's failure.
+  bool gates_start = false;
   int host = -2;                ///< namespace mode: the host namespace (-1: the switch), -2: none
   int restarts = 0;
 
