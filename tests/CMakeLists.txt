@@ -175,6 +175,9 @@ set_tests_properties(it.quiet_leave PROPERTIES TIMEOUT 120 LABELS integration)
 # kairos-record / kairos-echo --from / kairos-replay on a lockstep run.
 add_test(NAME it.record COMMAND ${PYTHON3} ${IT}/test_record.py ${IT_ARGS} --domain 56)
 set_tests_properties(it.record PROPERTIES TIMEOUT 300 LABELS integration)
+# A leader restarted while a pinned agent is down joins the run (kairos-leader --joining) instead of waiting for it.
+add_test(NAME it.leader_rejoins_while_agent_down COMMAND ${PYTHON3} ${IT}/test_leader_rejoin.py ${IT_ARGS} --domain 69)
+set_tests_properties(it.leader_rejoins_while_agent_down PROPERTIES TIMEOUT 200 LABELS integration)
 # A gated recorder that dies at start-up fails the run at once, naming it; one that dies mid-run does not.
 add_test(NAME it.record_dies_at_startup COMMAND ${PYTHON3} ${IT}/test_record_startup.py ${IT_ARGS} --domain 66)
 set_tests_properties(it.record_dies_at_startup PROPERTIES TIMEOUT 300 LABELS integration)

@@ -1,6 +1,7 @@
 // Which steps the leader publishes on a clock tick (leader::steps_to_publish).
 #include <gtest/gtest.h>
 
+#include <string>
 #include <vector>
 
 #include "kairos/leader/leader.hpp"
@@ -80,3 +81,23 @@ TEST(LeaderPublication, RealTimeAStalledLeaderSendsTheStepsItMissedOnce) {
   for (long j = 11; j <= 15; ++j) EXPECT_EQ(on[static_cast<std::size_t>(j)], 14) << "step " << j;
   EXPECT_EQ(on[10], 9);
 }
+
+namespace {
+
+using kairos::leader::awaited_readers;
+using kairos::leader::kJoiningGraceS;
+
+TEST(LeaderStartup, AwaitsThePlantAndEveryPinnedAgentUnlessJoining) {
+  const std::vector<std::string> readers{"kairos-plant", "kairos-agent-1", "kairos-agent-4"};
+  const auto nobody = [](const std::string&) { return false; };
+  // A first start awaits everyone, present or not, however long it waits.
+  EXPECT_EQ(awaited_readers(readers, false, 100.0, nobody), readers);
+  // Joining: everyone through the grace, so discovery has time to find them.
+  EXPECT_EQ(awaited_readers(readers, true, 0.5 * kJoiningGraceS, nobody), readers);
+  // Then the plant and the agents on the bus only.
+  const auto only_4 = [](const std::string& n) { return n == "kairos-agent-4"; };
+  EXPECT_EQ(awaited_readers(readers, true, kJoiningGraceS, only_4), (std::vector<std::string>{"kairos-plant", "kairos-agent-4"}));
+  EXPECT_EQ(awaited_readers(readers, true, kJoiningGraceS, nobody), std::vector<std::string>{"kairos-plant"});  // the plant always
+}
+
+}  // namespace

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "kairos/process_names.hpp"
 #include "kairos/rk4.hpp"
 
 namespace kairos::leader {
@@ -23,6 +24,15 @@ Publication steps_to_publish(long k, long published, long steps, bool ahead) {
   // out once, the ones of ticks missed while stalled as well.
   const long first = published < 0 ? k : published + 1;
   return {first, std::min(k + 1, steps)};
+}
+
+std::vector<std::string> awaited_readers(const std::vector<std::string>& readers, bool joining, double waited_s,
+                                         const std::function<bool(const std::string&)>& present) {
+  if (!joining || waited_s < kJoiningGraceS) return readers;
+  std::vector<std::string> out;
+  for (const auto& r : readers)
+    if (r == process_names::kPlant || present(r)) out.push_back(r);
+  return out;
 }
 
 void Leader::step() {

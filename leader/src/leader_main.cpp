@@ -1,7 +1,13 @@
 // kairos-leader: publishes the leader's state x0(k) on kairos/leader/state
 // for every clock tick k of the plant; in real time x0(k+1), one period
 // ahead (leader::steps_to_publish).
+#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <set>
+#include <string>
 
 #include "kairos.h"
 #include "kairosPubSubTypes.h"
@@ -20,11 +26,19 @@ using namespace kairos::dds;
 int main(int argc, char** argv) {
   ProcessOptions o;
   o.follows_clock = true;  // --settled-priority
+  bool joining = false;
+  const auto joining_option = [&](CLI::App& app) {
+    app.add_flag("--joining", joining,
+                 "the run is under way (kairos-launch restarts a leader with it): after " +
+                     std::to_string(static_cast<int>(leader::kJoiningGraceS)) +
+                     " s the start-up waits only for the pinned\n"
+                     "agents that are on the bus, not for one killed and not yet back, which waits for the run");
+  };
   return process_main(
       "kairos-leader: the leader of a Kairos run; on each clock tick k of kairos-plant it publishes x0(k)\n"
       "(lockstep) or x0(k+1), one period ahead (real time: x0 depends on time alone, and the pinned agents\n"
       "then hold it before the plant's state(k+1) comes).", argc, argv,
-      o, nullptr, [&] {
+      o, joining_option, [&] {
         spdlog::set_pattern("[%H:%M:%S.%e] [kairos-leader] [%l] %v");
         const Scenario s = load_process_scenario(o);
         // Names the participants whose readers the writer matched (the barrier below).
@@ -54,9 +68,18 @@ int main(int argc, char** argv) {
             out->write(m);
             published = j;
           };
+          std::set<std::string> not_awaited;  // joining: said once each
+          const auto participant_created = Clock::now();
           const RenewingStartup startup{
               process_names::kLeader,
-              [&] { return readers_not_matched(*out, seen, readers); },
+              [&] {
+                const double waited = std::chrono::duration<double>(Clock::now() - participant_created).count();
+                const auto awaited = leader::awaited_readers(readers, joining, waited, [&](const std::string& n) { return seen.present(n); });
+                for (const auto& r : readers)
+                  if (std::find(awaited.begin(), awaited.end(), r) == awaited.end() && not_awaited.insert(r).second)
+                    spdlog::warn("joining a run under way: not waiting for {}, which is not on the bus (its reader matches when it is back)", r);
+                return readers_not_matched(*out, seen, awaited);
+              },
               started, renewals, 1};
           const int code = follow_clock(
               p, o, s.time.steps(),

@@ -116,8 +116,10 @@ void Supervisor::let_services_end(std::chrono::milliseconds grace) {
 }
 
 void Supervisor::restart(Child& c) {
-  if (c.name.rfind("kairos-agent-", 0) == 0 && std::find(c.argv.begin(), c.argv.end(), std::string("--resume")) == c.argv.end())
-    c.argv.push_back("--resume");
+  // Back into a run under way: an agent from its checkpoint, the leader
+  // without waiting for a pinned agent that is down (kairos-leader --joining).
+  const char* rejoin = c.name.rfind("kairos-agent-", 0) == 0 ? "--resume" : c.name == "kairos-leader" ? "--joining" : nullptr;
+  if (rejoin && std::find(c.argv.begin(), c.argv.end(), std::string(rejoin)) == c.argv.end()) c.argv.push_back(rejoin);
   ++c.restarts;
   c.expected_death = false;
   spawn(c, log_path(c));

@@ -1,5 +1,7 @@
 #include "kairos/dds/discovery.hpp"
 
+#include <algorithm>
+
 #include <fastdds/rtps/builtin/data/ParticipantProxyData.h>
 #include <fastdds/rtps/builtin/data/ReaderProxyData.h>
 #include <fastdds/rtps/builtin/data/WriterProxyData.h>
@@ -67,6 +69,11 @@ std::vector<std::string> DiscoveryObserver::names_of(const std::vector<std::stri
   std::vector<std::string> out;
   for (const auto& p : guid_prefixes) out.push_back(name_of(p));
   return out;
+}
+
+bool DiscoveryObserver::present(const std::string& name) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return std::any_of(nodes_.begin(), nodes_.end(), [&](const auto& n) { return n.second.name == name && n.second.left.empty(); });
 }
 
 nlohmann::json DiscoveryObserver::graph() const {

@@ -4,6 +4,10 @@
 //   p0l' = v0l,   v0l' = -stiffness_l p0l - damping_l v0l + amplitude_l cos(frequency_l t + phase_l)
 // (Section VI: stiffness (0.035, 0.030), damping (0.160, 0.180), amplitude
 // (0.480, 0.420), frequency (0.32, 0.28), phase (0, -pi/2) for cos and sin).
+#include <functional>
+#include <string>
+#include <vector>
+
 #include "kairos/linalg.hpp"
 #include "kairos/scenario.hpp"
 
@@ -30,6 +34,17 @@ struct Publication {
   long last;
 };
 Publication steps_to_publish(long k, long published, long steps, bool ahead);
+
+/// The participants whose readers the leader's start-up barrier awaits by
+/// name: `readers` (the plant and every pinned agent). A leader that joins a
+/// run under way (--joining: kairos-launch restarted it) stops awaiting,
+/// once it has waited kJoiningGraceS, a reader whose participant is not on
+/// the bus (`present` false: an agent killed and not yet restarted). That
+/// agent waits for the run, the run for the leader: awaited, it would hold
+/// the run until a timeout. The plant is always awaited.
+inline constexpr double kJoiningGraceS = 1.0;
+std::vector<std::string> awaited_readers(const std::vector<std::string>& readers, bool joining, double waited_s,
+                                         const std::function<bool(const std::string&)>& present);
 
 class Leader {
  public:

@@ -37,6 +37,8 @@ class DiscoveryObserver : public eprosima::fastdds::dds::DomainParticipantListen
   std::string name_of(const std::string& guid_prefix) const;
   /// name_of each prefix (Writer::matched_reader_participants), in order.
   std::vector<std::string> names_of(const std::vector<std::string>& guid_prefixes) const;
+  /// A participant of this name was discovered and has not left.
+  bool present(const std::string& name) const;
 
  private:
   struct Node {
