@@ -79,21 +79,31 @@ int run_renewing_participant(const std::string& who, const std::function<int(Clo
   }
 }
 
-void apply_realtime_priority(int priority) {
-  if (priority <= 0) return;
-  // Before any thread exists: Fast DDS's threads inherit the policy.
+namespace {
+// SCHED_FIFO at `priority` and mlockall(MCL_CURRENT | MCL_FUTURE) for this
+// process: "" when both were taken, else why not (and the process is back
+// under normal scheduling). apply_realtime_priority and its probe.
+std::string take_realtime_priority(int priority) {
   sched_param p{};
   p.sched_priority = priority;
   if (sched_setscheduler(0, SCHED_FIFO, &p) != 0)
-    throw UsageError("--realtime-priority " + std::to_string(priority) + ": cannot use SCHED_FIFO: " + std::strerror(errno) +
-                     " (needs root, or CAP_SYS_NICE and an RLIMIT_RTPRIO of at least " + std::to_string(priority) + ")");
+    return std::string("SCHED_FIFO refused: ") + std::strerror(errno) +
+           " (needs root, or CAP_SYS_NICE and an RLIMIT_RTPRIO of at least " + std::to_string(priority) + ")";
   if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-    const std::string why = std::strerror(errno);
+    const std::string why = std::string("memory locking refused (mlockall): ") + std::strerror(errno) + " (needs root or CAP_IPC_LOCK)";
     sched_param normal{};
     sched_setscheduler(0, SCHED_OTHER, &normal);
-    throw UsageError("--realtime-priority " + std::to_string(priority) + ": cannot lock memory (mlockall): " + why +
-                     " (needs root or CAP_IPC_LOCK)");
+    return why;
   }
+  return "";
+}
+}  // namespace
+
+void apply_realtime_priority(int priority) {
+  if (priority <= 0) return;
+  // Before any thread exists: Fast DDS's threads inherit the policy.
+  if (const std::string why = take_realtime_priority(priority); !why.empty())
+    throw UsageError("--realtime-priority " + std::to_string(priority) + ": " + why);
   spdlog::info("SCHED_FIFO priority {}, memory locked", priority);
 }
 
@@ -106,16 +116,9 @@ std::string realtime_priority_refused(int priority) {
     close(pipe_fd[0]), close(pipe_fd[1]);
     return "cannot test it: fork: " + why;
   }
-  if (child == 0) {  // the probe: the same two calls as apply_realtime_priority, its reason down the pipe
+  if (child == 0) {  // the probe: takes the priority in a throwaway process, its reason down the pipe
     close(pipe_fd[0]);
-    std::string why;
-    sched_param p{};
-    p.sched_priority = priority;
-    if (sched_setscheduler(0, SCHED_FIFO, &p) != 0)
-      why = std::string("SCHED_FIFO refused: ") + std::strerror(errno) + " (needs root, or CAP_SYS_NICE and an RLIMIT_RTPRIO of at least " +
-            std::to_string(priority) + ")";
-    else if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
-      why = std::string("memory locking refused (mlockall): ") + std::strerror(errno) + " (needs root or CAP_IPC_LOCK)";
+    const std::string why = take_realtime_priority(priority);
     const ssize_t n = write(pipe_fd[1], why.data(), why.size());
     _exit(n == static_cast<ssize_t>(why.size()) ? 0 : 1);
   }
